@@ -1,0 +1,10 @@
+# libcoral_client: what a robot links to talk to coral-server.
+file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+coral_add_library(coral_client SOURCES ${CLIENT_SOURCES}
+                  PUBLIC_DEPS coral_idl coral_core ${PCL_LIBRARIES} ${OpenCV_LIBS} Threads::Threads)
+target_include_directories(coral_client PUBLIC ${PCL_INCLUDE_DIRS})
+
+file(GLOB CLIENT_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tool/*.cpp)
+add_executable(coral-client ${CLIENT_TOOL_SOURCES})
+target_link_libraries(coral-client PRIVATE coral_client CLI11::CLI11 nlohmann_json::nlohmann_json)
+coral_set_warnings(coral-client)

@@ -1,0 +1,69 @@
+#include "idl/dds/DdsConfig.hpp"
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+namespace coral::dds {
+
+using namespace eprosima::fastdds::dds;
+
+bool ParseTransportKind(const std::string& text, TransportKind& kind) {
+    if (text == "shm+udp") kind = TransportKind::kShmAndUdp;
+    else if (text == "shm") kind = TransportKind::kShmOnly;
+    else if (text == "udp") kind = TransportKind::kUdpOnly;
+    else return false;
+    return true;
+}
+
+DomainParticipantQos MakeParticipantQos(const std::string& name, const TransportConfig& config) {
+    DomainParticipantQos qos = PARTICIPANT_QOS_DEFAULT;
+    qos.name(name);
+    qos.transport().use_builtin_transports = false;
+    if (config.kind != TransportKind::kUdpOnly) {
+        auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+        shm->segment_size(config.shm_segment_bytes);
+        shm->max_message_size(config.shm_max_message_bytes);
+        qos.transport().user_transports.push_back(shm);
+    }
+    if (config.kind != TransportKind::kShmOnly) {
+        auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+        udp->sendBufferSize = config.udp_buffer_bytes;
+        udp->receiveBufferSize = config.udp_buffer_bytes;
+        udp->interfaceWhiteList = config.udp_interfaces;
+        qos.transport().user_transports.push_back(udp);
+        qos.transport().send_socket_buffer_size = config.udp_buffer_bytes;
+        qos.transport().listen_socket_buffer_size = config.udp_buffer_bytes;
+    }
+    for (const auto& peer : config.initial_peers) {
+        eprosima::fastrtps::rtps::Locator_t locator;
+        eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, peer);
+        locator.kind = LOCATOR_KIND_UDPv4;
+        qos.wire_protocol().builtin.initialPeersList.push_back(locator);
+    }
+    return qos;
+}
+
+DataWriterQos ReliableWriterQos(int depth) {
+    DataWriterQos qos = DATAWRITER_QOS_DEFAULT;
+    qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    qos.durability().kind = VOLATILE_DURABILITY_QOS;
+    qos.history().kind = KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = depth;
+    qos.endpoint().history_memory_policy =
+        eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+    return qos;
+}
+
+DataReaderQos ReliableReaderQos(int depth) {
+    DataReaderQos qos = DATAREADER_QOS_DEFAULT;
+    qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
+    qos.durability().kind = VOLATILE_DURABILITY_QOS;
+    qos.history().kind = KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = depth;
+    qos.endpoint().history_memory_policy =
+        eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+    return qos;
+}
+
+}  // namespace coral::dds

@@ -1,0 +1,159 @@
+#pragma once
+// A DDS participant with typed writers and readers, so server and client code never repeat the
+// Fast DDS entity boilerplate. Writers and readers must be destroyed before their Participant.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastrtps/rtps/common/WriteParams.h>
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include "idl/dds/DdsConfig.hpp"
+
+namespace coral::dds {
+
+using SampleIdentity = eprosima::fastrtps::rtps::SampleIdentity;
+using SampleInfo = eprosima::fastdds::dds::SampleInfo;
+
+template <typename PubSub>
+class Writer {
+public:
+    using Msg = typename PubSub::type;
+    Writer(eprosima::fastdds::dds::Publisher* pub, eprosima::fastdds::dds::DataWriter* w)
+        : pub_(pub), writer_(w) {}
+    ~Writer() { pub_->delete_datawriter(writer_); }
+    Writer(const Writer&) = delete;
+    Writer& operator=(const Writer&) = delete;
+
+    // Writes a sample; its identity (for request/reply matching) goes to *identity if given.
+    bool Write(const Msg& msg, SampleIdentity* identity = nullptr) {
+        eprosima::fastrtps::rtps::WriteParams params;
+        const bool ok = writer_->write(const_cast<Msg*>(&msg), params);
+        if (identity) *identity = params.sample_identity();
+        return ok;
+    }
+    // Writes a reply whose related_sample_identity is the request's identity.
+    bool WriteReply(const Msg& msg, const SampleIdentity& request) {
+        eprosima::fastrtps::rtps::WriteParams params;
+        params.related_sample_identity(request);
+        return writer_->write(const_cast<Msg*>(&msg), params);
+    }
+    int MatchedReaders() const {
+        eprosima::fastdds::dds::PublicationMatchedStatus status;
+        writer_->get_publication_matched_status(status);
+        return status.current_count;
+    }
+    eprosima::fastdds::dds::DataWriter* raw() { return writer_; }
+
+private:
+    eprosima::fastdds::dds::Publisher* pub_;
+    eprosima::fastdds::dds::DataWriter* writer_;
+};
+
+template <typename PubSub>
+class Reader : public eprosima::fastdds::dds::DataReaderListener {
+public:
+    using Msg = typename PubSub::type;
+    using Callback = std::function<void(Msg&& msg, const SampleInfo& info)>;
+    explicit Reader(Callback cb) : callback_(std::move(cb)) {}
+    ~Reader() override {
+        if (reader_) {
+            reader_->set_listener(nullptr);
+            sub_->delete_datareader(reader_);
+        }
+    }
+    Reader(const Reader&) = delete;
+    Reader& operator=(const Reader&) = delete;
+
+    void Attach(eprosima::fastdds::dds::Subscriber* sub, eprosima::fastdds::dds::DataReader* r) {
+        sub_ = sub;
+        reader_ = r;
+    }
+    int MatchedWriters() const { return matched_.load(); }
+
+    void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+        Msg msg;
+        SampleInfo info;
+        while (reader->take_next_sample(&msg, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+            if (info.valid_data) callback_(std::move(msg), info);
+            msg = Msg();
+        }
+    }
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+        matched_ = s.current_count;
+    }
+
+private:
+    Callback callback_;
+    eprosima::fastdds::dds::Subscriber* sub_ = nullptr;
+    eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+    std::atomic<int> matched_{0};
+};
+
+class Participant {
+public:
+    // Throws std::runtime_error if the participant cannot be created (start-up path).
+    Participant(int domain, const std::string& name, const TransportConfig& transport);
+    ~Participant();
+    Participant(const Participant&) = delete;
+    Participant& operator=(const Participant&) = delete;
+
+    template <typename PubSub>
+    std::unique_ptr<Writer<PubSub>> CreateWriter(const std::string& topic,
+                                                 const eprosima::fastdds::dds::DataWriterQos& qos) {
+        auto* t = GetTopic<PubSub>(topic);
+        auto* w = publisher_->create_datawriter(t, qos);
+        if (!w) throw std::runtime_error("cannot create DDS writer on topic " + topic);
+        return std::make_unique<Writer<PubSub>>(publisher_, w);
+    }
+
+    template <typename PubSub>
+    std::unique_ptr<Reader<PubSub>> CreateReader(const std::string& topic,
+                                                 const eprosima::fastdds::dds::DataReaderQos& qos,
+                                                 typename Reader<PubSub>::Callback callback) {
+        auto* t = GetTopic<PubSub>(topic);
+        auto reader = std::make_unique<Reader<PubSub>>(std::move(callback));
+        auto* r = subscriber_->create_datareader(t, qos, reader.get());
+        if (!r) throw std::runtime_error("cannot create DDS reader on topic " + topic);
+        reader->Attach(subscriber_, r);
+        return reader;
+    }
+
+    eprosima::fastdds::dds::DomainParticipant* raw() { return participant_; }
+
+private:
+    template <typename PubSub>
+    eprosima::fastdds::dds::Topic* GetTopic(const std::string& name) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto it = topics_.find(name);
+        if (it != topics_.end()) return it->second;
+        eprosima::fastdds::dds::TypeSupport type(new PubSub());
+        type.register_type(participant_);
+        auto* topic = participant_->create_topic(name, type.get_type_name(),
+                                                 eprosima::fastdds::dds::TOPIC_QOS_DEFAULT);
+        if (!topic) throw std::runtime_error("cannot create DDS topic " + name);
+        topics_[name] = topic;
+        return topic;
+    }
+
+    eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+    eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+    eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+    std::mutex mutex_;
+    std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+}  // namespace coral::dds

@@ -1,0 +1,45 @@
+// coral: offline tools (info, sim, train, build-map, eval, ...). Each subcommand lives in its
+// own Cmd*.cpp and registers itself.
+#include <algorithm>
+#include <exception>
+#include <iostream>
+
+#include "common/core/Version.hpp"
+#include "tools/coral/Command.hpp"
+
+namespace coral::tools {
+
+std::vector<RegisteredCommand>& Commands() {
+    static std::vector<RegisteredCommand> commands;
+    return commands;
+}
+
+Registration::Registration(std::string name, SetupFn setup) {
+    Commands().push_back({std::move(name), std::move(setup)});
+}
+
+}  // namespace coral::tools
+
+int main(int argc, char** argv) {
+    CLI::App app{"coral: offline tools for CORAL place recognition"};
+    app.set_version_flag("--version", std::string("coral ") + CORAL_VERSION);
+    app.require_subcommand(0, 1);
+    int exit_code = 0;
+    auto& commands = coral::tools::Commands();
+    std::sort(commands.begin(), commands.end(),
+              [](const auto& a, const auto& b) { return a.name < b.name; });
+    for (auto& command : commands) command.setup(app, exit_code);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    } catch (const std::exception& e) {
+        std::cerr << "coral: error: " << e.what() << "\n";
+        return 1;
+    }
+    if (app.get_subcommands().empty()) {
+        std::cout << app.help();
+        return 0;
+    }
+    return exit_code;
+}
