@@ -1,9 +1,6 @@
 # One GoogleTest executable per *_test.cpp. unit/ = fast unit tests; integration/ = real server
 # and client processes on loopback; multihost/ = network namespaces (skips where not permitted).
-set(CORAL_TEST_DEPS coral_common coral_client coral_idl)
-if(TARGET coral_sim)
-  list(APPEND CORAL_TEST_DEPS coral_sim)
-endif()
+set(CORAL_TEST_DEPS coral_common coral_client coral_idl ${CORAL_TOOL_COMPONENTS})
 if(TARGET coral_server)
   list(APPEND CORAL_TEST_DEPS coral_server)
 endif()
