@@ -1,6 +1,7 @@
 #pragma once
 // The model interface seen by the server and the tools: batches of observations in,
 // L2-normalised descriptors out. No torch types here (common/net/*.cpp hold them).
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,28 +13,51 @@
 namespace coral {
 
 struct ModelInfo {
-    std::string preset;          // paper | lite
-    std::string variant;         // con-four, sum-four, con-first, sum-first, ele-only, vis-only
+    std::string preset;   // paper | lite
+    std::string variant;  // con-four, sum-four, con-first, sum-first, ele-only, vis-only
     int descriptor_dim = 256;
-    int image_width = 112;       // network input size of the camera image
+    int image_width = 112;  // network input size of the camera image
     int image_height = 112;
     int elevation_rows = 80;
     int elevation_cols = 80;
-    std::string fingerprint;     // hash of config and weights
+    std::string fingerprint;  // hash of config and weights
     // Open-set decision (set by `coral eval --calibrate`); threshold <= 0 means uncalibrated.
     double accept_distance = 0.0;
     double confidence_scale = 0.0;  // logistic slope used to map distance to 0..1
+    std::string notes;              // how the model was made (training command, data, time)
+};
+
+struct ModelLoadOptions {
+    int threads = 0;  // libtorch intra-op threads (at::set_num_threads, process-wide); 0 = keep
 };
 
 class DescriptorModel {
-public:
+  public:
     // Loads a model file; a mismatched config, truncated data or bad checksum is an error.
     static Result<std::shared_ptr<DescriptorModel>> Load(const std::string& path);
+    static Result<std::shared_ptr<DescriptorModel>> Load(const std::string& path,
+                                                         const ModelLoadOptions& options);
+    // A randomly initialised model of a preset (paper | lite) or of a YAML text holding a
+    // `model:` map; deterministic for a seed. For tests and tools that need a model before one
+    // is trained.
+    static Result<std::shared_ptr<DescriptorModel>> CreateUntrained(
+        const std::string& preset_or_yaml, uint64_t seed);
     virtual ~DescriptorModel() = default;
 
     virtual const ModelInfo& info() const = 0;
     // One descriptor per observation, computed in one batched network call. Thread-safe.
-    virtual Result<std::vector<Descriptor>> Embed(const std::vector<const PlaceObservation*>& batch) const = 0;
+    virtual Result<std::vector<Descriptor>> Embed(
+        const std::vector<const PlaceObservation*>& batch) const = 0;
+    // Writes this model as one file (atomically); the fingerprint stays that of its weights.
+    virtual Status Save(const std::string& path) const = 0;
 };
+
+// Rewrites the calibration fields of a model file (atomically); config, weights and
+// fingerprint are unchanged, so maps built with the model stay valid.
+Status WriteModelCalibration(const std::string& path, double accept_distance,
+                             double confidence_scale);
+
+// Sets libtorch's intra-op thread count for this process (n > 0).
+void SetTorchThreads(int n);
 
 }  // namespace coral

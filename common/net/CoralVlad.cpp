@@ -1,0 +1,137 @@
+#include "common/net/CoralVlad.hpp"
+
+namespace coral::net {
+namespace F = torch::nn::functional;
+
+VisualStreamImpl::VisualStreamImpl(const NetConfig& c) {
+    stem = register_module("stem", ConvBn(3, c.visual_stem_channels, 7, 2, true));
+    int in = c.visual_stem_channels;
+    for (int s = 0; s < 4; ++s) {
+        stages->push_back(MakeStage(in, c.visual_channels[s], c.visual_blocks[s], s == 0 ? 1 : 2));
+        in = c.visual_channels[s];
+    }
+    register_module("stages", stages);
+    fpn = register_module("fpn", Fpn(c.visual_channels, c.visual_fpn_channels));
+}
+
+torch::Tensor VisualStreamImpl::forward(const torch::Tensor& image) {
+    std::vector<torch::Tensor> features;
+    torch::Tensor x = stem(image);
+    for (size_t s = 0; s < stages->size(); ++s) {
+        x = stages[s]->as<torch::nn::SequentialImpl>()->forward(x);
+        features.push_back(x);
+    }
+    return fpn(features);
+}
+
+bool StructuralStreamImpl::FusesAt(int group) const {
+    switch (variant) {
+        case FusionVariant::kConFour:
+        case FusionVariant::kSumFour:
+            return group >= 1;
+        case FusionVariant::kConFirst:
+        case FusionVariant::kSumFirst:
+            return group == 1;
+        default:
+            return false;
+    }
+}
+
+StructuralStreamImpl::StructuralStreamImpl(const NetConfig& c, int visual_channels)
+    : variant(c.variant) {
+    const bool concat = variant == FusionVariant::kConFour || variant == FusionVariant::kConFirst;
+    std::vector<int> out_channels;
+    int in = 1;
+    for (int g = 0; g < 5; ++g) {
+        const int width = c.structural_channels[g];
+        torch::nn::Sequential group;
+        if (g == 0) {
+            for (int i = 0; i < c.structural_convs[0]; ++i)
+                group->push_back(ConvBn(i == 0 ? in : width, width, 3, 1, true));
+        } else {
+            group = MakeStage(in, width, c.structural_convs[g] / 2, 2);
+        }
+        groups->push_back(group);
+        int out = width;
+        if (FusesAt(g)) {
+            fusion_index.push_back(static_cast<int>(fusion->size()));
+            fusion->push_back(ConvBn(visual_channels, width, 1, 1, true));
+            if (concat) out = 2 * width;
+        } else {
+            fusion_index.push_back(-1);
+        }
+        out_channels.push_back(out);
+        in = out;
+    }
+    register_module("groups", groups);
+    register_module("fusion", fusion);
+    fpn = register_module("fpn",
+                          Fpn(std::vector<int>{out_channels[2], out_channels[3], out_channels[4]},
+                              c.structural_fpn_channels));
+}
+
+torch::Tensor StructuralStreamImpl::forward(const torch::Tensor& elevation,
+                                            const torch::Tensor& bev, const torch::Tensor& mask) {
+    const bool concat = variant == FusionVariant::kConFour || variant == FusionVariant::kConFirst;
+    std::vector<torch::Tensor> merged;
+    torch::Tensor x = elevation;
+    for (int g = 0; g < 5; ++g) {
+        x = groups[g]->as<torch::nn::SequentialImpl>()->forward(x);
+        if (fusion_index[g] >= 0) {
+            // V_i = Conv1x1(Pool(V)) matched to S_i, then F_i = [V_i, S_i] or V_i + S_i.
+            torch::Tensor v = MaskedPool(bev, mask, x.size(2), x.size(3));
+            v = fusion[fusion_index[g]]->as<ConvBnImpl>()->forward(v);
+            x = concat ? torch::cat({x, v}, 1) : x + v;
+        }
+        if (g >= 2) merged.push_back(x);
+    }
+    return fpn(merged);
+}
+
+CoralVladImpl::CoralVladImpl(const NetConfig& c) : config(c) {
+    int vlad_dim = c.structural_fpn_channels;
+    if (UsesVision(c.variant)) visual = register_module("visual", VisualStream(c));
+    if (UsesStructure(c.variant)) {
+        structural = register_module("structural", StructuralStream(c, c.visual_fpn_channels));
+    } else {
+        vlad_dim = c.visual_fpn_channels;  // vis-only: NetVLAD over the image feature map
+    }
+    vlad = register_module("vlad", NetVlad(vlad_dim, c.netvlad_clusters));
+    const int vlad_out = vlad_dim * c.netvlad_clusters;
+    mlp = torch::nn::Sequential();
+    if (c.mlp_hidden > 0) {
+        mlp->push_back(torch::nn::Linear(vlad_out, c.mlp_hidden));
+        mlp->push_back(torch::nn::ReLU());
+        mlp->push_back(torch::nn::Linear(c.mlp_hidden, c.descriptor_dim));
+    } else {
+        mlp->push_back(torch::nn::Linear(vlad_out, c.descriptor_dim));
+    }
+    register_module("mlp", mlp);
+}
+
+torch::Tensor CoralVladImpl::forward(const NetInput& in) {
+    torch::Tensor features;
+    if (config.variant == FusionVariant::kVisOnly) {
+        features = visual(in.image);
+    } else if (config.variant == FusionVariant::kEleOnly) {
+        features = structural(in.elevation, torch::Tensor(), torch::Tensor());
+    } else {
+        torch::Tensor bev = ProjectToBev(visual(in.image), in.grid, in.mask);
+        features = structural(in.elevation, bev, in.mask);
+    }
+    torch::Tensor v = vlad(features);
+    const int64_t batch = v.size(0);
+    const double hidden = config.mlp_hidden > 0 ? config.mlp_hidden : 0;
+    FlopScope::Add(2.0 * batch *
+                   (hidden > 0 ? v.size(1) * hidden + hidden * config.descriptor_dim
+                               : v.size(1) * config.descriptor_dim));
+    return F::normalize(mlp->forward(v), F::NormalizeFuncOptions().dim(1));
+}
+
+int64_t CountParameters(torch::nn::Module& module) {
+    int64_t n = 0;
+    for (const auto& p : module.parameters()) n += p.numel();
+    return n;
+}
+
+}  // namespace coral::net

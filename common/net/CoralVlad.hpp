@@ -1,0 +1,67 @@
+#pragma once
+// The CORAL-VLAD network (paper Fig. 2): visual stream (ResNet18 + FPN), projection layer,
+// structural stream with fusion, NetVLAD and an MLP to an L2-normalised descriptor.
+#include <torch/torch.h>
+
+#include "common/net/Layers.hpp"
+#include "common/net/NetConfig.hpp"
+
+namespace coral::net {
+
+// A batch of preprocessed inputs (see Preprocess.hpp).
+struct NetInput {
+    torch::Tensor image;      // [B, 3, H, W] float, normalised RGB
+    torch::Tensor elevation;  // [B, 1, R, C] float, grey / 255
+    torch::Tensor grid;       // [B, R, C, 2] float, grid_sample coordinates
+    torch::Tensor mask;       // [B, 1, R, C] float, 1 = cell projects into the image
+};
+
+// ResNet18 without max-pool, FPN back to the resolution of the first stage (H/2 x W/2).
+struct VisualStreamImpl : torch::nn::Module {
+    explicit VisualStreamImpl(const NetConfig& config);
+    torch::Tensor forward(const torch::Tensor& image);
+    ConvBn stem{nullptr};
+    torch::nn::ModuleList stages;
+    Fpn fpn{nullptr};
+};
+TORCH_MODULE(VisualStream);
+
+// Groups of 2/4/4/6/6 convs; projected visual features join after the residual groups 2..5
+// ("Four") or after group 2 only ("First"), by concatenation or sum; last three groups merged
+// by an FPN at the resolution of group 3.
+struct StructuralStreamImpl : torch::nn::Module {
+    StructuralStreamImpl(const NetConfig& config, int visual_channels);
+    // bev/mask may be undefined for ele-only.
+    torch::Tensor forward(const torch::Tensor& elevation, const torch::Tensor& bev,
+                          const torch::Tensor& mask);
+    bool FusesAt(int group) const;
+    FusionVariant variant;
+    torch::nn::ModuleList groups;
+    torch::nn::ModuleList fusion;   // one 1x1 ConvBn per fused group (Conv1x1(Pool(V)))
+    std::vector<int> fusion_index;  // group -> index in fusion, -1 if none
+    Fpn fpn{nullptr};
+};
+TORCH_MODULE(StructuralStream);
+
+struct CoralVladImpl : torch::nn::Module {
+    explicit CoralVladImpl(const NetConfig& config);
+    torch::Tensor forward(const NetInput& input);  // [B, descriptor_dim], unit norm
+    NetConfig config;
+    VisualStream visual{nullptr};
+    StructuralStream structural{nullptr};
+    NetVlad vlad{nullptr};
+    torch::nn::Sequential mlp{nullptr};
+};
+TORCH_MODULE(CoralVlad);
+
+int64_t CountParameters(torch::nn::Module& module);
+
+}  // namespace coral::net
+
+namespace coral {
+struct PreparedSample;
+namespace net {
+// Normalises a batch of prepared samples into tensors (Preprocess.hpp makes the samples).
+NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& config);
+}  // namespace net
+}  // namespace coral

@@ -1,0 +1,114 @@
+#include "common/net/Layers.hpp"
+
+namespace coral::net {
+namespace F = torch::nn::functional;
+namespace {
+thread_local FlopScope* g_scope = nullptr;
+
+void CountConv(const torch::nn::Conv2d& conv, const torch::Tensor& out) {
+    if (!g_scope) return;
+    const auto& w = conv->weight;  // [out, in, kh, kw]
+    FlopScope::Add(2.0 * w.size(1) * w.size(2) * w.size(3) * out.numel());
+}
+}  // namespace
+
+FlopScope::FlopScope() : previous_(g_scope) { g_scope = this; }
+FlopScope::~FlopScope() { g_scope = previous_; }
+void FlopScope::Add(double flops) {
+    if (g_scope) g_scope->flops_ += flops;
+}
+
+ConvBnImpl::ConvBnImpl(int in, int out, int kernel, int stride, bool relu_) : relu(relu_) {
+    conv = register_module("conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel)
+                                                         .stride(stride)
+                                                         .padding(kernel / 2)
+                                                         .bias(false)));
+    bn = register_module("bn", torch::nn::BatchNorm2d(out));
+}
+
+torch::Tensor ConvBnImpl::forward(const torch::Tensor& x) {
+    torch::Tensor y = conv(x);
+    CountConv(conv, y);
+    y = bn(y);
+    return relu ? torch::relu(y) : y;
+}
+
+BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
+    a = register_module("a", ConvBn(in, out, 3, stride, true));
+    b = register_module("b", ConvBn(out, out, 3, 1, false));
+    if (stride != 1 || in != out)
+        shortcut = register_module("shortcut", ConvBn(in, out, 1, stride, false));
+}
+
+torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
+    torch::Tensor skip = shortcut ? shortcut(x) : x;
+    return torch::relu(b(a(x)) + skip);
+}
+
+torch::nn::Sequential MakeStage(int in, int out, int blocks, int stride) {
+    torch::nn::Sequential stage;
+    for (int i = 0; i < blocks; ++i)
+        stage->push_back(BasicBlock(i == 0 ? in : out, out, i == 0 ? stride : 1));
+    return stage;
+}
+
+FpnImpl::FpnImpl(const std::vector<int>& in_channels, int out_channels) {
+    for (int c : in_channels) laterals->push_back(ConvBn(c, out_channels, 1, 1, false));
+    register_module("laterals", laterals);
+    smooth = register_module("smooth", ConvBn(out_channels, out_channels, 3, 1, true));
+}
+
+torch::Tensor FpnImpl::forward(const std::vector<torch::Tensor>& features) {
+    const int n = static_cast<int>(features.size());
+    torch::Tensor top = laterals[n - 1]->as<ConvBnImpl>()->forward(features[n - 1]);
+    for (int i = n - 2; i >= 0; --i) {
+        torch::Tensor lateral = laterals[i]->as<ConvBnImpl>()->forward(features[i]);
+        top = lateral +
+              F::interpolate(top, F::InterpolateFuncOptions()
+                                      .size(std::vector<int64_t>{lateral.size(2), lateral.size(3)})
+                                      .mode(torch::kNearest));
+    }
+    return smooth(top);
+}
+
+torch::Tensor ProjectToBev(const torch::Tensor& visual, const torch::Tensor& grid,
+                           const torch::Tensor& mask) {
+    torch::Tensor sampled = F::grid_sample(visual.to(torch::kFloat), grid.to(torch::kFloat),
+                                           F::GridSampleFuncOptions()
+                                               .mode(torch::kBilinear)
+                                               .padding_mode(torch::kZeros)
+                                               .align_corners(false));
+    return sampled * mask.to(torch::kFloat);
+}
+
+torch::Tensor MaskedPool(const torch::Tensor& bev, const torch::Tensor& mask, int64_t rows,
+                         int64_t cols) {
+    const std::vector<int64_t> size{rows, cols};
+    if (bev.size(2) == rows && bev.size(3) == cols) return bev;
+    torch::Tensor sum = F::adaptive_avg_pool2d(bev, F::AdaptiveAvgPool2dFuncOptions(size));
+    torch::Tensor weight = F::adaptive_avg_pool2d(mask, F::AdaptiveAvgPool2dFuncOptions(size));
+    return sum / weight.clamp_min(1e-3);
+}
+
+NetVladImpl::NetVladImpl(int dim_, int clusters_) : dim(dim_), clusters(clusters_) {
+    assign = register_module(
+        "assign", torch::nn::Conv2d(torch::nn::Conv2dOptions(dim, clusters, 1).bias(true)));
+    centroids = register_parameter("centroids", torch::rand({clusters, dim}));
+}
+
+torch::Tensor NetVladImpl::forward(const torch::Tensor& input) {
+    torch::Tensor x =
+        F::normalize(input, F::NormalizeFuncOptions().dim(1));  // per-location descriptors
+    const int64_t batch = x.size(0);
+    torch::Tensor logits = assign(x);
+    CountConv(assign, logits);
+    torch::Tensor soft = torch::softmax(logits.flatten(2), 1);  // [B, K, N]
+    torch::Tensor flat = x.flatten(2);                          // [B, D, N]
+    FlopScope::Add(2.0 * batch * clusters * dim * flat.size(2));
+    torch::Tensor vlad = torch::bmm(soft, flat.transpose(1, 2)) -
+                         centroids.unsqueeze(0) * soft.sum(2).unsqueeze(2);  // [B, K, D]
+    vlad = F::normalize(vlad, F::NormalizeFuncOptions().dim(2));             // intra-normalisation
+    return F::normalize(vlad.reshape({batch, -1}), F::NormalizeFuncOptions().dim(1));
+}
+
+}  // namespace coral::net

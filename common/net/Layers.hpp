@@ -1,0 +1,77 @@
+#pragma once
+// Building blocks of CORAL-VLAD (paper Sec. III-B/C) as libtorch modules. Internal to
+// common/net and tools/train; DescriptorModel.hpp keeps torch out of everyone else's way.
+#include <torch/torch.h>
+
+#include <vector>
+
+namespace coral::net {
+
+// Counts multiply-adds x2 of convolutions and linear layers while a FlopScope is alive on this
+// thread (for `coral bench-model`).
+class FlopScope {
+  public:
+    FlopScope();
+    ~FlopScope();
+    double flops() const { return flops_; }
+    static void Add(double flops);
+
+  private:
+    double flops_ = 0.0;
+    FlopScope* previous_ = nullptr;
+};
+
+// 3x3 (or kxk) conv + batch norm (+ ReLU).
+struct ConvBnImpl : torch::nn::Module {
+    ConvBnImpl(int in, int out, int kernel, int stride, bool relu);
+    torch::Tensor forward(const torch::Tensor& x);
+    torch::nn::Conv2d conv{nullptr};
+    torch::nn::BatchNorm2d bn{nullptr};
+    bool relu;
+};
+TORCH_MODULE(ConvBn);
+
+// ResNet basic block: two 3x3 convs with an identity (or 1x1 projection) shortcut.
+struct BasicBlockImpl : torch::nn::Module {
+    BasicBlockImpl(int in, int out, int stride);
+    torch::Tensor forward(const torch::Tensor& x);
+    ConvBn a{nullptr}, b{nullptr}, shortcut{nullptr};
+};
+TORCH_MODULE(BasicBlock);
+
+// A stage of basic blocks, the first with the given stride.
+torch::nn::Sequential MakeStage(int in, int out, int blocks, int stride);
+
+// Top-down FPN: lateral 1x1 convs, nearest upsampling + sum down to the finest input, one 3x3
+// smoothing conv. Inputs finest first.
+struct FpnImpl : torch::nn::Module {
+    FpnImpl(const std::vector<int>& in_channels, int out_channels);
+    torch::Tensor forward(const std::vector<torch::Tensor>& features);
+    torch::nn::ModuleList laterals;
+    ConvBn smooth{nullptr};
+};
+TORCH_MODULE(Fpn);
+
+// Parameter-free projection layer: bilinear sample of the visual feature map at each BEV cell's
+// pixel (grid [B,R,C,2] in grid_sample coordinates, align_corners = false), zero where masked.
+// Always in fp32 (torch 1.13's grid_sample has no bf16 kernel).
+torch::Tensor ProjectToBev(const torch::Tensor& visual, const torch::Tensor& grid,
+                           const torch::Tensor& mask);
+
+// Masked average pooling of BEV features to a target size: cells without a pixel do not dilute
+// the mean.
+torch::Tensor MaskedPool(const torch::Tensor& bev, const torch::Tensor& mask, int64_t rows,
+                         int64_t cols);
+
+// NetVLAD (Arandjelovic et al.): soft assignment to K clusters, residual sums, intra- and
+// global L2 normalisation. Output [B, K*D].
+struct NetVladImpl : torch::nn::Module {
+    NetVladImpl(int dim, int clusters);
+    torch::Tensor forward(const torch::Tensor& x);
+    torch::nn::Conv2d assign{nullptr};
+    torch::Tensor centroids;  // [K, D]
+    int dim, clusters;
+};
+TORCH_MODULE(NetVlad);
+
+}  // namespace coral::net

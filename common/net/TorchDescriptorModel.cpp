@@ -1,0 +1,92 @@
+// DescriptorModel on libtorch: preprocessing (Preprocess.hpp) and one batched forward pass.
+#include <torch/torch.h>
+
+#include "common/net/CoralVlad.hpp"
+#include "common/net/DescriptorModel.hpp"
+#include "common/net/ModelFile.hpp"
+#include "common/net/NetYaml.hpp"
+#include "common/net/Preprocess.hpp"
+
+namespace coral {
+namespace {
+
+class TorchDescriptorModel final : public DescriptorModel {
+  public:
+    TorchDescriptorModel(net::CoralVlad net, ModelInfo info)
+        : net_(std::move(net)), info_(std::move(info)) {
+        net_->eval();
+    }
+    const ModelInfo& info() const override { return info_; }
+
+    Result<std::vector<Descriptor>> Embed(
+        const std::vector<const PlaceObservation*>& batch) const override {
+        if (batch.empty()) return std::vector<Descriptor>{};
+        std::vector<PreparedSample> prepared;
+        prepared.reserve(batch.size());
+        for (size_t i = 0; i < batch.size(); ++i) {
+            if (!batch[i]) return Status::BadInput("observation " + std::to_string(i) + " is null");
+            Result<PreparedSample> s = Prepare(*batch[i], net_->config);
+            if (!s.ok())
+                return Status::BadInput("observation " + std::to_string(i) + ": " +
+                                        s.status().message());
+            prepared.push_back(std::move(s).value());
+        }
+        std::vector<const PreparedSample*> ptrs;
+        for (const auto& s : prepared) ptrs.push_back(&s);
+        try {
+            c10::InferenceMode guard;
+            torch::Tensor d = net_->forward(net::ToTensors(ptrs, net_->config)).contiguous();
+            std::vector<Descriptor> out(batch.size());
+            const float* p = d.data_ptr<float>();
+            for (size_t i = 0; i < out.size(); ++i)
+                out[i].assign(p + i * d.size(1), p + (i + 1) * d.size(1));
+            return out;
+        } catch (const std::exception& e) {
+            return Status::Internal(std::string("network forward failed: ") + e.what());
+        }
+    }
+
+    Status Save(const std::string& path) const override {
+        ModelInfo info = info_;
+        return net::SaveModelFile(path, net_, info);
+    }
+
+  private:
+    mutable net::CoralVlad net_;  // forward() is const in effect (eval mode, no grad)
+    ModelInfo info_;
+};
+
+}  // namespace
+
+Result<std::shared_ptr<DescriptorModel>> DescriptorModel::Load(const std::string& path) {
+    return Load(path, ModelLoadOptions{});
+}
+
+Result<std::shared_ptr<DescriptorModel>> DescriptorModel::Load(const std::string& path,
+                                                               const ModelLoadOptions& options) {
+    if (options.threads > 0) SetTorchThreads(options.threads);
+    Result<net::LoadedModel> m = net::LoadModelFile(path);
+    if (!m.ok()) return m.status();
+    return std::shared_ptr<DescriptorModel>(
+        std::make_shared<TorchDescriptorModel>(m->net, m->info));
+}
+
+Result<std::shared_ptr<DescriptorModel>> DescriptorModel::CreateUntrained(
+    const std::string& preset_or_yaml, uint64_t seed) {
+    Result<NetConfig> config = preset_or_yaml.find("model") != std::string::npos
+                                   ? NetConfigFromYamlText(preset_or_yaml)
+                                   : NetPreset(preset_or_yaml);
+    if (!config.ok()) return config.status();
+    torch::manual_seed(seed);
+    net::CoralVlad net(config.value());
+    ModelInfo info = net::MakeModelInfo(config.value());
+    info.fingerprint = net::Fingerprint(net);
+    info.notes = "untrained (seed " + std::to_string(seed) + ")";
+    return std::shared_ptr<DescriptorModel>(std::make_shared<TorchDescriptorModel>(net, info));
+}
+
+void SetTorchThreads(int n) {
+    if (n > 0) at::set_num_threads(n);
+}
+
+}  // namespace coral

@@ -1,0 +1,119 @@
+// coral bench-model: parameters, GFLOPs and measured milliseconds per descriptor of a preset.
+#include <torch/torch.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+
+#include "common/core/Blas.hpp"
+#include "common/net/BenchInput.hpp"
+#include "common/net/CoralVlad.hpp"
+#include "common/net/ModelFile.hpp"
+#include "common/net/NetYaml.hpp"
+#include "tools/coral/Command.hpp"
+
+namespace {
+
+struct Options {
+    std::string preset = "lite";
+    std::string config;
+    std::string variant;
+    int batch = 1;
+    int threads = 0;
+    double seconds = 3.0;
+    bool json = false;
+};
+
+int Run(const Options& o) {
+    coral::WarnIfNotOpenBlas();
+    coral::Result<coral::NetConfig> config = coral::NetPreset(o.preset);
+    if (!o.config.empty()) {
+        auto text = coral::net::ReadWholeFile(o.config);
+        if (!text.ok()) {
+            std::cerr << "coral bench-model: " << text.status().ToString() << "\n";
+            return 2;
+        }
+        config = coral::NetConfigFromYamlText(text.value());
+    }
+    if (config.ok() && !o.variant.empty()) {
+        auto v = coral::ParseFusionVariant(o.variant);
+        if (!v.ok())
+            config = v.status();
+        else
+            config->variant = v.value();
+    }
+    if (!config.ok()) {
+        std::cerr << "coral bench-model: " << config.status().ToString() << "\n";
+        return 2;
+    }
+    if (o.threads > 0) at::set_num_threads(o.threads);
+    torch::manual_seed(1);
+    coral::net::CoralVlad net(config.value());
+    net->eval();
+    const int64_t params = coral::net::CountParameters(*net);
+    c10::InferenceMode guard;
+    double flops = 0;
+    {
+        coral::net::FlopScope scope;
+        net->forward(coral::net::RandomInput(config.value(), 1, 1));
+        flops = scope.flops();
+    }
+    const coral::net::NetInput input = coral::net::RandomInput(config.value(), o.batch, 2);
+    for (int i = 0; i < 2; ++i) net->forward(input);  // warm-up
+    using Clock = std::chrono::steady_clock;
+    int iters = 0;
+    const auto start = Clock::now();
+    double elapsed = 0;
+    while (iters < 3 || elapsed < o.seconds) {
+        net->forward(input);
+        ++iters;
+        elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    }
+    const double ms = 1000.0 * elapsed / (iters * o.batch);
+    nlohmann::json j = {{"preset", config->preset}, {"variant", coral::ToString(config->variant)},
+                        {"batch", o.batch},         {"threads", at::get_num_threads()},
+                        {"parameters", params},     {"gflops_per_descriptor", flops / 1e9},
+                        {"ms_per_descriptor", ms},  {"gflops_per_s", flops / 1e9 / (ms / 1000.0)},
+                        {"iterations", iters}};
+    if (o.json) {
+        std::cout << j.dump(2) << "\n";
+    } else {
+        std::cout << "preset " << config->preset << " (" << coral::ToString(config->variant)
+                  << "), batch " << o.batch << ", " << at::get_num_threads() << " threads\n"
+                  << "parameters:          " << params << "\n"
+                  << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
+                  << "ms / descriptor:     " << ms << "\n";
+    }
+    return 0;
+}
+
+coral::tools::Registration reg{
+    "bench-model", [](CLI::App& app, int& exit_code) {
+        auto opts = std::make_shared<Options>();
+        auto* sub = app.add_subcommand(
+            "bench-model",
+            "Measure a network preset: parameters, GFLOPs and ms per descriptor (fp32, CPU)");
+        sub->add_option("--preset", opts->preset, "Model preset: paper or lite")
+            ->check(CLI::IsMember({"paper", "lite"}))
+            ->capture_default_str();
+        sub->add_option("--config", opts->config,
+                        "Training/model YAML whose `model:` map to measure (instead of --preset)")
+            ->check(CLI::ExistingFile);
+        sub->add_option("--variant", opts->variant,
+                        "Override the fusion variant (con-four, sum-four, con-first, sum-first, "
+                        "ele-only, vis-only)");
+        sub->add_option("--batch", opts->batch, "Descriptors per forward pass")
+            ->check(CLI::Range(1, 256))
+            ->capture_default_str();
+        sub->add_option("--threads", opts->threads,
+                        "libtorch intra-op threads (0 = libtorch default)")
+            ->check(CLI::Range(0, 256));
+        sub->add_option("--seconds", opts->seconds, "Minimum measuring time [s]")
+            ->check(CLI::Range(0.0, 600.0))
+            ->capture_default_str();
+        sub->add_flag("--json", opts->json, "Print JSON instead of text");
+        sub->callback([opts, &exit_code] { exit_code = Run(*opts); });
+    }};
+
+}  // namespace
