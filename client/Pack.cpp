@@ -34,7 +34,8 @@ void PackRaw(const pcl::PointCloud<PointT>& cloud, std::vector<sensor_msgs::msg:
     for (size_t i = 0; i < n; ++i) {
         uint8_t* dst = data.data() + i * sizeof(PointT);
         for (const auto& f : msg.fields()) {
-            std::memcpy(dst + f.offset(), reinterpret_cast<const uint8_t*>(&cloud[i]) + f.offset(), 4);
+            std::memcpy(dst + f.offset(), reinterpret_cast<const uint8_t*>(&cloud[i]) + f.offset(),
+                        4);
         }
     }
 }

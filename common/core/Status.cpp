@@ -6,15 +6,24 @@ namespace coral {
 
 const char* ToString(StatusCode code) {
     switch (code) {
-        case StatusCode::kOk: return "OK";
-        case StatusCode::kNoMap: return "NO_MAP";
-        case StatusCode::kNotReady: return "NOT_READY";
-        case StatusCode::kBadInput: return "BAD_INPUT";
-        case StatusCode::kOverloaded: return "OVERLOADED";
-        case StatusCode::kTimeout: return "TIMEOUT";
-        case StatusCode::kInternal: return "INTERNAL";
-        case StatusCode::kNotFound: return "NOT_FOUND";
-        case StatusCode::kDenied: return "DENIED";
+        case StatusCode::kOk:
+            return "OK";
+        case StatusCode::kNoMap:
+            return "NO_MAP";
+        case StatusCode::kNotReady:
+            return "NOT_READY";
+        case StatusCode::kBadInput:
+            return "BAD_INPUT";
+        case StatusCode::kOverloaded:
+            return "OVERLOADED";
+        case StatusCode::kTimeout:
+            return "TIMEOUT";
+        case StatusCode::kInternal:
+            return "INTERNAL";
+        case StatusCode::kNotFound:
+            return "NOT_FOUND";
+        case StatusCode::kDenied:
+            return "DENIED";
     }
     return "UNKNOWN";
 }

@@ -6,12 +6,22 @@
 
 namespace coral {
 
-enum class StatusCode { kOk, kNoMap, kNotReady, kBadInput, kOverloaded, kTimeout, kInternal, kNotFound, kDenied };
+enum class StatusCode {
+    kOk,
+    kNoMap,
+    kNotReady,
+    kBadInput,
+    kOverloaded,
+    kTimeout,
+    kInternal,
+    kNotFound,
+    kDenied
+};
 
 const char* ToString(StatusCode code);
 
 class Status {
-public:
+  public:
     Status() = default;
     Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {}
 
@@ -31,7 +41,7 @@ public:
     // "BAD_INPUT: image data is 10 bytes, expected 921600"
     std::string ToString() const;
 
-private:
+  private:
     StatusCode code_ = StatusCode::kOk;
     std::string message_;
 };
@@ -39,8 +49,8 @@ private:
 // A value or the Status explaining why there is none.
 template <typename T>
 class Result {
-public:
-    Result(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  public:
+    Result(T value) : value_(std::move(value)) {}          // NOLINT: implicit by design
     Result(Status status) : status_(std::move(status)) {}  // NOLINT
 
     bool ok() const { return value_.has_value(); }
@@ -53,7 +63,7 @@ public:
     T& operator*() { return *value_; }
     const T& operator*() const { return *value_; }
 
-private:
+  private:
     std::optional<T> value_;
     Status status_;
 };

@@ -9,9 +9,9 @@ namespace coral {
 
 // One LiDAR return in the sensor frame: KITTI .bin layout (float32 x y z intensity).
 struct LidarPoint {
-    float x = 0.f;  // [m]
-    float y = 0.f;  // [m]
-    float z = 0.f;  // [m]
+    float x = 0.f;          // [m]
+    float y = 0.f;          // [m]
+    float z = 0.f;          // [m]
     float intensity = 0.f;  // 0..1 (KITTI reflectance)
 };
 using LidarCloud = std::vector<LidarPoint>;
@@ -24,7 +24,7 @@ struct CameraIntrinsics {
     int width = 0;   // [px]
     int height = 0;  // [px]
     Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
-    std::vector<double> distortion;        // k1 k2 p1 p2 k3 ... (empty = none)
+    std::vector<double> distortion;  // k1 k2 p1 p2 k3 ... (empty = none)
     std::string distortion_model = "plumb_bob";
 };
 

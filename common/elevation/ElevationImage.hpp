@@ -7,19 +7,19 @@
 namespace coral {
 
 struct ElevationImageConfig {
-    int rows = 80;                 // cells ahead (forward) / across
+    int rows = 80;  // cells ahead (forward) / across
     int cols = 80;
     double cell_size_m = 0.5;
-    bool forward = true;           // true: window in front of the robot; false: centred
-    double min_height_m = -2.0;    // grey 1 (relative to the LiDAR)
-    double max_height_m = 3.1;     // grey 255
-    bool fill_unobserved = true;   // 3x3 mean filter of observed neighbours
+    bool forward = true;          // true: window in front of the robot; false: centred
+    double min_height_m = -2.0;   // grey 1 (relative to the LiDAR)
+    double max_height_m = 3.1;    // grey 255
+    bool fill_unobserved = true;  // 3x3 mean filter of observed neighbours
 };
 
 struct ElevationImage {
-    cv::Mat grey;       // CV_8UC1 rows x cols; 0 = unobserved (after filling: still-empty cells)
-    cv::Mat valid;      // CV_8UC1, 255 where observed or filled
-    cv::Mat height_m;   // CV_32FC1 height relative to the LiDAR [m] (NaN where not valid)
+    cv::Mat grey;      // CV_8UC1 rows x cols; 0 = unobserved (after filling: still-empty cells)
+    cv::Mat valid;     // CV_8UC1, 255 where observed or filled
+    cv::Mat height_m;  // CV_32FC1 height relative to the LiDAR [m] (NaN where not valid)
     // Pose of the window frame in the LiDAR frame at query time: the gravity-aligned heading
     // frame (x forward, y left, z up) with origin at the LiDAR. Cell (r, c) centre in window
     // coordinates is given by CellCentre().

@@ -21,7 +21,8 @@ struct ProjectionGrid {
 };
 
 // Pixel (u, v) in the original image for a point in the camera frame; false if depth <= 0.
-bool ProjectToPixel(const Eigen::Vector3d& p_camera, const CameraIntrinsics& K, Eigen::Vector2d& uv);
+bool ProjectToPixel(const Eigen::Vector3d& p_camera, const CameraIntrinsics& K,
+                    Eigen::Vector2d& uv);
 
 ProjectionGrid ComputeProjection(const ElevationImage& image, const CameraIntrinsics& intrinsics,
                                  const Eigen::Isometry3d& T_lidar_camera);

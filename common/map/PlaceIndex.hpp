@@ -11,20 +11,20 @@
 namespace coral {
 
 struct IndexConfig {
-    std::string kind = "auto";       // auto | linear | kmeans | kdtree
+    std::string kind = "auto";          // auto | linear | kmeans | kdtree
     int auto_flann_min_places = 20000;  // auto: FLANN from this many places on
     int kmeans_branching = 32;
     int kmeans_iterations = 11;
-    int checks = 1024;               // FLANN leaves checked per query
+    int checks = 1024;  // FLANN leaves checked per query
 };
 
 struct Match {
-    int place = -1;          // index into PlaceMap::places
-    float distance = 0.f;    // L2 distance between descriptors
+    int place = -1;        // index into PlaceMap::places
+    float distance = 0.f;  // L2 distance between descriptors
 };
 
 class PlaceIndex {
-public:
+  public:
     explicit PlaceIndex(const IndexConfig& config);
     ~PlaceIndex();
     PlaceIndex(PlaceIndex&&) noexcept;
@@ -40,7 +40,7 @@ public:
     size_t size() const;
     std::string kind() const;  // what was actually built
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -19,15 +19,45 @@ int CvTypeOf(const std::string& encoding) {
 
 double ReadScalar(const uint8_t* p, uint8_t datatype) {
     switch (datatype) {
-        case kInt8: { int8_t v; std::memcpy(&v, p, 1); return v; }
-        case kUint8: return *p;
-        case kInt16: { int16_t v; std::memcpy(&v, p, 2); return v; }
-        case kUint16: { uint16_t v; std::memcpy(&v, p, 2); return v; }
-        case kInt32: { int32_t v; std::memcpy(&v, p, 4); return v; }
-        case kUint32: { uint32_t v; std::memcpy(&v, p, 4); return v; }
-        case kFloat32: { float v; std::memcpy(&v, p, 4); return v; }
-        case kFloat64: { double v; std::memcpy(&v, p, 8); return v; }
-        default: return 0.0;
+        case kInt8: {
+            int8_t v;
+            std::memcpy(&v, p, 1);
+            return v;
+        }
+        case kUint8:
+            return *p;
+        case kInt16: {
+            int16_t v;
+            std::memcpy(&v, p, 2);
+            return v;
+        }
+        case kUint16: {
+            uint16_t v;
+            std::memcpy(&v, p, 2);
+            return v;
+        }
+        case kInt32: {
+            int32_t v;
+            std::memcpy(&v, p, 4);
+            return v;
+        }
+        case kUint32: {
+            uint32_t v;
+            std::memcpy(&v, p, 4);
+            return v;
+        }
+        case kFloat32: {
+            float v;
+            std::memcpy(&v, p, 4);
+            return v;
+        }
+        case kFloat64: {
+            double v;
+            std::memcpy(&v, p, 8);
+            return v;
+        }
+        default:
+            return 0.0;
     }
 }
 
@@ -70,8 +100,8 @@ Result<cv::Mat> ImageFromMsg(const sensor_msgs::msg::Image& msg) {
     }
     const uint64_t row_bytes = uint64_t{msg.width()} * CV_ELEM_SIZE(type);
     if (msg.step() < row_bytes) {
-        return Status::BadInput("image step " + std::to_string(msg.step()) + " is shorter than a row (" +
-                                std::to_string(row_bytes) + " bytes)");
+        return Status::BadInput("image step " + std::to_string(msg.step()) +
+                                " is shorter than a row (" + std::to_string(row_bytes) + " bytes)");
     }
     const uint64_t needed = uint64_t{msg.height()} * msg.step();
     if (msg.data().size() < needed) {
@@ -85,7 +115,8 @@ Result<cv::Mat> ImageFromMsg(const sensor_msgs::msg::Image& msg) {
     if (CV_ELEM_SIZE1(type) == 2 && (msg.is_bigendian() != 0) != big_endian_host) {
         for (int r = 0; r < out.rows; ++r) {
             auto* row = out.ptr<uint16_t>(r);
-            for (int c = 0; c < out.cols; ++c) row[c] = static_cast<uint16_t>((row[c] >> 8) | (row[c] << 8));
+            for (int c = 0; c < out.cols; ++c)
+                row[c] = static_cast<uint16_t>((row[c] >> 8) | (row[c] << 8));
         }
     }
     return out;
@@ -96,11 +127,21 @@ Status ImageToMsg(const cv::Mat& image, const std::string& encoding, sensor_msgs
     std::string enc = encoding;
     if (enc.empty()) {
         switch (image.type()) {
-            case CV_8UC1: enc = "mono8"; break;
-            case CV_16UC1: enc = "mono16"; break;
-            case CV_8UC3: enc = "bgr8"; break;
-            case CV_8UC4: enc = "bgra8"; break;
-            default: return Status::BadInput("no image encoding for OpenCV type " + std::to_string(image.type()));
+            case CV_8UC1:
+                enc = "mono8";
+                break;
+            case CV_16UC1:
+                enc = "mono16";
+                break;
+            case CV_8UC3:
+                enc = "bgr8";
+                break;
+            case CV_8UC4:
+                enc = "bgra8";
+                break;
+            default:
+                return Status::BadInput("no image encoding for OpenCV type " +
+                                        std::to_string(image.type()));
         }
     }
     const int type = CvTypeOf(enc);
@@ -116,48 +157,69 @@ Status ImageToMsg(const cv::Mat& image, const std::string& encoding, sensor_msgs
     msg.step(static_cast<uint32_t>(row_bytes));
     auto& data = msg.data();
     data.resize(row_bytes * image.rows);
-    for (int r = 0; r < image.rows; ++r) std::memcpy(data.data() + r * row_bytes, image.ptr(r), row_bytes);
+    for (int r = 0; r < image.rows; ++r)
+        std::memcpy(data.data() + r * row_bytes, image.ptr(r), row_bytes);
     return Status::Ok();
 }
 
 int PointFieldSize(uint8_t datatype) {
     switch (datatype) {
-        case kInt8: case kUint8: return 1;
-        case kInt16: case kUint16: return 2;
-        case kInt32: case kUint32: case kFloat32: return 4;
-        case kFloat64: return 8;
-        default: return 0;
+        case kInt8:
+        case kUint8:
+            return 1;
+        case kInt16:
+        case kUint16:
+            return 2;
+        case kInt32:
+        case kUint32:
+        case kFloat32:
+            return 4;
+        case kFloat64:
+            return 8;
+        default:
+            return 0;
     }
 }
 
 Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
-    struct Field { int offset = -1; uint8_t type = 0; };
+    struct Field {
+        int offset = -1;
+        uint8_t type = 0;
+    };
     Field fx, fy, fz, fi;
     for (const auto& f : msg.fields()) {
-        Field* dst = f.name() == "x" ? &fx : f.name() == "y" ? &fy : f.name() == "z" ? &fz
-                   : (f.name() == "intensity" || f.name() == "i") ? &fi : nullptr;
+        Field* dst = f.name() == "x"                                ? &fx
+                     : f.name() == "y"                              ? &fy
+                     : f.name() == "z"                              ? &fz
+                     : (f.name() == "intensity" || f.name() == "i") ? &fi
+                                                                    : nullptr;
         if (!dst) continue;
         const int size = PointFieldSize(f.datatype());
-        if (size == 0) return Status::BadInput("point field '" + f.name() + "' has unknown datatype " + std::to_string(f.datatype()));
+        if (size == 0)
+            return Status::BadInput("point field '" + f.name() + "' has unknown datatype " +
+                                    std::to_string(f.datatype()));
         if (uint64_t{f.offset()} + size > msg.point_step()) {
-            return Status::BadInput("point field '" + f.name() + "' at offset " + std::to_string(f.offset()) +
-                                    " does not fit in point_step " + std::to_string(msg.point_step()));
+            return Status::BadInput("point field '" + f.name() + "' at offset " +
+                                    std::to_string(f.offset()) + " does not fit in point_step " +
+                                    std::to_string(msg.point_step()));
         }
         dst->offset = static_cast<int>(f.offset());
         dst->type = f.datatype();
     }
     for (auto [field, name] : {std::pair{&fx, "x"}, {&fy, "y"}, {&fz, "z"}}) {
-        if (field->offset < 0) return Status::BadInput(std::string("point cloud has no '") + name + "' field");
+        if (field->offset < 0)
+            return Status::BadInput(std::string("point cloud has no '") + name + "' field");
         if (field->type != kFloat32 && field->type != kFloat64) {
-            return Status::BadInput(std::string("point field '") + name + "' must be FLOAT32 or FLOAT64");
+            return Status::BadInput(std::string("point field '") + name +
+                                    "' must be FLOAT32 or FLOAT64");
         }
     }
     if (msg.is_bigendian()) return Status::BadInput("big-endian point clouds are not supported");
     if (msg.point_step() == 0) return Status::BadInput("point_step is 0");
     const uint64_t row_need = uint64_t{msg.width()} * msg.point_step();
     if (msg.row_step() < row_need) {
-        return Status::BadInput("row_step " + std::to_string(msg.row_step()) + " is shorter than width*point_step = " +
-                                std::to_string(row_need));
+        return Status::BadInput("row_step " + std::to_string(msg.row_step()) +
+                                " is shorter than width*point_step = " + std::to_string(row_need));
     }
     const uint64_t needed = uint64_t{msg.height()} * msg.row_step();
     if (msg.data().size() < needed) {
@@ -175,7 +237,8 @@ Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
             pt.x = static_cast<float>(ReadScalar(p + fx.offset, fx.type));
             pt.y = static_cast<float>(ReadScalar(p + fy.offset, fy.type));
             pt.z = static_cast<float>(ReadScalar(p + fz.offset, fz.type));
-            pt.intensity = fi.offset >= 0 ? static_cast<float>(ReadScalar(p + fi.offset, fi.type)) : 0.f;
+            pt.intensity =
+                fi.offset >= 0 ? static_cast<float>(ReadScalar(p + fi.offset, fi.type)) : 0.f;
             if (!std::isfinite(pt.x) || !std::isfinite(pt.y) || !std::isfinite(pt.z)) continue;
             cloud.push_back(pt);
         }
@@ -214,7 +277,8 @@ Result<CameraIntrinsics> IntrinsicsFromMsg(const sensor_msgs::msg::CameraInfo& m
     out.width = static_cast<int>(msg.width());
     out.height = static_cast<int>(msg.height());
     for (int i = 0; i < 9; ++i) {
-        if (!std::isfinite(msg.k()[i])) return Status::BadInput("camera matrix K has a non-finite entry");
+        if (!std::isfinite(msg.k()[i]))
+            return Status::BadInput("camera matrix K has a non-finite entry");
         out.K(i / 3, i % 3) = msg.k()[i];
     }
     if (!(out.K(0, 0) > 0) || !(out.K(1, 1) > 0)) {
@@ -258,7 +322,8 @@ Result<Eigen::Isometry3d> PoseFromMsg(const geometry_msgs::msg::Pose& msg) {
     const double norm = quat.norm();
     if (norm < 1e-6) return Status::BadInput("pose quaternion is zero");
     if (std::abs(norm - 1.0) > 1e-3) {
-        return Status::BadInput("pose quaternion is not unit length (norm " + std::to_string(norm) + ")");
+        return Status::BadInput("pose quaternion is not unit length (norm " + std::to_string(norm) +
+                                ")");
     }
     quat.normalize();
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

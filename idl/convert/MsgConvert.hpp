@@ -18,7 +18,8 @@ builtin_interfaces::msg::Time TimeToMsg(TimestampNs stamp);
 // ---- images: mono8, mono16, rgb8, bgr8, rgba8, bgra8. The returned Mat owns its pixels and
 // keeps the message's channel order (an rgb8 message gives an RGB Mat).
 Result<cv::Mat> ImageFromMsg(const sensor_msgs::msg::Image& msg);
-// Encoding empty = derive from the Mat: CV_8UC1 mono8, CV_16UC1 mono16, CV_8UC3 bgr8, CV_8UC4 bgra8.
+// Encoding empty = derive from the Mat: CV_8UC1 mono8, CV_16UC1 mono16, CV_8UC3 bgr8, CV_8UC4
+// bgra8.
 Status ImageToMsg(const cv::Mat& image, const std::string& encoding, sensor_msgs::msg::Image& msg);
 // Bytes per pixel of an encoding, 0 if unknown.
 int BytesPerPixel(const std::string& encoding);

@@ -9,10 +9,14 @@ namespace coral::dds {
 using namespace eprosima::fastdds::dds;
 
 bool ParseTransportKind(const std::string& text, TransportKind& kind) {
-    if (text == "shm+udp") kind = TransportKind::kShmAndUdp;
-    else if (text == "shm") kind = TransportKind::kShmOnly;
-    else if (text == "udp") kind = TransportKind::kUdpOnly;
-    else return false;
+    if (text == "shm+udp")
+        kind = TransportKind::kShmAndUdp;
+    else if (text == "shm")
+        kind = TransportKind::kShmOnly;
+    else if (text == "udp")
+        kind = TransportKind::kUdpOnly;
+    else
+        return false;
     return true;
 }
 

@@ -7,10 +7,13 @@ using namespace eprosima::fastdds::dds;
 Participant::Participant(int domain, const std::string& name, const TransportConfig& transport) {
     participant_ = DomainParticipantFactory::get_instance()->create_participant(
         domain, MakeParticipantQos(name, transport));
-    if (!participant_) throw std::runtime_error("cannot create DDS participant on domain " + std::to_string(domain));
+    if (!participant_)
+        throw std::runtime_error("cannot create DDS participant on domain " +
+                                 std::to_string(domain));
     publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
-    if (!publisher_ || !subscriber_) throw std::runtime_error("cannot create DDS publisher/subscriber");
+    if (!publisher_ || !subscriber_)
+        throw std::runtime_error("cannot create DDS publisher/subscriber");
 }
 
 Participant::~Participant() {

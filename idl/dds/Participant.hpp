@@ -1,6 +1,8 @@
 #pragma once
 // A DDS participant with typed writers and readers, so server and client code never repeat the
 // Fast DDS entity boilerplate. Writers and readers must be destroyed before their Participant.
+#include <fastrtps/rtps/common/WriteParams.h>
+#include <atomic>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -11,8 +13,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastrtps/rtps/common/WriteParams.h>
-#include <atomic>
 #include <functional>
 #include <map>
 #include <memory>
@@ -29,7 +29,7 @@ using SampleInfo = eprosima::fastdds::dds::SampleInfo;
 
 template <typename PubSub>
 class Writer {
-public:
+  public:
     using Msg = typename PubSub::type;
     Writer(eprosima::fastdds::dds::Publisher* pub, eprosima::fastdds::dds::DataWriter* w)
         : pub_(pub), writer_(w) {}
@@ -57,14 +57,14 @@ public:
     }
     eprosima::fastdds::dds::DataWriter* raw() { return writer_; }
 
-private:
+  private:
     eprosima::fastdds::dds::Publisher* pub_;
     eprosima::fastdds::dds::DataWriter* writer_;
 };
 
 template <typename PubSub>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
-public:
+  public:
     using Msg = typename PubSub::type;
     using Callback = std::function<void(Msg&& msg, const SampleInfo& info)>;
     explicit Reader(Callback cb) : callback_(std::move(cb)) {}
@@ -86,17 +86,19 @@ public:
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
         Msg msg;
         SampleInfo info;
-        while (reader->take_next_sample(&msg, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        while (reader->take_next_sample(&msg, &info) ==
+               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
             if (info.valid_data) callback_(std::move(msg), info);
             msg = Msg();
         }
     }
-    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    void on_subscription_matched(
+        eprosima::fastdds::dds::DataReader*,
+        const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
         matched_ = s.current_count;
     }
 
-private:
+  private:
     Callback callback_;
     eprosima::fastdds::dds::Subscriber* sub_ = nullptr;
     eprosima::fastdds::dds::DataReader* reader_ = nullptr;
@@ -104,7 +106,7 @@ private:
 };
 
 class Participant {
-public:
+  public:
     // Throws std::runtime_error if the participant cannot be created (start-up path).
     Participant(int domain, const std::string& name, const TransportConfig& transport);
     ~Participant();
@@ -134,7 +136,7 @@ public:
 
     eprosima::fastdds::dds::DomainParticipant* raw() { return participant_; }
 
-private:
+  private:
     template <typename PubSub>
     eprosima::fastdds::dds::Topic* GetTopic(const std::string& name) {
         std::lock_guard<std::mutex> lock(mutex_);
