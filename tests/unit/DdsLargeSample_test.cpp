@@ -69,6 +69,7 @@ struct TransportCase {
     const char* name;
     dds::TransportKind kind;
 };
+void PrintTo(const TransportCase& c, std::ostream* os) { *os << c.name; }
 
 class DdsLargeSample : public ::testing::TestWithParam<TransportCase> {
   protected:

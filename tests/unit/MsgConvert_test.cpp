@@ -24,6 +24,7 @@ struct EncodingCase {
     const char* encoding;
     int type;
 };
+void PrintTo(const EncodingCase& c, std::ostream* os) { *os << c.encoding; }
 
 class ImageRoundTrip : public ::testing::TestWithParam<EncodingCase> {};
 
