@@ -4,6 +4,7 @@
 #include <exception>
 #include <iostream>
 
+#include "common/core/Blas.hpp"
 #include "common/core/Version.hpp"
 #include "tools/coral/Command.hpp"
 
@@ -29,8 +30,9 @@ int main(int argc, char** argv) {
     std::sort(commands.begin(), commands.end(),
               [](const auto& a, const auto& b) { return a.name < b.name; });
     for (auto& command : commands) command.setup(app, exit_code);
+    coral::WarnIfNotOpenBlas();  // silent on OpenBLAS; libtorch is far slower on anything else
     try {
-        app.parse(argc, argv);
+        app.parse(argc, argv);  // runs the chosen subcommand's callback
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     } catch (const std::exception& e) {
