@@ -1,0 +1,240 @@
+// The one reader over the KITTI odometry layout, simulated (dataset.json) or real.
+#include "common/dataset/Dataset.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/dataset/KittiFiles.hpp"
+
+namespace coral {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunData {
+    RunInfo info;
+    kitti::Calib calib;
+    CameraIntrinsics intrinsics;
+    std::vector<Eigen::Isometry3d> T_world_lidar;
+    std::vector<Eigen::Isometry3d> T_world_lidar_odom;
+    std::vector<TimestampNs> stamps;
+};
+
+Result<RunData> LoadRun(const fs::path& root, RunInfo info) {
+    RunData run;
+    const fs::path seq = root / "sequences" / info.name;
+    auto calib = kitti::ReadCalib((seq / "calib.txt").string());
+    if (!calib.ok()) return calib.status();
+    run.calib = *calib;
+
+    const std::string pose_path = (root / "poses" / (info.name + ".txt")).string();
+    auto poses = kitti::ReadPoses(pose_path);
+    if (!poses.ok()) return poses.status();
+    if (poses->empty()) return Status::BadInput(pose_path + ": no poses");
+    const Eigen::Isometry3d& Tr = run.calib.T_cam0_lidar;
+    for (const auto& T_world_cam0 : *poses) run.T_world_lidar.push_back(T_world_cam0 * Tr);
+
+    const std::string times_path = (seq / "times.txt").string();
+    auto times = kitti::ReadTimes(times_path);
+    if (!times.ok()) return times.status();
+    if (times->size() != poses->size())
+        return Status::BadInput(times_path + ": " + std::to_string(times->size()) +
+                                " timestamps but " + pose_path + " has " +
+                                std::to_string(poses->size()) + " poses");
+    for (double t : *times) run.stamps.push_back(static_cast<TimestampNs>(std::llround(t * 1e9)));
+
+    const fs::path odom_path = root / "poses" / (info.name + "_odom.txt");
+    if (fs::exists(odom_path)) {
+        auto odom = kitti::ReadPoses(odom_path.string());
+        if (!odom.ok()) return odom.status();
+        if (odom->size() != poses->size())
+            return Status::BadInput(odom_path.string() + ": " + std::to_string(odom->size()) +
+                                    " poses, expected " + std::to_string(poses->size()));
+        for (const auto& T_world_cam0 : *odom) run.T_world_lidar_odom.push_back(T_world_cam0 * Tr);
+        info.has_odometry = true;
+    }
+
+    run.intrinsics.K = run.calib.K();
+    run.intrinsics.distortion.clear();  // KITTI images are rectified
+    const fs::path first_image = seq / "image_2" / (kitti::FrameStem(0) + ".png");
+    if (fs::exists(first_image)) {
+        auto size = kitti::ReadPngSize(first_image.string());
+        if (!size.ok()) return size.status();
+        run.intrinsics.width = (*size)(0);
+        run.intrinsics.height = (*size)(1);
+    }
+    info.num_frames = static_cast<int>(poses->size());
+    run.info = std::move(info);
+    return run;
+}
+
+class KittiLayoutDataset final : public Dataset {
+  public:
+    KittiLayoutDataset(std::string root, bool simulated, std::vector<RunData> runs)
+        : root_(std::move(root)), simulated_(simulated), runs_(std::move(runs)) {
+        for (size_t i = 0; i < runs_.size(); ++i) {
+            infos_.push_back(runs_[i].info);
+            by_name_[runs_[i].info.name] = i;
+        }
+    }
+
+    const std::string& root() const override { return root_; }
+    const std::vector<RunInfo>& runs() const override { return infos_; }
+    bool simulated() const override { return simulated_; }
+
+    Result<RunInfo> Run(const std::string& name) const override {
+        const RunData* run = Find(name);
+        if (!run) return Status::NotFound(root_ + ": no run '" + name + "'");
+        return run->info;
+    }
+    const std::vector<Eigen::Isometry3d>& PosesWorldLidar(const std::string& name) const override {
+        const RunData* run = Find(name);
+        return run ? run->T_world_lidar : kEmptyPoses;
+    }
+    const std::vector<Eigen::Isometry3d>& PosesWorldLidarOdom(
+        const std::string& name) const override {
+        const RunData* run = Find(name);
+        return run ? run->T_world_lidar_odom : kEmptyPoses;
+    }
+    const std::vector<TimestampNs>& Stamps(const std::string& name) const override {
+        const RunData* run = Find(name);
+        return run ? run->stamps : kEmptyStamps;
+    }
+
+    Result<Frame> Load(const std::string& name, int index, unsigned parts) const override {
+        const RunData* run = Find(name);
+        if (!run) return Status::NotFound(root_ + ": no run '" + name + "'");
+        if (index < 0 || index >= run->info.num_frames)
+            return Status::BadInput("run " + name + ": frame " + std::to_string(index) +
+                                    " out of range 0.." + std::to_string(run->info.num_frames - 1));
+        Frame frame;
+        frame.run = name;
+        frame.index = index;
+        frame.stamp = run->stamps[index];
+        frame.intrinsics = run->intrinsics;
+        frame.T_lidar_camera = run->calib.T_lidar_camera();
+        frame.T_world_lidar = run->T_world_lidar[index];
+        if (!run->T_world_lidar_odom.empty())
+            frame.T_world_lidar_odom = run->T_world_lidar_odom[index];
+        const fs::path seq = fs::path(root_) / "sequences" / name;
+        const std::string stem = kitti::FrameStem(index);
+        if (parts & kFrameCloud) {
+            auto cloud = kitti::ReadVelodyne((seq / "velodyne" / (stem + ".bin")).string());
+            if (!cloud.ok()) return cloud.status();
+            frame.cloud = std::move(cloud).value();
+        }
+        if (parts & kFrameImage) {
+            const std::string path = (seq / "image_2" / (stem + ".png")).string();
+            if (!fs::exists(path)) return Status::NotFound(path + ": no such image");
+            frame.image = cv::imread(path, cv::IMREAD_COLOR);
+            if (frame.image.empty()) return Status::BadInput(path + ": cannot decode image");
+            frame.intrinsics.width = frame.image.cols;
+            frame.intrinsics.height = frame.image.rows;
+        }
+        return frame;
+    }
+
+  private:
+    const RunData* Find(const std::string& name) const {
+        auto it = by_name_.find(name);
+        return it == by_name_.end() ? nullptr : &runs_[it->second];
+    }
+
+    static inline const std::vector<Eigen::Isometry3d> kEmptyPoses{};
+    static inline const std::vector<TimestampNs> kEmptyStamps{};
+    std::string root_;
+    bool simulated_;
+    std::vector<RunData> runs_;
+    std::vector<RunInfo> infos_;
+    std::map<std::string, size_t> by_name_;
+};
+
+// Runs listed in dataset.json, in file order.
+Result<std::vector<RunInfo>> ReadRunList(const fs::path& json_path) {
+    std::ifstream f(json_path);
+    if (!f) return Status::NotFound(json_path.string() + ": cannot open");
+    nlohmann::json j;
+    try {
+        j = nlohmann::json::parse(f);
+    } catch (const nlohmann::json::parse_error& e) {
+        // e.what() names the line and column.
+        return Status::BadInput(json_path.string() + ": " + e.what());
+    }
+    const std::string where = json_path.string() + ": ";
+    if (!j.is_object() || !j.contains("runs") || !j["runs"].is_array())
+        return Status::BadInput(where + "expected an object with a 'runs' array");
+    std::vector<RunInfo> runs;
+    for (size_t i = 0; i < j["runs"].size(); ++i) {
+        const auto& r = j["runs"][i];
+        const std::string at = where + "runs[" + std::to_string(i) + "]: ";
+        if (!r.is_object() || !r.contains("name") || !r["name"].is_string())
+            return Status::BadInput(at + "needs a string 'name'");
+        RunInfo info;
+        info.name = r["name"].get<std::string>();
+        if (info.name.empty() || info.name.find('/') != std::string::npos || info.name == "..")
+            return Status::BadInput(at + "bad run name '" + info.name + "'");
+        for (const char* key : {"condition", "direction", "season"}) {
+            if (!r.contains(key)) continue;
+            if (!r[key].is_string()) return Status::BadInput(at + "'" + key + "' must be a string");
+        }
+        info.condition = r.value("condition", info.condition);
+        info.direction = r.value("direction", info.direction);
+        info.season = r.value("season", info.season);
+        if (info.direction != "forward" && info.direction != "reverse")
+            return Status::BadInput(at + "direction must be forward or reverse");
+        runs.push_back(std::move(info));
+    }
+    if (runs.empty()) return Status::BadInput(where + "'runs' is empty");
+    return runs;
+}
+
+}  // namespace
+
+Result<std::shared_ptr<Dataset>> Dataset::Open(const std::string& dir) {
+    const fs::path root(dir);
+    std::error_code ec;
+    if (!fs::is_directory(root, ec)) return Status::NotFound(dir + ": not a directory");
+    const fs::path json_path = root / "dataset.json";
+    const bool simulated = fs::exists(json_path);
+    std::vector<RunInfo> infos;
+    if (simulated) {
+        auto listed = ReadRunList(json_path);
+        if (!listed.ok()) return listed.status();
+        infos = std::move(listed).value();
+    } else {
+        // Real KITTI: every sequence that has ground-truth poses (11-21 have none).
+        const fs::path seq_dir = root / "sequences";
+        if (!fs::is_directory(seq_dir, ec))
+            return Status::NotFound(seq_dir.string() + ": no such directory (and no dataset.json)");
+        std::vector<std::string> names;
+        for (const auto& entry : fs::directory_iterator(seq_dir, ec)) {
+            if (!entry.is_directory()) continue;
+            const std::string name = entry.path().filename().string();
+            if (fs::exists(root / "poses" / (name + ".txt"))) names.push_back(name);
+        }
+        std::sort(names.begin(), names.end());
+        if (names.empty())
+            return Status::NotFound(seq_dir.string() +
+                                    ": no sequence with a pose file poses/<name>.txt");
+        for (auto& name : names) {
+            RunInfo info;
+            info.name = name;
+            infos.push_back(std::move(info));
+        }
+    }
+    std::vector<RunData> runs;
+    for (auto& info : infos) {
+        auto run = LoadRun(root, std::move(info));
+        if (!run.ok()) return run.status();
+        runs.push_back(std::move(run).value());
+    }
+    return std::shared_ptr<Dataset>(
+        std::make_shared<KittiLayoutDataset>(root.string(), simulated, std::move(runs)));
+}
+
+}  // namespace coral

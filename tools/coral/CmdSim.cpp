@@ -1,0 +1,157 @@
+// coral sim: render a synthetic town run after run under changing conditions (docs/simulator.md).
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "tools/coral/Command.hpp"
+#include "tools/sim/SimDataset.hpp"
+
+namespace {
+
+struct SimArgs {
+    std::string out;
+    uint64_t seed = 1;
+    std::string conditions = "overcast,night,snow";
+    int frames = 0;     // 0 = preset default (300, or 6 with --small)
+    std::string lidar;  // empty = preset default (hdl64, or vlp16 with --small)
+    int azimuth_steps = 0;
+    std::string camera;  // empty = preset default (640x480, or 160x120 with --small)
+    double hfov_deg = 80.0;
+    bool reverse = false;
+    double traffic = 1.0;
+    double spacing_m = 2.0;
+    double odom_drift = 0.01;
+    double route_length_m = 0.0;
+    bool no_images = false;
+    bool force = false;
+    int threads = 0;
+    bool small = false;
+};
+
+int RunSim(const SimArgs& a) {
+    using coral::sim::SimOptions;
+    SimOptions o = a.small ? coral::sim::SmallTestOptions() : coral::sim::DefaultSimOptions();
+    o.world.seed = a.seed;
+    auto fail = [](const std::string& m) {
+        std::cerr << "coral sim: error: " << m << "\n";
+        return 2;
+    };
+    o.conditions.clear();
+    std::stringstream ss(a.conditions);
+    for (std::string item; std::getline(ss, item, ',');) {
+        if (item.empty()) continue;
+        auto c = coral::sim::ParseCondition(item);
+        if (!c.ok()) return fail(c.status().message());
+        o.conditions.push_back(*c);
+    }
+    if (!a.lidar.empty()) {
+        auto lidar = coral::sim::LidarPreset(a.lidar);
+        if (!lidar.ok()) return fail(lidar.status().message());
+        o.rig.lidar = *lidar;
+    }
+    if (a.azimuth_steps > 0) o.rig.lidar.azimuth_steps = a.azimuth_steps;
+    if (!a.camera.empty()) {
+        auto cam = coral::sim::ParseCameraSize(a.camera);
+        if (!cam.ok()) return fail(cam.status().message());
+        o.rig.camera.width = cam->width;
+        o.rig.camera.height = cam->height;
+    }
+    if (!(a.hfov_deg > 10.0 && a.hfov_deg < 150.0))
+        return fail("--camera-hfov must be in 10..150 deg");
+    o.rig.camera.hfov_deg = a.hfov_deg;
+    if (a.frames > 0) o.trajectory.frames = a.frames;
+    o.trajectory.frame_spacing_m = a.spacing_m;
+    o.trajectory.odom_drift = a.odom_drift;
+    o.traffic.density = a.traffic;
+    o.reverse = a.reverse;
+    if (a.route_length_m < 0.0) return fail("--route-length must be >= 0 (0 = automatic)");
+    if (a.route_length_m > 0.0)
+        o.world.route_length_m = a.route_length_m;
+    else if (!a.small)
+        o.world.route_length_m = 0.0;
+    o.write_images = !a.no_images;
+    if (a.threads < 0) return fail("--threads must be >= 0");
+
+    namespace fs = std::filesystem;
+    if (fs::exists(fs::path(a.out) / "dataset.json") && !a.force)
+        return fail(a.out + " already holds a dataset (use --force to overwrite)");
+
+    std::unique_ptr<tbb::global_control> limit;
+    if (a.threads > 0)
+        limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      a.threads);
+    const auto t0 = std::chrono::steady_clock::now();
+    int last_pct = -1;
+    auto progress = [&](const coral::sim::SimProgress& p) {
+        const int pct = p.frames_total ? 100 * p.frames_done / p.frames_total : 100;
+        if (pct == last_pct && p.frames_done != p.frames_total) return;
+        last_pct = pct;
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const int bar = pct * 30 / 100;
+        std::fprintf(stderr, "\rcoral sim [%-30s] %3d%%  %d/%d frames  %.0f s",
+                     std::string(bar, '#').c_str(), pct, p.frames_done, p.frames_total, s);
+        std::fflush(stderr);
+    };
+    const coral::Status s = coral::sim::WriteSimDataset(o, a.out, progress);
+    std::fprintf(stderr, "\n");
+    if (!s.ok()) return fail(s.ToString());
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cout << "wrote " << o.conditions.size() << " runs x " << o.trajectory.frames
+              << " frames to " << a.out << " in " << secs << " s\n";
+    return 0;
+}
+
+coral::tools::Registration reg{
+    "sim", [](CLI::App& app, int& exit_code) {
+        auto args = std::make_shared<SimArgs>();
+        auto* sub = app.add_subcommand(
+            "sim",
+            "Render a synthetic town: one run per condition along the same closed route, written "
+            "in "
+            "the KITTI odometry layout plus dataset.json (see docs/simulator.md)");
+        sub->add_option("--out", args->out, "Output directory")->required();
+        sub->add_option("--seed", args->seed, "World seed (same seed = same town and route)");
+        sub->add_option("--conditions", args->conditions,
+                        "Comma-separated runs: sun, overcast, dawn, night, snow, optionally with a "
+                        "season (overcast-winter, sun-autumn)")
+            ->capture_default_str();
+        sub->add_option("--frames", args->frames, "Frames per run [default: 300]")
+            ->check(CLI::Range(1, 100000));
+        sub->add_option("--lidar", args->lidar,
+                        "LiDAR model: hdl64, vlp32 or vlp16 [default: hdl64]");
+        sub->add_option("--azimuth-steps", args->azimuth_steps,
+                        "LiDAR firings per revolution (0 = model default)")
+            ->check(CLI::Range(0, 10000));
+        sub->add_option("--camera", args->camera,
+                        "Camera image size WIDTHxHEIGHT [default: 640x480]");
+        sub->add_option("--camera-hfov", args->hfov_deg, "Camera horizontal field of view [deg]")
+            ->capture_default_str();
+        sub->add_flag("--reverse", args->reverse, "Every second run drives the route backwards");
+        sub->add_option("--traffic", args->traffic, "Traffic density (0 = none, 1 = normal)")
+            ->capture_default_str();
+        sub->add_option("--spacing", args->spacing_m, "Mean distance between frames [m]")
+            ->capture_default_str();
+        sub->add_option("--odom-drift", args->odom_drift,
+                        "Odometry drift level: error per distance travelled (0.01 = about 1 %)")
+            ->capture_default_str();
+        sub->add_option(
+            "--route-length", args->route_length_m,
+            "Target route length [m] (0 = 0.85 x frames x spacing, so runs revisit their start)");
+        sub->add_flag("--no-images", args->no_images, "Write LiDAR scans and poses only");
+        sub->add_flag(
+            "--small", args->small,
+            "Tiny test preset (vlp16 with 360 steps, 160x120, 6 frames, 250 m route); explicit "
+            "options still apply");
+        sub->add_flag("--force", args->force, "Overwrite an existing dataset in --out");
+        sub->add_option("--threads", args->threads, "Worker threads (0 = all cores)");
+        sub->callback([args, &exit_code] { exit_code = RunSim(*args); });
+    }};
+
+}  // namespace
