@@ -11,7 +11,7 @@ namespace coral {
 
 struct PlaceObservation {
     ElevationImage elevation;
-    cv::Mat image;                  // camera image, BGR8, original size (empty = no camera)
+    cv::Mat image;  // camera image, BGR8, original size (empty = no camera)
     CameraIntrinsics intrinsics;
     Eigen::Isometry3d T_lidar_camera = Eigen::Isometry3d::Identity();
     ProjectionGrid projection;

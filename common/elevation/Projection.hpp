@@ -16,13 +16,17 @@ struct ProjectionGrid {
     // (torch grid_sample, align_corners = false): -1 = left/top edge, +1 = right/bottom edge.
     // Independent of the network's input size because the image is resized, not cropped.
     std::vector<float> grid_xy;
-    std::vector<uint8_t> mask;  // 1 = projects into the image with depth > 0
+    // Masked cells hold (-2, -2): outside, so grid_sample with zeros padding gives 0 there.
+    std::vector<uint8_t> mask;  // 1 = valid cell that projects into the image with depth > 0
     int NumValid() const;
 };
 
-// Pixel (u, v) in the original image for a point in the camera frame; false if depth <= 0.
-bool ProjectToPixel(const Eigen::Vector3d& p_camera, const CameraIntrinsics& K, Eigen::Vector2d& uv);
+// Pixel (u, v) in the original image for a point in the camera frame (pixel centres at integer
+// coordinates, OpenCV convention; plumb_bob distortion when given); false if depth <= 0.
+bool ProjectToPixel(const Eigen::Vector3d& p_camera, const CameraIntrinsics& K,
+                    Eigen::Vector2d& uv);
 
+// Cells without elevation (not valid in the image) are masked.
 ProjectionGrid ComputeProjection(const ElevationImage& image, const CameraIntrinsics& intrinsics,
                                  const Eigen::Isometry3d& T_lidar_camera);
 

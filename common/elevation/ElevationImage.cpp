@@ -1,0 +1,112 @@
+#include "common/elevation/ElevationImage.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/elevation/ElevationMap.hpp"
+
+namespace coral {
+
+Status ElevationImageConfig::Validate() const {
+    auto bad = [](const std::string& m) {
+        return Status::BadInput("elevation image config: " + m);
+    };
+    if (rows < 1 || cols < 1 || rows > 4096 || cols > 4096)
+        return bad("rows, cols must be in [1, 4096]");
+    if (!(cell_size_m > 0.0)) return bad("cell_size_m must be > 0");
+    if (!(max_height_m > min_height_m)) return bad("need min_height_m < max_height_m");
+    return Status::Ok();
+}
+
+uint8_t ElevationImageConfig::HeightToGrey(double height_m) const {
+    const double g = 1.0 + 254.0 * (height_m - min_height_m) / (max_height_m - min_height_m);
+    return static_cast<uint8_t>(std::clamp(std::lround(g), 1L, 255L));
+}
+
+double ElevationImageConfig::GreyToHeight(uint8_t grey) const {
+    return min_height_m + (grey - 1.0) * (max_height_m - min_height_m) / 254.0;
+}
+
+Eigen::Vector2d WindowCellCentre(const ElevationImageConfig& config, int r, int c) {
+    const double res = config.cell_size_m;
+    const double x =
+        config.forward ? (config.rows - r - 0.5) * res : (0.5 * config.rows - r - 0.5) * res;
+    const double y = (0.5 * config.cols - c - 0.5) * res;
+    return {x, y};
+}
+
+Eigen::Vector2d ElevationImage::CellCentre(int r, int c) const {
+    return WindowCellCentre(config, r, c);
+}
+
+Eigen::Isometry3d HeadingFrame(const Eigen::Isometry3d& T_world_lidar) {
+    const Eigen::Vector3d x_axis = T_world_lidar.linear().col(0);
+    const double yaw = std::atan2(x_axis.y(), x_axis.x());
+    Eigen::Isometry3d T_world_window = Eigen::Isometry3d::Identity();
+    T_world_window.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_world_window.translation() = T_world_lidar.translation();
+    return T_world_window;
+}
+
+ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
+                                   const ElevationImageConfig& config) {
+    ElevationImage out;
+    out.config = config;
+    const int rows = config.rows;
+    const int cols = config.cols;
+    const Eigen::Isometry3d T_world_window = HeadingFrame(T_world_lidar);
+    out.T_lidar_window = T_world_lidar.inverse() * T_world_window;
+    out.grey = cv::Mat::zeros(rows, cols, CV_8UC1);
+    out.valid = cv::Mat::zeros(rows, cols, CV_8UC1);
+    out.height_m =
+        cv::Mat(rows, cols, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+
+    const double lidar_z = T_world_lidar.translation().z();
+    const Eigen::Matrix2d R = T_world_window.linear().topLeftCorner<2, 2>();
+    const Eigen::Vector2d t = T_world_window.translation().head<2>();
+    for (int r = 0; r < rows; ++r) {
+        uint8_t* grey = out.grey.ptr<uint8_t>(r);
+        uint8_t* valid = out.valid.ptr<uint8_t>(r);
+        float* height = out.height_m.ptr<float>(r);
+        for (int c = 0; c < cols; ++c) {
+            const Eigen::Vector2d p_world = t + R * WindowCellCentre(config, r, c);
+            const ElevationCell* cell = map.CellAt(p_world.x(), p_world.y());
+            if (!cell) continue;
+            const double h = cell->height_m - lidar_z;
+            height[c] = static_cast<float>(h);
+            grey[c] = config.HeightToGrey(h);
+            valid[c] = 255;
+        }
+    }
+    if (!config.fill_unobserved) return out;
+
+    // 3x3 mean of observed neighbours for unobserved cells (one pass over the originals).
+    const cv::Mat observed = out.valid.clone();
+    const cv::Mat heights = out.height_m.clone();
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            if (observed.at<uint8_t>(r, c)) continue;
+            double sum = 0.0;
+            int k = 0;
+            for (int dr = -1; dr <= 1; ++dr) {
+                const int rr = r + dr;
+                if (rr < 0 || rr >= rows) continue;
+                for (int dc = -1; dc <= 1; ++dc) {
+                    const int cc = c + dc;
+                    if (cc < 0 || cc >= cols || !observed.at<uint8_t>(rr, cc)) continue;
+                    sum += heights.at<float>(rr, cc);
+                    ++k;
+                }
+            }
+            if (k == 0) continue;
+            const double h = sum / k;
+            out.height_m.at<float>(r, c) = static_cast<float>(h);
+            out.grey.at<uint8_t>(r, c) = config.HeightToGrey(h);
+            out.valid.at<uint8_t>(r, c) = 255;
+        }
+    }
+    return out;
+}
+
+}  // namespace coral

@@ -1,0 +1,58 @@
+#pragma once
+// The one code path from scans, poses and a camera frame to a PlaceObservation: used by the
+// server (one per robot session), `coral build-map`, `coral eval`, training and the
+// `coral elevation-image` tool. Not thread-safe: one owner at a time.
+#include <opencv2/core.hpp>
+#include <optional>
+
+#include "common/core/Status.hpp"
+#include "common/core/Types.hpp"
+#include "common/elevation/ElevationImage.hpp"
+#include "common/elevation/ElevationMap.hpp"
+#include "common/elevation/Observation.hpp"
+
+namespace coral {
+
+struct ObservationConfig {
+    ElevationMapConfig map;
+    ElevationImageConfig image;
+
+    // Also checks that the map holds the image window at any heading.
+    Status Validate() const;
+};
+
+class ObservationBuilder {
+  public:
+    explicit ObservationBuilder(const ObservationConfig& config);  // throws on an invalid config
+
+    // Fuses a scan (LiDAR frame) at T_world_lidar. BAD_INPUT for malformed input or a stamp not
+    // after the last; a pose jump resets the map (see last_report().reset_reason).
+    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+                   TimestampNs stamp,
+                   const std::optional<PoseCovariance>& covariance = std::nullopt);
+    // Latest camera frame (BGR8, size must match the intrinsics). The image is shared, not copied.
+    Status SetCamera(const cv::Mat& image_bgr, const CameraIntrinsics& intrinsics,
+                     const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
+    void ClearCamera();
+    // Elevation image at the last scan's pose, the latest camera frame and the projection grid
+    // (all masked without a camera). NOT_READY before the first scan.
+    Result<PlaceObservation> Build() const;
+    // Forgets scans and camera (e.g. a robot session restarted).
+    void Reset();
+
+    const ScanReport& last_report() const { return last_report_; }
+    const ElevationMap& map() const { return map_; }
+    const ObservationConfig& config() const { return config_; }
+    TimestampNs camera_stamp() const { return camera_stamp_; }
+
+  private:
+    ObservationConfig config_;
+    ElevationMap map_;
+    ScanReport last_report_;
+    cv::Mat image_;
+    CameraIntrinsics intrinsics_;
+    Eigen::Isometry3d T_lidar_camera_ = Eigen::Isometry3d::Identity();
+    TimestampNs camera_stamp_ = 0;
+};
+
+}  // namespace coral
