@@ -226,47 +226,75 @@ void ElevationMap::Fuse(const LidarCloud& cloud, const Eigen::Isometry3d& T_worl
          config_.sensor_beam_angle_rad},
         T_world_lidar.linear(), covariance);
 
-    for (const LidarPoint& pt : cloud) {
+    // Pass 1 (no branches on the data, vectorisable): cell, height and variance per point.
+    const size_t count = cloud.size();
+    fuse_index_.resize(count);
+    fuse_z_.resize(count);
+    fuse_var_.resize(count);
+    const float fn = static_cast<float>(n);
+    const int off_x = offset_x_;  // locals: stores to the scratch arrays cannot alias them
+    const int off_y = offset_y_;
+    int* out_index = fuse_index_.data();
+    float* out_z = fuse_z_.data();
+    float* out_var = fuse_var_.data();
+    for (size_t i = 0; i < count; ++i) {
+        const LidarPoint& pt = cloud[i];
         const Eigen::Vector3f p(pt.x, pt.y, pt.z);
-        if (!p.allFinite()) continue;
         const Eigen::Vector3f q = R * p;
         const float r2 = q.x() * q.x() + q.y() * q.y();
-        if (r2 < min_r2 || r2 > max_r2 || q.z() < min_h || q.z() > max_h) continue;
-        const int lx = static_cast<int>(std::floor((base_x + q.x()) * inv_res));
-        const int ly = static_cast<int>(std::floor((base_y + q.y()) * inv_res));
-        if (lx < 0 || ly < 0 || lx >= n || ly >= n) continue;
-        ++report.points_used;
-        const float z = lidar_z + q.z();
-        const float var_p = std::max(variance_of(p, q), 0.f);
-        ElevationCell& c = cells_[StorageIndex(lx, ly)];
-        if (c.count == 0) {
-            c.height_m = z;
-            c.variance_m2 = std::max(var_p, floor_var);
-            c.stamp = stamp;
-            c.count = 1;
-            ++report.points_fused;
-            continue;
-        }
+        const float gx = (base_x + q.x()) * inv_res;
+        const float gy = (base_y + q.y()) * inv_res;
+        // NaN fails every comparison, so non-finite points drop out here.
+        const bool use = (r2 >= min_r2) & (r2 <= max_r2) & (q.z() >= min_h) & (q.z() <= max_h) &
+                         (gx >= 0.f) & (gx < fn) & (gy >= 0.f) & (gy < fn);
+        int sx = static_cast<int>(use ? gx : 0.f);  // truncation = floor for gx >= 0
+        int sy = static_cast<int>(use ? gy : 0.f);
+        sx += off_x;
+        sx -= sx >= n ? n : 0;
+        sy += off_y;
+        sy -= sy >= n ? n : 0;
+        out_index[i] = use ? sy * n + sx : -1;
+        out_z[i] = lidar_z + q.z();
+        out_var[i] = variance_of(p, q);
+    }
+
+    // Pass 2: the cell updates, in scan order.
+    int used = 0, fused = 0, replaced = 0, ignored = 0;
+    for (size_t i = 0; i < count; ++i) {
+        const int idx = fuse_index_[i];
+        if (idx < 0) continue;
+        ++used;
+        const float z = fuse_z_[i];
+        const float var_p = std::max(fuse_var_[i], 0.f);
+        ElevationCell& c = cells_[idx];
         const float diff = z - c.height_m;
         const float innovation_var = c.variance_m2 + var_p;
-        if (diff * diff <= gate2 * innovation_var) {
+        const bool empty = c.count == 0;
+        if (!empty && diff * diff <= gate2 * innovation_var) {
             // Eq. 2: variance-weighted height, product-over-sum variance.
-            c.height_m = (var_p * c.height_m + c.variance_m2 * z) / innovation_var;
-            c.variance_m2 = std::max(var_p * c.variance_m2 / innovation_var, floor_var);
+            const float inv = 1.f / innovation_var;
+            c.height_m = (var_p * c.height_m + c.variance_m2 * z) * inv;
+            c.variance_m2 = std::max(var_p * c.variance_m2 * inv, floor_var);
             c.stamp = stamp;
             ++c.count;
-            ++report.points_fused;
-        } else if (diff > 0.f || stamp - c.stamp > stale_ns) {
-            // Beyond the gate: keep the higher surface; a lower one replaces a stale cell.
+            ++fused;
+        } else if (empty || diff > 0.f || stamp - c.stamp > stale_ns) {
+            // New cell; or beyond the gate: keep the higher surface, a lower one replaces a
+            // stale cell.
             c.height_m = z;
             c.variance_m2 = std::max(var_p, floor_var);
             c.stamp = stamp;
             c.count = 1;
-            ++report.points_replaced;
+            fused += empty;
+            replaced += !empty;
         } else {
-            ++report.points_ignored;
+            ++ignored;
         }
     }
+    report.points_used += used;
+    report.points_fused += fused;
+    report.points_replaced += replaced;
+    report.points_ignored += ignored;
 }
 
 }  // namespace coral

@@ -144,6 +144,13 @@ class ElevationMap {
     std::vector<float> clearance_;
     std::vector<float> envelope_;
     std::vector<int> column_end_bin_;
+    std::vector<float> suffix_scratch_;
+    std::vector<int> ray_slot_;
+    std::vector<float> ray_slope_;
+    // Fusion scratch: per point storage index (-1 = unused), world height, variance.
+    std::vector<int> fuse_index_;
+    std::vector<float> fuse_z_;
+    std::vector<float> fuse_var_;
 };
 
 }  // namespace coral

@@ -20,18 +20,17 @@ namespace {
 constexpr float kPiF = 3.14159265358979f;
 
 // atan2 with |error| < 1e-5 rad (polynomial in min/max); only bins sectors.
+// Branch-free so that the per-point loop vectorises.
 inline float FastAtan2(float y, float x) {
     const float ax = std::fabs(x);
     const float ay = std::fabs(y);
-    const float mx = std::max(ax, ay);
-    if (mx == 0.f) return 0.f;
+    const float mx = std::max(std::max(ax, ay), 1e-30f);
     const float a = std::min(ax, ay) / mx;
     const float s = a * a;
     float r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
-    if (ay > ax) r = 0.5f * kPiF - r;
-    if (x < 0.f) r = kPiF - r;
-    if (y < 0.f) r = -r;
-    return r;
+    r = ay > ax ? 0.5f * kPiF - r : r;
+    r = x < 0.f ? kPiF - r : r;
+    return y < 0.f ? -r : r;
 }
 
 }  // namespace
@@ -44,6 +43,8 @@ void ElevationMap::RayTrace(const LidarCloud& cloud, const Eigen::Isometry3d& T_
     const int sectors = config_.ray_azimuth_bins;
     const int bins = static_cast<int>(std::ceil(config_.max_range_m * inv_res)) + 2;
     const float inf = std::numeric_limits<float>::infinity();
+    // envelope_[bin * sectors + sector]: neighbouring returns of one ring share a distance bin
+    // and neighbouring sectors, so the writes below stay in a few cache lines.
     envelope_.assign(static_cast<size_t>(sectors) * bins, inf);
     column_end_bin_.assign(sectors, -1);
 
@@ -52,26 +53,56 @@ void ElevationMap::RayTrace(const LidarCloud& cloud, const Eigen::Isometry3d& T_
     const float max_r2 = static_cast<float>(config_.max_range_m * config_.max_range_m);
     const float end_margin = static_cast<float>(config_.ray_end_margin_m);
     const float sector_scale = sectors / (2.f * kPiF);
-    bool any = false;
-    for (const LidarPoint& pt : cloud) {
-        const Eigen::Vector3f p(pt.x, pt.y, pt.z);
-        if (!p.allFinite()) continue;
-        const Eigen::Vector3f q = R * p;
+    // Pass 1 (vectorised): envelope slot (-1 = unused) and slope of every return's ray.
+    const size_t count = cloud.size();
+    ray_slot_.resize(count);
+    ray_slope_.resize(count);
+    int* slot_out = ray_slot_.data();
+    float* slope_out = ray_slope_.data();
+    const float max_sector = static_cast<float>(sectors - 1);
+    for (size_t i = 0; i < count; ++i) {
+        const LidarPoint& pt = cloud[i];
+        const Eigen::Vector3f q = R * Eigen::Vector3f(pt.x, pt.y, pt.z);
         const float r2 = q.x() * q.x() + q.y() * q.y();
-        if (r2 < min_r2 || r2 > max_r2) continue;
         const float d = std::sqrt(r2);
-        const float usable = d - end_margin;
-        if (usable <= 0.f) continue;
-        const int end_bin = static_cast<int>(usable * inv_res);
-        if (end_bin < 1) continue;
-        int s = static_cast<int>((FastAtan2(q.y(), q.x()) + kPiF) * sector_scale);
-        s = std::min(std::max(s, 0), sectors - 1);
-        float& e = envelope_[static_cast<size_t>(s) * bins + end_bin];
-        e = std::min(e, q.z() / d);
-        column_end_bin_[s] = std::max(column_end_bin_[s], end_bin);
-        any = true;
+        const float bin_f = (d - end_margin) * inv_res;
+        // NaN fails every comparison, so non-finite returns drop out here.
+        const bool use = (r2 >= min_r2) & (r2 <= max_r2) & (bin_f >= 1.f) & (q.z() == q.z()) &
+                         (std::fabs(q.z()) < 1e6f);
+        const float sector_f =
+            std::min(std::max((FastAtan2(q.y(), q.x()) + kPiF) * sector_scale, 0.f), max_sector);
+        const int bin = static_cast<int>(use ? bin_f : 0.f);
+        const int sector = static_cast<int>(sector_f);
+        slot_out[i] = use ? bin * sectors + sector : -1;
+        slope_out[i] = q.z() / std::max(d, 1e-6f);
     }
-    if (!any) return;
+    // Pass 2: lowest slope per (distance bin, sector) and the farthest bin per sector.
+    int max_end_bin = -1;
+    for (size_t i = 0; i < count; ++i) {
+        const int slot = slot_out[i];
+        if (slot < 0) continue;
+        float& e = envelope_[static_cast<size_t>(slot)];
+        e = std::min(e, slope_out[i]);
+        const int bin = slot / sectors;
+        int& far = column_end_bin_[slot - bin * sectors];
+        far = std::max(far, bin);
+        max_end_bin = std::max(max_end_bin, bin);
+    }
+    if (max_end_bin < 1) return;
+    // env[b] := lowest slope among rays ending beyond bin b (suffix minimum over b' > b), all
+    // sectors at once, row by row.
+    {
+        std::vector<float>& running = suffix_scratch_;
+        running.assign(sectors, inf);
+        for (int b = max_end_bin; b >= 0; --b) {
+            float* row = &envelope_[static_cast<size_t>(b) * sectors];
+            for (int s = 0; s < sectors; ++s) {
+                const float here = row[s];
+                row[s] = running[s];
+                running[s] = std::min(running[s], here);
+            }
+        }
+    }
 
     // Clearance of every cell: height - k sigma - margin; -inf where empty (never cleared).
     const float k = static_cast<float>(config_.ray_clear_sigmas);
@@ -94,14 +125,7 @@ void ElevationMap::RayTrace(const LidarCloud& cloud, const Eigen::Isometry3d& T_
     for (int s = 0; s < sectors; ++s) {
         const int end_bin = column_end_bin_[s];
         if (end_bin < 1) continue;
-        float* env = &envelope_[static_cast<size_t>(s) * bins];
-        // env[b] := lowest slope among rays ending beyond bin b (suffix minimum over b' > b).
-        float running = inf;
-        for (int b = end_bin; b >= 0; --b) {
-            const float here = env[b];
-            env[b] = running;
-            running = std::min(running, here);
-        }
+        const float* env = &envelope_[s];   // env[bin * sectors]
         const float t_end = end_bin * res;  // distance covered by rays of bins < end_bin
         const float angle = (s + 0.5f) / sector_scale - kPiF;
         const float dir_x = std::cos(angle);
@@ -126,7 +150,7 @@ void ElevationMap::RayTrace(const LidarCloud& cloud, const Eigen::Isometry3d& T_
             const size_t idx = static_cast<size_t>(sy) * n + sx;
             const float clear_above = clearance_[idx];
             if (clear_above > -inf) {
-                const float slope = env[static_cast<int>(t_mid * inv_res)];
+                const float slope = env[static_cast<size_t>(t_mid * inv_res) * sectors];
                 if (clear_above > lidar_z + slope * t_mid) {
                     cells_[idx] = ElevationCell{};
                     clearance_[idx] = -inf;

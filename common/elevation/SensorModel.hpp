@@ -4,6 +4,7 @@
 // world z. With a pose covariance the lever arm of roll/pitch and the z uncertainty are added
 // (first-order propagation, small rotations about world axes).
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -45,7 +46,7 @@ class HeightVarianceModel {
         const float lateral_var = lateral_std * lateral_std;
         // cos^2 of the angle between the beam and world up.
         const float c = up_lidar_.dot(p_lidar);
-        const float cos2 = range2 > 0.f ? c * c / range2 : 0.f;
+        const float cos2 = c * c / std::max(range2, 1e-12f);
         float var = lateral_var + (normal_var_ - lateral_var) * cos2;
         // J = [0 0 1 q_y -q_x 0] over (x y z roll pitch yaw).
         const float a = q_world.y();

@@ -165,4 +165,21 @@ inline Eigen::Isometry3d StreetPose(const Scene& s, double x, double y, double y
     return T;
 }
 
+// A 640 x 480 pinhole camera with focal length f [px], principal point at the image centre.
+inline CameraIntrinsics TestCamera(double f) {
+    CameraIntrinsics K;
+    K.width = 640;
+    K.height = 480;
+    K.K << f, 0, 319.5, 0, f, 239.5, 0, 0, 1;
+    return K;
+}
+
+// Forward camera (z forward, x right, y down) 0.3 m ahead of and 0.1 m below the LiDAR.
+inline Eigen::Isometry3d ForwardCamera() {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+    T.translation() << 0.3, 0.0, -0.1;
+    return T;
+}
+
 }  // namespace coral::testing
