@@ -1,0 +1,30 @@
+#include "tools/train/QuadrupletLoss.hpp"
+
+namespace coral::train {
+
+torch::Tensor LazyQuadrupletLoss(const torch::Tensor& d, const std::vector<Tuple>& tuples,
+                                 const LossConfig& config) {
+    if (tuples.empty()) return torch::zeros({}, d.options());
+    std::vector<torch::Tensor> losses;
+    losses.reserve(tuples.size());
+    auto sq = [](const torch::Tensor& a, const torch::Tensor& b) { return (a - b).pow(2).sum(-1); };
+    for (const Tuple& t : tuples) {
+        const torch::Tensor a = d[t.anchor];
+        const torch::Tensor pos = d.index_select(0, torch::tensor(t.positives, torch::kLong));
+        const torch::Tensor neg = d.index_select(0, torch::tensor(t.negatives, torch::kLong));
+        const torch::Tensor d_pos = sq(pos, a.unsqueeze(0)).max();  // farthest positive
+        torch::Tensor loss = torch::relu(config.alpha + d_pos - sq(neg, a.unsqueeze(0))).max();
+        if (t.other >= 0) {
+            const torch::Tensor o = d[t.other];
+            if (config.second_term == "anchor") {
+                loss = loss + torch::relu(config.beta + d_pos - sq(o, a));
+            } else {
+                loss = loss + torch::relu(config.beta + d_pos - sq(neg, o.unsqueeze(0))).max();
+            }
+        }
+        losses.push_back(loss);
+    }
+    return torch::stack(losses).mean();
+}
+
+}  // namespace coral::train
