@@ -129,7 +129,13 @@ TEST(TrainAugment, CropKeepsEveryCellOnItsScenePoint) {
         s.grid_xy.push_back(0.5f - 0.05f * i);
         s.mask.push_back(1);
     }
+    const cv::Mat original = s.image_rgb.clone();
     const PreparedSample c = CropSample(s, 4.0, 2.0, 24.0, 24.0);
+    std::mt19937_64 rng(3);
+    const PreparedSample jittered = Augment(s, AugmentConfig{}, rng);
+    // The source (a cached sample in training) is never written to.
+    EXPECT_EQ(cv::norm(original, s.image_rgb, cv::NORM_L1), 0.0);
+    EXPECT_GT(cv::norm(original, jittered.image_rgb, cv::NORM_L1), 0.0);
     auto sample = [](const PreparedSample& p, int cell) {
         torch::Tensor img = torch::from_blob(p.image_rgb.data, {1, 32, 32, 3}, torch::kUInt8)
                                 .permute({0, 3, 1, 2})

@@ -8,6 +8,7 @@ namespace coral::train {
 
 PreparedSample CropSample(const PreparedSample& s, double x0, double y0, double w, double h) {
     PreparedSample out = s;
+    out.image_rgb = cv::Mat();  // cv::Mat copies share pixels: never write into the cached sample
     const int W = s.image_rgb.cols, H = s.image_rgb.rows;
     // Crop, then resize back: output pixel centre c' samples c = x0 + s c' + (s - 1) / 2.
     const double sx_ = w / W, sy_ = h / H;
@@ -50,7 +51,9 @@ PreparedSample Augment(const PreparedSample& s, const AugmentConfig& c, std::mt1
     cv::cvtColor(grey, grey3, cv::COLOR_GRAY2RGB);
     f = grey3 + saturation * (f - grey3);               // saturation about the grey image
     f = mean + contrast * (f - cv::Scalar::all(mean));  // contrast about the mean
-    f.convertTo(out.image_rgb, CV_8UC3);                // saturating cast
+    cv::Mat jittered;
+    f.convertTo(jittered, CV_8UC3);
+    out.image_rgb = jittered;  // a new buffer: the cached sample stays untouched
     return out;
 }
 

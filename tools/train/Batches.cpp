@@ -27,14 +27,16 @@ std::vector<Batch> BatchSampler::Epoch(std::mt19937_64& rng) const {
             slot[sample] = s;
             return s;
         };
-        for (int g = 0; g < config_.groups_per_batch; ++g) {
+        // Anchors of one batch are different places, so they can be each other's negatives;
+        // anchors too close to an earlier one wait for a later batch.
+        for (int tries = 0; static_cast<int>(batch.groups.size()) < config_.groups_per_batch &&
+                            tries < 4 * config_.groups_per_batch;
+             ++tries) {
             if (next == anchors.size()) {
                 std::shuffle(anchors.begin(), anchors.end(), rng);
                 next = 0;
             }
             const int a = anchors[next++];
-            // Anchors of one batch should be different places, so they can be each other's
-            // negatives.
             bool clash = false;
             for (const Group& other : batch.groups)
                 if (!graph_.IsNegative(batch.samples[other.anchor], a)) clash = true;
