@@ -24,7 +24,7 @@ struct Lighting {
     V3 sky_zenith, sky_horizon, ambient_sky, ambient_ground, fog_colour;
     double fog_m = 800.0;
     double exposure = 1.0;
-    double noise = 0.004;
+    double noise = 0.0;  // sensor noise (1 sigma, display units)
     bool night = false, snow = false;
 };
 
@@ -74,8 +74,8 @@ Lighting MakeLighting(const RunCondition& rc, uint64_t seed) {
             L.ambient_ground = V3(0.006, 0.006, 0.008);
             L.fog_colour = Lin(0.05, 0.045, 0.05);
             L.fog_m = 300.0;
-            L.exposure = 1.6;
-            L.noise = 0.03;
+            L.exposure = 1.1;
+            L.noise = 0.015;
             break;
         case Condition::kSnow:
             L.snow = true;
@@ -85,7 +85,7 @@ Lighting MakeLighting(const RunCondition& rc, uint64_t seed) {
             L.ambient_ground = V3(0.5, 0.5, 0.52);
             L.fog_colour = Lin(0.86, 0.87, 0.89);
             L.fog_m = 160.0;
-            L.noise = 0.006;
+            L.noise = 0.0;
             break;
     }
     return L;
@@ -278,6 +278,25 @@ Surface ObjectSurface(const World& world, const RayHit& hit, const V3& p, const 
     return s;
 }
 
+// y^(1/2.2) for y in 0..1/0.15, interpolated in a table over sqrt(y) (nearly linear there).
+struct GammaTable {
+    static constexpr int kSize = 4096;
+    static constexpr double kMax = 1.0 / 0.15;
+    double v[kSize + 1];
+    GammaTable() {
+        for (int i = 0; i <= kSize; ++i) {
+            const double s = static_cast<double>(i) / kSize;
+            v[i] = std::pow(kMax * s * s, 1.0 / 2.2);
+        }
+    }
+    double Apply(double y) const {
+        const double f = std::sqrt(std::min(y, kMax) / kMax) * kSize;
+        const int i = std::min(static_cast<int>(f), kSize - 1);
+        return v[i] + (v[i + 1] - v[i]) * (f - i);
+    }
+};
+const GammaTable kGamma;
+
 V3 Sky(const V3& d, const Lighting& L) {
     const double t = std::clamp(d.z(), 0.0, 1.0);
     V3 c = L.sky_horizon * (1 - std::sqrt(t)) + L.sky_zenith * std::sqrt(t);
@@ -306,23 +325,37 @@ CameraImage RenderCamera(const World& world, const RunCondition& rc, const Dynam
     const double fx = in.K(0, 0), fy = in.K(1, 1), cx = in.K(0, 2), cy = in.K(1, 2);
     const Eigen::Matrix3d R = T_world_camera.linear();
     const V3 origin = T_world_camera.translation();
-    tbb::parallel_for(tbb::blocked_range<int>(0, H, 4), [&](const tbb::blocked_range<int>& rows) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, H, 2), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<World::Ray> rays(W), shadow_rays;
+        std::vector<RayHit> hits;
+        std::vector<uint8_t> occluded;
+        std::vector<int> shadow_pixel;
+        std::vector<double> shadow_ndl;
+        std::vector<V3> albedo(W);
         for (int v = rows.begin(); v != rows.end(); ++v) {
             auto* rad = radiance.ptr<cv::Vec3f>(v);
             auto* ids = out.object_id.ptr<int32_t>(v);
             auto* dep = out.depth_m.ptr<float>(v);
             for (int u = 0; u < W; ++u) {
                 const V3 d_cam = V3((u - cx) / fx, (v - cy) / fy, 1.0).normalized();
-                const V3 d = R * d_cam;
-                RayHit hit;
+                rays[u] = {origin, R * d_cam, 0.05, 2000.0};
+                dep[u] = static_cast<float>(d_cam.z());  // scaled by t below
+            }
+            world.IntersectMany(rays, rc.season, dyn, hits, true);
+            shadow_rays.clear();
+            shadow_pixel.clear();
+            shadow_ndl.clear();
+            for (int u = 0; u < W; ++u) {
+                const V3& d = rays[u].dir;
+                const RayHit& hit = hits[u];
                 V3 c;
-                if (!world.Intersect(origin, d, 0.05, 2000.0, rc.season, dyn, hit)) {
+                if (hit.object_id == kNoObject) {
                     c = Sky(d, L);
                     ids[u] = kNoObject;
                     dep[u] = 0.f;
                 } else {
                     ids[u] = hit.object_id;
-                    dep[u] = static_cast<float>(hit.t * d_cam.z());
+                    dep[u] = static_cast<float>(hit.t * dep[u]);
                     const V3 p = origin + hit.t * d;
                     const V3& n = hit.normal;
                     const Surface s = hit.object_id == kGroundId
@@ -331,15 +364,17 @@ CameraImage RenderCamera(const World& world, const RunCondition& rc, const Dynam
                     V3 light =
                         L.ambient_ground + (L.ambient_sky - L.ambient_ground) * (0.5 + 0.5 * n.z());
                     const double ndl = n.dot(L.sun_dir);
-                    if (L.shadows && ndl > 0.0 &&
-                        !world.Occluded(p + n * 0.03, L.sun_dir, 0.0, 800.0, rc.season, dyn))
-                        light += L.sun * ndl;
+                    if (L.shadows && ndl > 0.0) {
+                        shadow_rays.push_back({p + n * 0.03, L.sun_dir, 0.0, 800.0});
+                        shadow_pixel.push_back(u);
+                        shadow_ndl.push_back(ndl);
+                    }
                     if (L.night) {
                         lamps.ForNear(p, [&](const Eigen::Vector3d& q) {
                             const V3 l = q - p;
                             const double d2 = l.squaredNorm();
                             const double ndl2 = std::max(0.0, n.dot(l) / std::sqrt(d2));
-                            light += V3(1.0, 0.82, 0.55) * (1.4 * ndl2 / (1.0 + d2 / 10.0));
+                            light += V3(1.0, 0.82, 0.55) * (1.6 * ndl2 / (1.0 + d2 / 6.0));
                         });
                     }
                     c = s.albedo.cwiseProduct(light) + s.emission;
@@ -347,10 +382,20 @@ CameraImage RenderCamera(const World& world, const RunCondition& rc, const Dynam
                         const V3 r = d - 2.0 * d.dot(n) * n;
                         c = c * (1 - s.gloss) + Sky(r, L) * s.gloss * (L.night ? 0.5 : 0.6);
                     }
+                    albedo[u] = s.albedo * (1.0 - s.gloss) * std::exp(-hit.t / L.fog_m);
                     const double f = std::exp(-hit.t / L.fog_m);
                     c = c * f + L.fog_colour * (1 - f);
                 }
                 rad[u] = cv::Vec3f(float(c.x()), float(c.y()), float(c.z()));
+            }
+            if (!shadow_rays.empty()) {
+                world.OccludedMany(shadow_rays, rc.season, dyn, occluded);
+                for (size_t k = 0; k < shadow_rays.size(); ++k) {
+                    if (occluded[k]) continue;
+                    const int u = shadow_pixel[k];
+                    const V3 add = albedo[u].cwiseProduct(L.sun) * shadow_ndl[k];
+                    rad[u] += cv::Vec3f(float(add.x()), float(add.y()), float(add.z()));
+                }
             }
         }
     });
@@ -370,16 +415,18 @@ CameraImage RenderCamera(const World& world, const RunCondition& rc, const Dynam
                 const uint64_t key = Hash(noise.seed, static_cast<uint64_t>(v) * 65536 + u);
                 double rgb[3];
                 for (int k = 0; k < 3; ++k) {
-                    double x = rad[u][k] * L.exposure;
-                    x = x / (1.0 + 0.15 * x);  // soft shoulder before clipping
-                    x = std::pow(std::max(0.0, x), 1.0 / 2.2);
-                    rgb[k] = x;
+                    const double x = std::max(0.0, rad[u][k] * L.exposure);
+                    // Soft shoulder before clipping, then display gamma (table lookup).
+                    const double y = x / (1.0 + 0.15 * x);
+                    rgb[k] = kGamma.Apply(y);
                 }
-                if (noise.enabled) {
+                if (noise.enabled && L.noise > 0.0) {
                     const double lum_noise = L.noise * HashNormal(key);
                     for (int k = 0; k < 3; ++k)
                         rgb[k] += lum_noise + 0.4 * L.noise * HashNormal(Hash(key, k + 1));
-                    if (L.snow && ToUnit(Hash(key, 9)) < 0.003)
+                }
+                if (noise.enabled && L.snow) {
+                    if (ToUnit(Hash(key, 9)) < 0.003)
                         for (double& x : rgb) x = 0.5 * x + 0.5 * 0.95;
                 }
                 px[u] = cv::Vec3b(cv::saturate_cast<uint8_t>(rgb[2] * 255.0 + 0.5),

@@ -46,27 +46,34 @@ LidarScan RenderLidar(const World& world, Season season, const DynamicScene* dyn
     const Eigen::Matrix3d R = T_world_lidar.linear();
     const Eigen::Vector3d origin = T_world_lidar.translation();
     tbb::parallel_for(
-        tbb::blocked_range<int>(0, steps, 16), [&](const tbb::blocked_range<int>& range) {
+        tbb::blocked_range<int>(0, steps, 8), [&](const tbb::blocked_range<int>& range) {
+            std::vector<World::Ray> rays(beams);
+            std::vector<RayHit> hits;
+            std::vector<Eigen::Vector3d> d_lidar(beams);
             for (int a = range.begin(); a != range.end(); ++a) {
                 // Azimuth 0 = forward (+x), counter-clockwise seen from above.
                 const double az = 2.0 * M_PI * a / steps;
                 const double ca = std::cos(az), sa = std::sin(az);
                 for (int b = 0; b < beams; ++b) {
+                    d_lidar[b] = Eigen::Vector3d(cos_e[b] * ca, cos_e[b] * sa, sin_e[b]);
+                    rays[b] = {origin, R * d_lidar[b], model.min_range_m, model.max_range_m};
+                }
+                world.IntersectMany(rays, season, dynamics, hits, true);
+                for (int b = 0; b < beams; ++b) {
                     const uint64_t key = Hash(noise.seed, static_cast<uint64_t>(a) * 1024 + b);
-                    const Eigen::Vector3d d_lidar(cos_e[b] * ca, cos_e[b] * sa, sin_e[b]);
-                    const Eigen::Vector3d d_world = R * d_lidar;
-                    RayHit hit;
+                    const Eigen::Vector3d& d_world = rays[b].dir;
+                    const RayHit& hit = hits[b];
                     Slot& slot = slots[static_cast<size_t>(a) * beams + b];
                     if (noise.enabled && noise.snow_clutter && ToUnit(Hash(key, 91)) < 0.002) {
                         const double r = 1.5 + 12.0 * ToUnit(Hash(key, 92));
-                        const Eigen::Vector3d p = d_lidar * r;
-                        slot.p = {float(p.x()), float(p.y()), float(p.z()), 0.05f};
-                        slot.id = kNoObject;
-                        continue;
+                        if (hit.object_id == kNoObject || r < hit.t) {
+                            const Eigen::Vector3d p = d_lidar[b] * r;
+                            slot.p = {float(p.x()), float(p.y()), float(p.z()), 0.05f};
+                            slot.id = kNoObject;
+                            continue;
+                        }
                     }
-                    if (!world.Intersect(origin, d_world, model.min_range_m, model.max_range_m,
-                                         season, dynamics, hit))
-                        continue;
+                    if (hit.object_id == kNoObject) continue;
                     const double cos_inc = std::abs(hit.normal.dot(d_world));
                     float refl = hit.material ? hit.material->reflectivity : 0.3f;
                     if (hit.object_id == kGroundId) {
@@ -89,7 +96,7 @@ LidarScan RenderLidar(const World& world, Season season, const DynamicScene* dyn
                         range += model.range_noise_m * HashNormal(Hash(key, 4));
                         intensity += 0.02 * HashNormal(Hash(key, 5));
                     }
-                    const Eigen::Vector3d p = d_lidar * range;
+                    const Eigen::Vector3d p = d_lidar[b] * range;
                     slot.p = {float(p.x()), float(p.y()), float(p.z()),
                               static_cast<float>(std::clamp(intensity, 0.0, 1.0))};
                     slot.id = hit.object_id;

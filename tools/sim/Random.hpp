@@ -42,10 +42,12 @@ class Rng {
     uint64_t state_;
 };
 
-// Standard normal from a hash (Box-Muller on two derived uniforms).
+// Approximately standard normal from a hash: the sum of four 16-bit uniforms (Irwin-Hall),
+// cheap enough for per-pixel and per-ray noise.
 inline double HashNormal(uint64_t h) {
-    const double u1 = std::max(ToUnit(h), 1e-300), u2 = ToUnit(Mix64(h));
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    const double s = double(h & 0xffff) + double((h >> 16) & 0xffff) + double((h >> 32) & 0xffff) +
+                     double(h >> 48);
+    return (s / 65536.0 - 2.0) * 1.7320508075688772;
 }
 
 }  // namespace coral::sim

@@ -93,8 +93,8 @@ Traffic::Traffic(const Town& town, const TrafficOptions& o, int run_index) : tow
     }
 }
 
-std::vector<DynamicObject> Traffic::At(double t, const Eigen::Vector2d& ego,
-                                       double keep_out) const {
+std::vector<DynamicObject> Traffic::At(double t, const Eigen::Vector2d& ego, double keep_out,
+                                       double max_distance) const {
     std::vector<DynamicObject> out;
     for (const auto& a : agents_) {
         DynamicObject o = a.object;
@@ -109,7 +109,8 @@ std::vector<DynamicObject> Traffic::At(double t, const Eigen::Vector2d& ego,
             o.T_world_object = Place(town_, x, y, heading);
         }
         const Eigen::Vector2d p = o.T_world_object.translation().head<2>();
-        if ((p - ego).norm() < keep_out) continue;
+        const double d = (p - ego).norm();
+        if (d < keep_out || d > max_distance) continue;
         out.push_back(std::move(o));
     }
     return out;

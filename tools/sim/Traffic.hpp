@@ -16,10 +16,10 @@ struct TrafficOptions {
 class Traffic {
   public:
     Traffic(const Town& town, const TrafficOptions& options, int run_index);
-    // Objects at time t [s]; those within keep_out_m of `ego_xy` are left out (the ego vehicle's
-    // own space).
+    // Objects at time t [s] within max_distance_m of `ego_xy`; those within keep_out_m are left
+    // out (the ego vehicle's own space).
     std::vector<DynamicObject> At(double t_s, const Eigen::Vector2d& ego_xy,
-                                  double keep_out_m = 7.0) const;
+                                  double keep_out_m = 7.0, double max_distance_m = 150.0) const;
     size_t NumAgents() const { return agents_.size(); }
 
   private:

@@ -229,6 +229,83 @@ bool World::Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, 
     return false;
 }
 
+void World::IntersectMany(const std::vector<Ray>& rays, Season season, const DynamicScene* dynamics,
+                          std::vector<RayHit>& hits, bool coherent) const {
+    const int s = season == Season::kWinter ? 1 : 0;
+    const size_t n = rays.size();
+    hits.assign(n, RayHit());
+    if (n == 0) return;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags =
+        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    std::vector<RTCRayHit> rh(n);
+    for (size_t k = 0; k < n; ++k)
+        InitRay(rh[k], rays[k].origin, rays[k].dir, rays[k].t_min, rays[k].t_max);
+    rtcIntersect1M(static_cast<RTCScene>(scenes_[s]), &ctx, rh.data(), static_cast<unsigned>(n),
+                   sizeof(RTCRayHit));
+    for (size_t k = 0; k < n; ++k) {
+        if (rh[k].hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+        RayHit& h = hits[k];
+        h.object_id = tri_object_[s][rh[k].hit.geomID][rh[k].hit.primID];
+        const SimObject& o = town_.objects[h.object_id];
+        h.cls = o.cls;
+        h.material = &o.material;
+        h.t = rh[k].ray.tfar;
+        h.normal = Eigen::Vector3d(rh[k].hit.Ng_x, rh[k].hit.Ng_y, rh[k].hit.Ng_z);
+    }
+    if (dynamics && dynamics->scene_) {
+        for (size_t k = 0; k < n; ++k) {
+            const float tfar = rh[k].ray.tfar;
+            InitRay(rh[k], rays[k].origin, rays[k].dir, rays[k].t_min, tfar);
+        }
+        rtcIntersect1M(static_cast<RTCScene>(dynamics->scene_), &ctx, rh.data(),
+                       static_cast<unsigned>(n), sizeof(RTCRayHit));
+        for (size_t k = 0; k < n; ++k) {
+            if (rh[k].hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+            RayHit& h = hits[k];
+            const DynamicObject& o = dynamics->objects_[dynamics->tri_object_[rh[k].hit.primID]];
+            h.object_id = o.id;
+            h.cls = o.cls;
+            h.material = &o.material;
+            h.t = rh[k].ray.tfar;
+            h.normal = Eigen::Vector3d(rh[k].hit.Ng_x, rh[k].hit.Ng_y, rh[k].hit.Ng_z);
+        }
+    }
+    for (size_t k = 0; k < n; ++k) {
+        RayHit& h = hits[k];
+        if (h.object_id == kNoObject) continue;
+        h.normal.normalize();
+        if (h.normal.dot(rays[k].dir) > 0) h.normal = -h.normal;
+    }
+}
+
+void World::OccludedMany(const std::vector<Ray>& rays, Season season, const DynamicScene* dynamics,
+                         std::vector<uint8_t>& occluded) const {
+    const int s = season == Season::kWinter ? 1 : 0;
+    const size_t n = rays.size();
+    occluded.assign(n, 0);
+    if (n == 0) return;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    std::vector<RTCRayHit> rh(n);
+    std::vector<RTCRay> r(n);
+    for (size_t k = 0; k < n; ++k) {
+        InitRay(rh[k], rays[k].origin, rays[k].dir, rays[k].t_min, rays[k].t_max);
+        r[k] = rh[k].ray;
+    }
+    rtcOccluded1M(static_cast<RTCScene>(scenes_[s]), &ctx, r.data(), static_cast<unsigned>(n),
+                  sizeof(RTCRay));
+    for (size_t k = 0; k < n; ++k) occluded[k] = r[k].tfar < 0.f;
+    if (dynamics && dynamics->scene_) {
+        for (size_t k = 0; k < n; ++k) r[k] = rh[k].ray;
+        rtcOccluded1M(static_cast<RTCScene>(dynamics->scene_), &ctx, r.data(),
+                      static_cast<unsigned>(n), sizeof(RTCRay));
+        for (size_t k = 0; k < n; ++k) occluded[k] |= r[k].tfar < 0.f;
+    }
+}
+
 World::GroundKind World::GroundAt(double x, double y) const {
     const Town& t = town_;
     const double rh = t.road_half_width_m, sw = t.sidewalk_m;

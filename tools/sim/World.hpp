@@ -67,6 +67,18 @@ class World {
     bool Occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
                   double t_max, Season season, const DynamicScene* dynamics) const;
 
+    // Batched queries (Embree ray streams; faster for coherent rays such as an image row).
+    struct Ray {
+        Eigen::Vector3d origin;
+        Eigen::Vector3d dir;  // unit
+        double t_min = 0.0, t_max = 1e4;
+    };
+    // hits[k].object_id == kNoObject where ray k hit nothing.
+    void IntersectMany(const std::vector<Ray>& rays, Season season, const DynamicScene* dynamics,
+                       std::vector<RayHit>& hits, bool coherent) const;
+    void OccludedMany(const std::vector<Ray>& rays, Season season, const DynamicScene* dynamics,
+                      std::vector<uint8_t>& occluded) const;
+
     // Terrain appearance at a ground point: albedo (linear RGB) and LiDAR reflectivity.
     enum class GroundKind : uint8_t { kRoad, kMarking, kSidewalk, kGrass, kPaved };
     GroundKind GroundAt(double x, double y) const;
