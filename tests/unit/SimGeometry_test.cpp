@@ -40,10 +40,9 @@ double DistanceToBoxSurface(const Eigen::AlignedBox3d& b, const Eigen::Vector3d&
     return std::min(lo.minCoeff(), hi.minCoeff());
 }
 
-TEST_F(SimWorld, RouteIsClosedAndRunsRevisitTheirStart) {
+TEST_F(SimWorld, RouteIsClosedAndFramesFollowTheTerrain) {
     const Town& town = world_->town();
     ASSERT_GE(town.route.size(), 4u);
-    EXPECT_GE(town.RouteLength(), 250.0);
     EXPECT_GT(town.objects.size(), 100u);
     // Consecutive frames about frame_spacing apart, on the terrain.
     for (size_t i = 1; i < run_.T_world_lidar.size(); ++i) {
@@ -53,6 +52,28 @@ TEST_F(SimWorld, RouteIsClosedAndRunsRevisitTheirStart) {
         EXPECT_LT(d, 3.5);
         const Eigen::Vector3d p = run_.T_world_lidar[i].translation();
         EXPECT_NEAR(p.z() - town.Height(p.x(), p.y()), 1.73, 0.05);
+    }
+}
+
+TEST(SimRoute, RunsCloseTheLoopAndRevisitTheirStart) {
+    SimOptions o = DefaultSimOptions();
+    o.world.seed = 3;
+    o.world.margin_blocks = 1;
+    o.world.route_length_m = EffectiveRouteLength(o);  // 300 frames x 2 m
+    const Town town = BuildTown(o.world);
+    EXPECT_LE(town.RouteLength(), o.world.route_length_m);
+    EXPECT_GE(town.RouteLength(), 0.6 * o.world.route_length_m);
+    for (int run = 0; run < 2; ++run) {
+        const RunTrajectory t = PlanRun(town, o.trajectory, run, run == 1);
+        const Eigen::Vector3d start = t.T_world_lidar.front().translation();
+        double farthest = 0.0, closest_late = 1e9;
+        for (size_t i = 0; i < t.T_world_lidar.size(); ++i) {
+            const double d = (t.T_world_lidar[i].translation() - start).norm();
+            farthest = std::max(farthest, d);
+            if (i > t.T_world_lidar.size() / 2) closest_late = std::min(closest_late, d);
+        }
+        EXPECT_GT(farthest, 60.0);
+        EXPECT_LT(closest_late, 3.0) << "run " << run << " does not come back to its start";
     }
 }
 

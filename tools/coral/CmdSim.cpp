@@ -143,7 +143,7 @@ coral::tools::Registration reg{
             ->capture_default_str();
         sub->add_option(
             "--route-length", args->route_length_m,
-            "Target route length [m] (0 = 0.85 x frames x spacing, so runs revisit their start)");
+            "Longest route [m] (0 = 0.75 x frames x spacing, so runs close the loop and revisit their start)");
         sub->add_flag("--no-images", args->no_images, "Write LiDAR scans and poses only");
         sub->add_flag(
             "--small", args->small,

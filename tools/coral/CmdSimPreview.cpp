@@ -57,6 +57,34 @@ cv::Mat Overlay(const coral::Frame& f) {
     return img;
 }
 
+// Ground-truth trajectories of every run seen from above (1 px = 0.5 m), run colours in order;
+// the chosen frame is circled.
+cv::Mat RouteMap(const coral::Dataset& ds, const Eigen::Vector3d& mark) {
+    Eigen::AlignedBox2d box;
+    for (const auto& r : ds.runs())
+        for (const auto& T : ds.PosesWorldLidar(r.name)) box.extend(T.translation().head<2>());
+    const double res = 0.5, pad = 20.0;
+    const int w = static_cast<int>((box.sizes().x() + 2 * pad) / res) + 1;
+    const int h = static_cast<int>((box.sizes().y() + 2 * pad) / res) + 1;
+    cv::Mat img(std::min(h, 4000), std::min(w, 4000), CV_8UC3, cv::Scalar(255, 255, 255));
+    auto px = [&](const Eigen::Vector3d& p) {
+        return cv::Point(static_cast<int>((p.x() - box.min().x() + pad) / res),
+                         img.rows - 1 - static_cast<int>((p.y() - box.min().y() + pad) / res));
+    };
+    const cv::Scalar colours[] = {{200, 60, 0}, {0, 140, 255}, {60, 160, 0}, {180, 0, 180}, {0, 0, 220}};
+    int k = 0;
+    for (const auto& r : ds.runs()) {
+        const auto& poses = ds.PosesWorldLidar(r.name);
+        for (size_t i = 1; i < poses.size(); ++i)
+            cv::line(img, px(poses[i - 1].translation()), px(poses[i].translation()), colours[k % 5], 1,
+                     cv::LINE_AA);
+        if (!poses.empty()) cv::circle(img, px(poses.front().translation()), 3, colours[k % 5], -1);
+        ++k;
+    }
+    cv::circle(img, px(mark), 8, cv::Scalar(0, 0, 0), 2);
+    return img;
+}
+
 int RunPreview(const PreviewArgs& a) {
     auto fail = [](const std::string& m) {
         std::cerr << "coral sim-preview: error: " << m << "\n";
@@ -93,6 +121,7 @@ int RunPreview(const PreviewArgs& a) {
     bool ok = save(stem(info0, a.frame) + ".png", first->image) &&
               save("bev_" + stem(info0, a.frame) + ".png", BirdsEye(first->cloud, a.bev_range_m)) &&
               save("overlay_" + stem(info0, a.frame) + ".png", Overlay(*first));
+    ok = ok && save("route_map.png", RouteMap(*ds, first->T_world_lidar.translation()));
     if (runs.size() == 2) {
         // The frame of the second run nearest to the first run's position.
         const auto& poses = ds->PosesWorldLidar(runs[1]);
@@ -119,8 +148,8 @@ coral::tools::Registration reg{
         auto* sub = app.add_subcommand(
             "sim-preview",
             "Save PNGs of one place: the camera image of a frame in two runs (nearest frame by "
-            "ground-truth position), LiDAR bird's-eye views, and the scan projected into the "
-            "image");
+            "ground-truth position), LiDAR bird's-eye views, the scan projected into the "
+            "image and a map of every run's trajectory (route_map.png)");
         sub->add_option("--dataset", args->dataset, "Dataset directory (simulated or KITTI)")
             ->required();
         sub->add_option("--frame", args->frame, "Frame index in the first run")

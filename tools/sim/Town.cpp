@@ -154,8 +154,9 @@ class TownBuilder {
         std::set<std::pair<int, int>> cells;
         const int c = first_ + inner_ / 2;
         cells.insert({c, c});
+        // Grow while the loop stays within the target length (a run must be able to close it).
         const double target = t_.options.route_length_m;
-        for (int iter = 0; iter < 4000 && Perimeter(cells) < target; ++iter) {
+        for (int iter = 0; iter < 400 && Perimeter(cells) < 0.9 * target; ++iter) {
             std::vector<std::pair<int, int>> cand;
             for (auto [i, j] : cells) {
                 const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
@@ -168,11 +169,19 @@ class TownBuilder {
             }
             std::sort(cand.begin(), cand.end());
             cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
-            if (cand.empty()) break;
-            auto pick = cand[rng_.Next() % cand.size()];
-            auto next = cells;
-            next.insert(pick);
-            if (Valid(next)) cells = std::move(next);
+            // Random order (Fisher-Yates with the town's generator), first acceptable one wins.
+            for (size_t k = cand.size(); k > 1; --k) std::swap(cand[k - 1], cand[rng_.Next() % k]);
+            bool grown = false;
+            for (const auto& pick : cand) {
+                auto next = cells;
+                next.insert(pick);
+                if (Perimeter(next) <= target && Valid(next)) {
+                    cells = std::move(next);
+                    grown = true;
+                    break;
+                }
+            }
+            if (!grown) break;
         }
         // Directed CCW boundary edges, vertex (i, j) = (xs[i], ys[j]).
         std::map<std::pair<int, int>, std::pair<int, int>> next_vertex;
