@@ -7,24 +7,29 @@
 
 #include "common/core/Status.hpp"
 #include "common/core/Types.hpp"
+#include "common/map/PlaceMap.hpp"
 
 namespace coral {
 
+// Defaults chosen by bench/bench_index (docs/map.md has the figures).
 struct IndexConfig {
-    std::string kind = "auto";       // auto | linear | kmeans | kdtree
-    int auto_flann_min_places = 20000;  // auto: FLANN from this many places on
-    int kmeans_branching = 32;
-    int kmeans_iterations = 11;
-    int checks = 1024;               // FLANN leaves checked per query
+    std::string kind = "auto";          // auto | linear | kmeans | kdtree
+    int auto_flann_min_places = 20000;  // auto: FLANN k-means from this many places on
+    int kmeans_branching = 64;
+    int kmeans_iterations = 1;
+    float kmeans_cb_index = 0.2f;  // cluster-boundary weight used while searching
+    int kdtree_trees = 8;
+    int checks = 512;   // FLANN leaves checked per query
+    unsigned seed = 1;  // FLANN's random centre / split choice
 };
 
 struct Match {
-    int place = -1;          // index into PlaceMap::places
-    float distance = 0.f;    // L2 distance between descriptors
+    int place = -1;        // index into PlaceMap::places
+    float distance = 0.f;  // L2 distance between descriptors
 };
 
 class PlaceIndex {
-public:
+  public:
     explicit PlaceIndex(const IndexConfig& config);
     ~PlaceIndex();
     PlaceIndex(PlaceIndex&&) noexcept;
@@ -32,17 +37,36 @@ public:
 
     // Builds the index over descriptors (each of length dim).
     Status Build(const std::vector<Descriptor>& descriptors, int dim);
+    Status Build(const PlaceMap& map);
+    // Appends places and rebuilds the index over all of them (the kind may change with size).
+    Status Add(const std::vector<Descriptor>& descriptors);
     // Saves / loads the built FLANN index (no-op for linear); the descriptors must match.
+    // The file is checksummed and records a CRC of the descriptors it was built over, so an
+    // index saved for another map is rejected instead of returning wrong places.
     Status Save(const std::string& path) const;
     Status Load(const std::string& path, const std::vector<Descriptor>& descriptors, int dim);
+    Status Load(const std::string& path, const PlaceMap& map);
 
+    // Best k places, nearest first (k is clipped to size()); empty if the query's length is wrong.
     std::vector<Match> Query(const Descriptor& query, int k) const;
+    // Many queries at once (exact search uses one matrix product for all).
+    std::vector<std::vector<Match>> QueryBatch(const std::vector<Descriptor>& queries, int k) const;
     size_t size() const;
-    std::string kind() const;  // what was actually built
+    int dim() const;
+    std::string kind() const;  // what was actually built: linear | kmeans | kdtree
+    const IndexConfig& config() const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
+
+// "<map>.index": where the built FLANN index of a map file lives.
+std::string IndexPathFor(const std::string& map_path);
+
+// Loads the index saved beside the map when it matches the descriptors and config kind, else
+// builds it (and saves it when save_if_built, so the next start skips the build).
+Result<PlaceIndex> LoadOrBuildIndex(const PlaceMap& map, const std::string& map_path,
+                                    const IndexConfig& config, bool save_if_built);
 
 }  // namespace coral

@@ -1,6 +1,7 @@
 #pragma once
 // A reference map: places with descriptors and poses, stored in one checksummed file written
 // atomically (temp file, fsync, rename) so a crash never damages the previous file.
+// File layout: docs/map.md.
 #include <string>
 #include <vector>
 
@@ -25,7 +26,13 @@ struct PlaceMap {
     std::vector<Place> places;
 };
 
+constexpr uint32_t kPlaceMapFormatVersion = 1;
+
+// Rejects descriptors whose length is not descriptor_dim or that hold NaN/inf.
 Status SavePlaceMap(const PlaceMap& map, const std::string& path);
+// Validates size, magic, version, checksum and dimension; the message names what is wrong.
 Result<PlaceMap> LoadPlaceMap(const std::string& path);
+// As above, and the map's descriptor dimension must equal expected_dim (the model's).
+Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim);
 
 }  // namespace coral

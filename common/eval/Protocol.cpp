@@ -1,0 +1,81 @@
+#include "common/eval/Protocol.hpp"
+
+#include <algorithm>
+
+namespace coral {
+namespace {
+
+PairRecall EvaluatePair(int db_run, int query_run, const std::vector<int>& db,
+                        const std::vector<int>& queries, const std::vector<EvalItem>& items,
+                        const RankFn& rank, const ProtocolConfig& config,
+                        std::vector<OpenSetSample>* open_set) {
+    PairRecall pr{db_run, query_run, {}};
+    std::vector<Eigen::Vector2d> db_xy, q_xy;
+    for (int i : db) db_xy.push_back(items[i].xy);
+    for (int i : queries) q_xy.push_back(items[i].xy);
+    const int k = std::min<int>(static_cast<int>(db.size()),
+                                std::max(config.recall.max_n, OnePercentN(db.size())));
+    std::vector<std::vector<Match>> ranked;
+    if (!db.empty() && !queries.empty()) ranked = rank(db, queries, k);
+    pr.recall = ComputeRecall(db_xy, q_xy, ranked, config.recall, open_set);
+    return pr;
+}
+
+void Summarise(const std::vector<EvalRun>& runs, ProtocolResult& out) {
+    std::vector<RecallResult> all;
+    std::map<std::string, std::vector<RecallResult>> by_condition, by_direction;
+    for (const PairRecall& p : out.pairs) {
+        all.push_back(p.recall);
+        by_condition[runs[p.query_run].condition].push_back(p.recall);
+        const bool same = runs[p.query_run].direction == runs[p.db_run].direction;
+        by_direction[same ? "same" : "reverse"].push_back(p.recall);
+    }
+    out.overall = MeanRecall(all);
+    for (const auto& [c, v] : by_condition) out.per_condition[c] = MeanRecall(v);
+    for (const auto& [d, v] : by_direction) out.per_direction[d] = MeanRecall(v);
+}
+
+std::vector<std::vector<int>> ItemsByRun(size_t num_runs, const std::vector<EvalItem>& items) {
+    std::vector<std::vector<int>> by_run(num_runs);
+    for (size_t i = 0; i < items.size(); ++i)
+        if (items[i].run >= 0 && static_cast<size_t>(items[i].run) < num_runs)
+            by_run[items[i].run].push_back(static_cast<int>(i));
+    return by_run;
+}
+
+}  // namespace
+
+ProtocolResult EvaluateCrossRun(const std::vector<EvalRun>& runs,
+                                const std::vector<EvalItem>& items, const RankFn& rank,
+                                const ProtocolConfig& config) {
+    ProtocolResult out;
+    out.protocol = "cross-run";
+    const auto by_run = ItemsByRun(runs.size(), items);
+    for (size_t d = 0; d < runs.size(); ++d)
+        for (size_t q = 0; q < runs.size(); ++q)
+            if (d != q && !by_run[d].empty() && !by_run[q].empty())
+                out.pairs.push_back(EvaluatePair(static_cast<int>(d), static_cast<int>(q),
+                                                 by_run[d], by_run[q], items, rank, config,
+                                                 &out.open_set));
+    Summarise(runs, out);
+    return out;
+}
+
+ProtocolResult EvaluateKitti(const std::vector<EvalRun>& runs, const std::vector<EvalItem>& items,
+                             const RankFn& rank, const ProtocolConfig& config) {
+    ProtocolResult out;
+    out.protocol = "kitti";
+    const auto by_run = ItemsByRun(runs.size(), items);
+    for (size_t r = 0; r < runs.size(); ++r) {
+        std::vector<int> db, queries;
+        for (int i : by_run[r])
+            (items[i].time_s < config.kitti_database_s ? db : queries).push_back(i);
+        if (db.empty() || queries.empty()) continue;
+        out.pairs.push_back(EvaluatePair(static_cast<int>(r), static_cast<int>(r), db, queries,
+                                         items, rank, config, &out.open_set));
+    }
+    Summarise(runs, out);
+    return out;
+}
+
+}  // namespace coral

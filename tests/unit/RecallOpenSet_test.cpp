@@ -1,0 +1,108 @@
+// Open-set precision-recall, max F1, distance at 99% precision, calibration, recall plot.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+
+#include "common/eval/OpenSet.hpp"
+#include "common/eval/RecallPlot.hpp"
+
+using namespace coral;
+
+namespace {
+
+// Distances 0.1 .. 0.5; correct, correct, wrong, correct, wrong (the last has no true place).
+// Curve: t=0.1 P 1 R .25; 0.2 P 1 R .5; 0.3 P 2/3 R .5; 0.4 P 3/4 R .75; 0.5 P 3/5 R .75.
+TEST(OpenSet, HandComputedCurve) {
+    const std::vector<OpenSetSample> s = {{0.3f, false, true},
+                                          {0.1f, true, true},
+                                          {0.5f, false, false},
+                                          {0.2f, true, true},
+                                          {0.4f, true, true}};
+    const OpenSetResult r = ComputeOpenSet(s);
+    EXPECT_EQ(r.num_queries, 5);
+    EXPECT_EQ(r.num_with_positive, 4);
+    ASSERT_EQ(r.curve.size(), 5u);
+    EXPECT_NEAR(r.curve[2].precision, 2.0 / 3, 1e-12);
+    EXPECT_NEAR(r.curve[2].recall, 0.5, 1e-12);
+    EXPECT_NEAR(r.curve[4].precision, 0.6, 1e-12);
+    EXPECT_NEAR(r.max_f1, 0.75, 1e-12);
+    EXPECT_NEAR(r.max_f1_threshold, 0.4, 1e-6);
+    EXPECT_TRUE(r.reaches_target);
+    EXPECT_NEAR(r.distance_at_target, 0.2, 1e-6);
+    EXPECT_NEAR(r.recall_at_target, 0.5, 1e-12);
+}
+
+TEST(OpenSet, TiesShareOnePoint) {
+    const std::vector<OpenSetSample> s = {
+        {0.2f, true, true}, {0.2f, false, true}, {0.3f, true, true}};
+    const OpenSetResult r = ComputeOpenSet(s);
+    ASSERT_EQ(r.curve.size(), 2u);
+    EXPECT_DOUBLE_EQ(r.curve[0].precision, 0.5);
+    EXPECT_FALSE(r.reaches_target);
+}
+
+// P(correct | d) = sigmoid(5 - 10 d): the fit recovers slope 10 and 50% at d = 0.5.
+TEST(OpenSet, CalibrationRecoversLogistic) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    std::vector<OpenSetSample> s;
+    for (int i = 0; i < 20000; ++i) {
+        const float d = u(rng);
+        const bool correct = u(rng) < 1.0 / (1.0 + std::exp(-(5.0 - 10.0 * d)));
+        s.push_back({d, correct, true});
+    }
+    const Calibration c = Calibrate(s);
+    ASSERT_TRUE(c.valid);
+    const OpenSetResult r = ComputeOpenSet(s);
+    EXPECT_DOUBLE_EQ(c.accept_distance,
+                     r.reaches_target ? r.distance_at_target : r.max_f1_threshold);
+    EXPECT_NEAR(c.confidence_scale, 10.0, 0.6);
+    EXPECT_NEAR(MatchConfidence(0.5, c.accept_distance, c.confidence_scale, c.confidence_offset),
+                0.5, 0.03);
+    EXPECT_NEAR(MatchConfidence(0.2, c.accept_distance, c.confidence_scale, c.confidence_offset),
+                1.0 / (1.0 + std::exp(-3.0)), 0.03);
+    EXPECT_GT(MatchConfidence(0.1, c.accept_distance, c.confidence_scale, c.confidence_offset),
+              MatchConfidence(0.9, c.accept_distance, c.confidence_scale, c.confidence_offset));
+}
+
+TEST(OpenSet, SeparableDataGivesAThresholdBetweenClasses) {
+    std::vector<OpenSetSample> s;
+    for (int i = 0; i < 100; ++i) s.push_back({0.2f + 0.003f * i, true, true});    // 0.2 .. 0.5
+    for (int i = 0; i < 100; ++i) s.push_back({0.6f + 0.005f * i, false, false});  // 0.6 .. 1.1
+    const Calibration c = Calibrate(s);
+    ASSERT_TRUE(c.valid);
+    // At 0.6 the first wrong match is accepted: 100 / 101 is still >= 99% precision.
+    EXPECT_NEAR(c.accept_distance, 0.6, 1e-6);
+    EXPECT_GT(MatchConfidence(0.3, c.accept_distance, c.confidence_scale, c.confidence_offset),
+              0.9);
+    EXPECT_LT(MatchConfidence(0.8, c.accept_distance, c.confidence_scale, c.confidence_offset),
+              0.1);
+    EXPECT_EQ(ComputeOpenSet(s).max_f1, 1.0);
+}
+
+TEST(RecallPlot, WritesAPng) {
+    const auto dir =
+        std::filesystem::temp_directory_path() / ("coral_plot_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string png = (dir / "recall.png").string();
+    std::vector<double> a, b;
+    for (int n = 1; n <= 25; ++n) {
+        a.push_back(1.0 - 0.3 / n);
+        b.push_back(0.5 + 0.02 * n);
+    }
+    ASSERT_TRUE(
+        PlotRecallCurves({{"coral", a, false}, {"scancontext", b, true}}, PlotConfig{}, png).ok());
+    const cv::Mat img = cv::imread(png);
+    EXPECT_EQ(img.cols, 900);
+    EXPECT_EQ(img.rows, 600);
+    EXPECT_FALSE(PlotRecallCurves({}, PlotConfig{}, png).ok());
+    EXPECT_FALSE(
+        PlotRecallCurves({{"x", a, false}}, PlotConfig{}, (dir / "no/such/dir.png").string()).ok());
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
