@@ -45,39 +45,28 @@ namespace {
 
 double Sigmoid(double z) { return 1.0 / (1.0 + std::exp(-z)); }
 
-// Logistic regression P(correct | d) = sigmoid(a + b d) by Newton's method (2 parameters), with a
-// tiny ridge so that perfectly separable data stays finite.
-void FitLogistic(const std::vector<OpenSetSample>& s, double& a, double& b) {
-    double mean = 0, var = 0;
-    for (const auto& x : s) mean += x.top1_distance;
-    mean /= std::max<size_t>(s.size(), 1);
-    for (const auto& x : s) var += (x.top1_distance - mean) * (x.top1_distance - mean);
-    const double sd = std::sqrt(var / std::max<size_t>(s.size(), 1)) + 1e-12;
-    // Fit on standardised distances z = (d - mean) / sd, then map back.
-    double a0 = 0, b0 = 0;
-    const double ridge = 1e-3;
-    for (int it = 0; it < 50; ++it) {
-        double g0 = -ridge * a0, g1 = -ridge * b0, h00 = ridge, h01 = 0, h11 = ridge;
+// Maximum likelihood slope k of P(correct | d) = sigmoid(k (t - d)), by Newton's method on the
+// concave 1-D log-likelihood; a tiny ridge keeps perfectly separable data finite.
+double FitSlope(const std::vector<OpenSetSample>& s, double t) {
+    double spread = 0;
+    for (const auto& x : s) spread += std::abs(x.top1_distance - t);
+    spread = std::max(spread / std::max<size_t>(s.size(), 1), 1e-9);
+    const double ridge = 1e-4 * spread * spread * s.size();
+    double k = 1.0 / spread;
+    for (int it = 0; it < 100; ++it) {
+        double g = -ridge * k, h = -ridge;
         for (const auto& x : s) {
-            const double z = (x.top1_distance - mean) / sd;
-            const double p = Sigmoid(a0 + b0 * z);
-            const double e = (x.top1_correct ? 1.0 : 0.0) - p;
-            const double w = p * (1 - p);
-            g0 += e;
-            g1 += e * z;
-            h00 += w;
-            h01 += w * z;
-            h11 += w * z * z;
+            const double u = t - x.top1_distance;
+            const double p = Sigmoid(k * u);
+            g += ((x.top1_correct ? 1.0 : 0.0) - p) * u;
+            h -= p * (1 - p) * u * u;
         }
-        const double det = h00 * h11 - h01 * h01;
-        if (std::abs(det) < 1e-18) break;
-        const double da = (h11 * g0 - h01 * g1) / det, db = (h00 * g1 - h01 * g0) / det;
-        a0 += da;
-        b0 += db;
-        if (std::abs(da) + std::abs(db) < 1e-9) break;
+        if (h >= 0) break;
+        const double step = -g / h;
+        k = std::max(k + step, 1e-6);
+        if (std::abs(step) < 1e-9 * std::max(1.0, k)) break;
     }
-    b = b0 / sd;
-    a = a0 - b0 * mean / sd;
+    return k;
 }
 
 }  // namespace
@@ -86,24 +75,30 @@ Calibration Calibrate(const std::vector<OpenSetSample>& samples, double target_p
     Calibration c;
     const OpenSetResult r = ComputeOpenSet(samples, target_precision);
     if (samples.size() < 2 || r.max_f1 <= 0) return c;
+    c.reached_target = r.reaches_target;
     c.accept_distance = r.reaches_target ? r.distance_at_target : r.max_f1_threshold;
-    double a = 0, b = 0;
-    FitLogistic(samples, a, b);
-    if (!(b < 0)) {
-        // Confidence does not fall with distance (degenerate data): a steep step at the threshold.
-        c.confidence_scale = 10.0 / std::max(c.accept_distance, 1e-6);
-        c.confidence_offset = 0.0;
-    } else {
-        c.confidence_scale = -b;
-        c.confidence_offset = a + b * c.accept_distance;
-    }
-    c.valid = c.accept_distance > 0;
+    for (const PrPoint& p : r.curve)
+        if (p.threshold == c.accept_distance) {
+            c.precision_at_accept = p.precision;
+            c.recall_at_accept = p.recall;
+        }
+    c.confidence_scale = FitSlope(samples, c.accept_distance);
+    c.valid = c.accept_distance > 0 && c.confidence_scale > 0;
     return c;
 }
 
-double MatchConfidence(double distance, double accept_distance, double confidence_scale,
-                       double confidence_offset) {
-    return Sigmoid(confidence_scale * (accept_distance - distance) + confidence_offset);
+double MatchConfidence(double distance, double accept_distance, double confidence_scale) {
+    return Sigmoid(confidence_scale * (accept_distance - distance));
+}
+
+double CalibrationLogLikelihood(const std::vector<OpenSetSample>& samples, double accept_distance,
+                                double confidence_scale) {
+    double ll = 0;
+    for (const auto& x : samples) {
+        const double p = MatchConfidence(x.top1_distance, accept_distance, confidence_scale);
+        ll += std::log(std::max(x.top1_correct ? p : 1 - p, 1e-300));
+    }
+    return samples.empty() ? 0 : ll / samples.size();
 }
 
 std::vector<PrPoint> Decimate(const std::vector<PrPoint>& curve, size_t max_points) {

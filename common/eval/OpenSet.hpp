@@ -2,11 +2,12 @@
 // Open-set decision: is the best match a revisit at all? Accept a query's top-1 when its
 // descriptor distance is at most a threshold; precision = correct accepted / accepted,
 // recall = correct accepted / queries that have a true place (loop-closure convention).
-// Calibration picks the threshold at a target precision (99%) and fits a logistic map from
-// distance to confidence (docs/eval.md):
-//   confidence(d) = 1 / (1 + exp(-(confidence_scale * (accept_distance - d) + confidence_offset)))
-// fitted by maximum likelihood to P(top-1 correct | d); confidence_offset is the log-odds at
-// d = accept_distance.
+// Calibration picks the threshold at a target precision (99%) and maps distance to confidence
+// with a logistic centred on it (docs/eval.md):
+//   confidence(d) = 1 / (1 + exp(-confidence_scale * (accept_distance - d)))
+// so a match is accepted exactly when its confidence is above 0.5; the slope is fitted by maximum
+// likelihood to whether top-1 matches are correct. These are the two numbers a model file stores
+// (ModelInfo::accept_distance, ModelInfo::confidence_scale).
 #include <vector>
 
 #include "common/eval/Recall.hpp"
@@ -36,18 +37,23 @@ OpenSetResult ComputeOpenSet(const std::vector<OpenSetSample>& samples,
 
 struct Calibration {
     bool valid = false;
-    double accept_distance = 0.0;
-    double confidence_scale = 0.0;   // [1 / distance unit], > 0
-    double confidence_offset = 0.0;  // log-odds of a correct match at accept_distance
+    bool reached_target = false;   // false: accept_distance is the max-F1 threshold instead
+    double accept_distance = 0.0;  // descriptor distance
+    double confidence_scale = 0.0;  // [1 / distance unit], > 0
+    double precision_at_accept = 0.0;
+    double recall_at_accept = 0.0;
 };
 
 // accept_distance = distance at target precision (falls back to the max-F1 threshold when the
-// target is never reached); the logistic is fitted over every sample.
+// target is never reached); the slope is fitted over every sample.
 Calibration Calibrate(const std::vector<OpenSetSample>& samples, double target_precision = 0.99);
 
-// confidence in 0..1 of a match at this distance (0.5 at accept_distance when offset is 0).
-double MatchConfidence(double distance, double accept_distance, double confidence_scale,
-                       double confidence_offset = 0.0);
+// Confidence in 0..1 of a match at this distance (0.5 at accept_distance).
+double MatchConfidence(double distance, double accept_distance, double confidence_scale);
+
+// Mean log-likelihood of the samples' correctness under MatchConfidence (what Calibrate maximises).
+double CalibrationLogLikelihood(const std::vector<OpenSetSample>& samples, double accept_distance,
+                                double confidence_scale);
 
 // Reduces the curve to at most max_points for JSON output (keeps both ends).
 std::vector<PrPoint> Decimate(const std::vector<PrPoint>& curve, size_t max_points);

@@ -45,8 +45,8 @@ TEST(OpenSet, TiesShareOnePoint) {
     EXPECT_FALSE(r.reaches_target);
 }
 
-// P(correct | d) = sigmoid(5 - 10 d): the fit recovers slope 10 and 50% at d = 0.5.
-TEST(OpenSet, CalibrationRecoversLogistic) {
+// P(correct | d) = sigmoid(10 (t - d)) with t at the accept distance: the fit recovers slope 10.
+TEST(OpenSet, CalibrationFitsTheSlopeByMaximumLikelihood) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u(0.f, 1.f);
     std::vector<OpenSetSample> s;
@@ -58,15 +58,24 @@ TEST(OpenSet, CalibrationRecoversLogistic) {
     const Calibration c = Calibrate(s);
     ASSERT_TRUE(c.valid);
     const OpenSetResult r = ComputeOpenSet(s);
-    EXPECT_DOUBLE_EQ(c.accept_distance,
-                     r.reaches_target ? r.distance_at_target : r.max_f1_threshold);
-    EXPECT_NEAR(c.confidence_scale, 10.0, 0.6);
-    EXPECT_NEAR(MatchConfidence(0.5, c.accept_distance, c.confidence_scale, c.confidence_offset),
-                0.5, 0.03);
-    EXPECT_NEAR(MatchConfidence(0.2, c.accept_distance, c.confidence_scale, c.confidence_offset),
-                1.0 / (1.0 + std::exp(-3.0)), 0.03);
-    EXPECT_GT(MatchConfidence(0.1, c.accept_distance, c.confidence_scale, c.confidence_offset),
-              MatchConfidence(0.9, c.accept_distance, c.confidence_scale, c.confidence_offset));
+    EXPECT_EQ(c.reached_target, r.reaches_target);
+    EXPECT_DOUBLE_EQ(c.accept_distance, r.reaches_target ? r.distance_at_target : r.max_f1_threshold);
+    EXPECT_GE(c.precision_at_accept, r.reaches_target ? 0.99 : 0.0);
+    // The slope maximises the likelihood: nudging it either way lowers it.
+    const double best = CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale);
+    EXPECT_GT(best, CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale * 1.05));
+    EXPECT_GT(best, CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale * 0.95));
+    EXPECT_DOUBLE_EQ(MatchConfidence(c.accept_distance, c.accept_distance, c.confidence_scale), 0.5);
+    // Only the nearest matches reach 99% precision here (P(correct | 0) = 0.993).
+    EXPECT_LT(c.accept_distance, 0.2);
+    EXPECT_GT(MatchConfidence(0.0, c.accept_distance, c.confidence_scale),
+              MatchConfidence(0.5, c.accept_distance, c.confidence_scale));
+    EXPECT_LT(MatchConfidence(0.9, c.accept_distance, c.confidence_scale), 0.5);
+
+    // Centred on the true midpoint, the fitted slope is the generating one.
+    const double k = CalibrationLogLikelihood(s, 0.5, 10.0);
+    EXPECT_GT(k, CalibrationLogLikelihood(s, 0.5, 8.0));
+    EXPECT_GT(k, CalibrationLogLikelihood(s, 0.5, 12.0));
 }
 
 TEST(OpenSet, SeparableDataGivesAThresholdBetweenClasses) {
@@ -77,10 +86,8 @@ TEST(OpenSet, SeparableDataGivesAThresholdBetweenClasses) {
     ASSERT_TRUE(c.valid);
     // At 0.6 the first wrong match is accepted: 100 / 101 is still >= 99% precision.
     EXPECT_NEAR(c.accept_distance, 0.6, 1e-6);
-    EXPECT_GT(MatchConfidence(0.3, c.accept_distance, c.confidence_scale, c.confidence_offset),
-              0.9);
-    EXPECT_LT(MatchConfidence(0.8, c.accept_distance, c.confidence_scale, c.confidence_offset),
-              0.1);
+    EXPECT_GT(MatchConfidence(0.3, c.accept_distance, c.confidence_scale), 0.9);
+    EXPECT_LT(MatchConfidence(0.8, c.accept_distance, c.confidence_scale), 0.1);
     EXPECT_EQ(ComputeOpenSet(s).max_f1, 1.0);
 }
 
