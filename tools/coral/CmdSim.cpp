@@ -141,9 +141,9 @@ coral::tools::Registration reg{
         sub->add_option("--odom-drift", args->odom_drift,
                         "Odometry drift level: error per distance travelled (0.01 = about 1 %)")
             ->capture_default_str();
-        sub->add_option(
-            "--route-length", args->route_length_m,
-            "Longest route [m] (0 = 0.75 x frames x spacing, so runs close the loop and revisit their start)");
+        sub->add_option("--route-length", args->route_length_m,
+                        "Longest route [m] (0 = 0.8 x frames x spacing, so runs close the loop and "
+                        "revisit their start)");
         sub->add_flag("--no-images", args->no_images, "Write LiDAR scans and poses only");
         sub->add_flag(
             "--small", args->small,

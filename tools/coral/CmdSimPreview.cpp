@@ -71,13 +71,14 @@ cv::Mat RouteMap(const coral::Dataset& ds, const Eigen::Vector3d& mark) {
         return cv::Point(static_cast<int>((p.x() - box.min().x() + pad) / res),
                          img.rows - 1 - static_cast<int>((p.y() - box.min().y() + pad) / res));
     };
-    const cv::Scalar colours[] = {{200, 60, 0}, {0, 140, 255}, {60, 160, 0}, {180, 0, 180}, {0, 0, 220}};
+    const cv::Scalar colours[] = {
+        {200, 60, 0}, {0, 140, 255}, {60, 160, 0}, {180, 0, 180}, {0, 0, 220}};
     int k = 0;
     for (const auto& r : ds.runs()) {
         const auto& poses = ds.PosesWorldLidar(r.name);
         for (size_t i = 1; i < poses.size(); ++i)
-            cv::line(img, px(poses[i - 1].translation()), px(poses[i].translation()), colours[k % 5], 1,
-                     cv::LINE_AA);
+            cv::line(img, px(poses[i - 1].translation()), px(poses[i].translation()),
+                     colours[k % 5], 1, cv::LINE_AA);
         if (!poses.empty()) cv::circle(img, px(poses.front().translation()), 3, colours[k % 5], -1);
         ++k;
     }

@@ -114,7 +114,7 @@ SimOptions SmallTestOptions() {
 
 double EffectiveRouteLength(const SimOptions& o) {
     if (o.world.route_length_m > 0.0) return o.world.route_length_m;
-    return std::max(250.0, 0.75 * o.trajectory.frames * o.trajectory.frame_spacing_m);
+    return std::max(250.0, 0.8 * o.trajectory.frames * o.trajectory.frame_spacing_m);
 }
 
 std::string RunName(int index) {

@@ -33,9 +33,8 @@ SimOptions DefaultSimOptions();
 // A tiny dataset for tests: vlp16, 160x120, 2 runs (overcast, night) x 6 frames.
 SimOptions SmallTestOptions();
 
-// Longest route the town may build: world.route_length_m, or 0.75 x frames x spacing (with
-// slower corners a run drives about 0.9 x frames x spacing, so it closes the loop and revisits
-// its start), at least 250 m.
+// Longest route the town may build: world.route_length_m, or 0.8 x frames x spacing (a run
+// drives frames x spacing, so it closes the loop and revisits its first 20 %), at least 250 m.
 double EffectiveRouteLength(const SimOptions& options);
 
 std::string RunName(int index);  // "00", "01", ...

@@ -84,7 +84,20 @@ RunTrajectory PlanRun(const Town& town, const TrajectoryOptions& o, int run_inde
     const double ph1 = r.Uniform(0, 6.283), ph2 = r.Uniform(0, 6.283), ph3 = r.Uniform(0, 6.283);
     const double lam1 = r.Uniform(120, 260), lam2 = r.Uniform(40, 90);
     const double start = r.Uniform(0.0, 3.0);
-    const double dt = o.frame_spacing_m / o.cruise_speed_mps;
+    auto speed = [&](double s) {
+        double v = o.cruise_speed_mps *
+                   (1.0 + o.speed_variation * (0.6 * std::sin(2 * M_PI * s / lam1 + ph1) +
+                                               0.4 * std::sin(2 * M_PI * s / lam2 + ph2)));
+        const double corner = std::min(1.0, route.DistanceToCorner(s) / 25.0);
+        return std::max(0.5, v * (0.5 + 0.5 * corner));  // slower through the turns
+    };
+    // Frames come at a fixed interval (like a spinning LiDAR); choose it so that the mean distance
+    // between frames over a lap is frame_spacing_m: dt = spacing * (integral of ds / v) / L.
+    double lap_time = 0.0;
+    const int steps = std::max(100, static_cast<int>(route.length()));
+    for (int k = 0; k < steps; ++k)
+        lap_time += (route.length() / steps) / speed((k + 0.5) * route.length() / steps);
+    const double dt = o.frame_spacing_m * lap_time / route.length();
 
     RunTrajectory run;
     double s = start;
@@ -94,12 +107,7 @@ RunTrajectory PlanRun(const Town& town, const TrajectoryOptions& o, int run_inde
         run.times_s.push_back(i * dt);
         run.T_world_lidar.push_back(
             PoseAt(town, route, s, reverse, lane + wander, o.mount_height_m, pj, rj));
-        double v = o.cruise_speed_mps *
-                   (1.0 + o.speed_variation * (0.6 * std::sin(2 * M_PI * s / lam1 + ph1) +
-                                               0.4 * std::sin(2 * M_PI * s / lam2 + ph2)));
-        const double corner = std::min(1.0, route.DistanceToCorner(s) / 25.0);
-        v *= 0.5 + 0.5 * corner;
-        s += std::max(0.5, v) * dt;
+        s += speed(s) * dt;
     }
 
     // Odometry: integrate the true increments with scale, heading and attitude errors.

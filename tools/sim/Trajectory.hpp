@@ -10,7 +10,7 @@ namespace coral::sim {
 
 struct TrajectoryOptions {
     int frames = 300;
-    double frame_spacing_m = 2.0;  // mean distance between frames at cruise speed
+    double frame_spacing_m = 2.0;  // mean distance between frames (frames at a fixed interval)
     double cruise_speed_mps = 8.0;
     double speed_variation = 0.3;  // +- fraction, varies along the route and per run
     double lane_offset_m = 1.75;   // right of the street centre line
