@@ -80,6 +80,13 @@ int RunSim(const SimArgs& a) {
     namespace fs = std::filesystem;
     if (fs::exists(fs::path(a.out) / "dataset.json") && !a.force)
         return fail(a.out + " already holds a dataset (use --force to overwrite)");
+    if (a.force) {
+        // Only what coral sim writes, so that no stale runs or frames survive.
+        std::error_code ec;
+        for (const char* part : {"dataset.json", "sequences", "poses"})
+            fs::remove_all(fs::path(a.out) / part, ec);
+        if (ec) return fail(a.out + ": cannot remove the old dataset: " + ec.message());
+    }
 
     std::unique_ptr<tbb::global_control> limit;
     if (a.threads > 0)
@@ -117,7 +124,8 @@ coral::tools::Registration reg{
             "in "
             "the KITTI odometry layout plus dataset.json (see docs/simulator.md)");
         sub->add_option("--out", args->out, "Output directory")->required();
-        sub->add_option("--seed", args->seed, "World seed (same seed = same town and route)");
+        sub->add_option("--seed", args->seed, "World seed (same seed = same town and route)")
+            ->capture_default_str();
         sub->add_option("--conditions", args->conditions,
                         "Comma-separated runs: sun, overcast, dawn, night, snow, optionally with a "
                         "season (overcast-winter, sun-autumn)")
@@ -139,7 +147,8 @@ coral::tools::Registration reg{
         sub->add_option("--spacing", args->spacing_m, "Mean distance between frames [m]")
             ->capture_default_str();
         sub->add_option("--odom-drift", args->odom_drift,
-                        "Odometry drift level: error per distance travelled (0.01 = about 1 %)")
+                        "Odometry drift level (0 = exact; 0.01: end-point error about 0.1-0.6 % of "
+                        "the distance travelled)")
             ->capture_default_str();
         sub->add_option("--route-length", args->route_length_m,
                         "Longest route [m] (0 = 0.8 x frames x spacing, so runs close the loop and "
