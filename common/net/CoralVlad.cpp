@@ -109,17 +109,16 @@ CoralVladImpl::CoralVladImpl(const NetConfig& c) : config(c) {
     register_module("mlp", mlp);
 }
 
+torch::Tensor CoralVladImpl::Features(const NetInput& in) {
+    if (config.variant == FusionVariant::kVisOnly) return visual(in.image);
+    if (config.variant == FusionVariant::kEleOnly)
+        return structural(in.elevation, torch::Tensor(), torch::Tensor());
+    torch::Tensor bev = ProjectToBev(visual(in.image), in.grid, in.mask);
+    return structural(in.elevation, bev, in.mask);
+}
+
 torch::Tensor CoralVladImpl::forward(const NetInput& in) {
-    torch::Tensor features;
-    if (config.variant == FusionVariant::kVisOnly) {
-        features = visual(in.image);
-    } else if (config.variant == FusionVariant::kEleOnly) {
-        features = structural(in.elevation, torch::Tensor(), torch::Tensor());
-    } else {
-        torch::Tensor bev = ProjectToBev(visual(in.image), in.grid, in.mask);
-        features = structural(in.elevation, bev, in.mask);
-    }
-    torch::Tensor v = vlad(features);
+    torch::Tensor v = vlad(Features(in));
     const int64_t batch = v.size(0);
     const double hidden = config.mlp_hidden > 0 ? config.mlp_hidden : 0;
     FlopScope::Add(2.0 * batch *

@@ -45,7 +45,8 @@ TORCH_MODULE(StructuralStream);
 
 struct CoralVladImpl : torch::nn::Module {
     explicit CoralVladImpl(const NetConfig& config);
-    torch::Tensor forward(const NetInput& input);  // [B, descriptor_dim], unit norm
+    torch::Tensor forward(const NetInput& input);   // [B, descriptor_dim], unit norm
+    torch::Tensor Features(const NetInput& input);  // the map NetVLAD aggregates
     NetConfig config;
     VisualStream visual{nullptr};
     StructuralStream structural{nullptr};

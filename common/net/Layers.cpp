@@ -93,7 +93,23 @@ torch::Tensor MaskedPool(const torch::Tensor& bev, const torch::Tensor& mask, in
 NetVladImpl::NetVladImpl(int dim_, int clusters_) : dim(dim_), clusters(clusters_) {
     assign = register_module(
         "assign", torch::nn::Conv2d(torch::nn::Conv2dOptions(dim, clusters, 1).bias(true)));
-    centroids = register_parameter("centroids", torch::rand({clusters, dim}));
+    // Unit-norm, in the positive orthant like the (post-ReLU, L2-normalised) local features.
+    centroids = register_parameter("centroids", F::normalize(torch::randn({clusters, dim}).abs(),
+                                                             F::NormalizeFuncOptions().dim(1)));
+}
+
+void NetVladImpl::InitFromFeatures(const torch::Tensor& features, double alpha) {
+    torch::NoGradGuard no_grad;
+    torch::Tensor x = F::normalize(features, F::NormalizeFuncOptions().dim(1));
+    x = x.permute({0, 2, 3, 1}).reshape({-1, dim});  // [N, D]
+    const int64_t n = x.size(0);
+    torch::Tensor pick = n >= clusters ? torch::randperm(n).slice(0, 0, clusters)
+                                       : torch::randint(n, {clusters}, torch::kLong);
+    torch::Tensor c = x.index_select(0, pick) + 1e-3 * torch::randn({clusters, dim});
+    c = F::normalize(c, F::NormalizeFuncOptions().dim(1));
+    centroids.copy_(c);
+    assign->weight.copy_((alpha * c).view({clusters, dim, 1, 1}));
+    assign->bias.fill_(0.0);
 }
 
 torch::Tensor NetVladImpl::forward(const torch::Tensor& input) {

@@ -68,6 +68,10 @@ torch::Tensor MaskedPool(const torch::Tensor& bev, const torch::Tensor& mask, in
 struct NetVladImpl : torch::nn::Module {
     NetVladImpl(int dim, int clusters);
     torch::Tensor forward(const torch::Tensor& x);
+    // NetVLAD's data-driven initialisation: centroids = K local descriptors drawn from a feature
+    // map [B, D, H, W], assignment = scaled dot product with them. Without it the centroid term
+    // dominates every residual and all descriptors start (and, under the lazy loss, stay) alike.
+    void InitFromFeatures(const torch::Tensor& features, double alpha = 10.0);
     torch::nn::Conv2d assign{nullptr};
     torch::Tensor centroids;  // [K, D]
     int dim, clusters;

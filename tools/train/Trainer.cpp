@@ -31,9 +31,22 @@ Trainer::Trainer(const TrainConfig& config, SampleSet train, SampleSet val, bool
       sampler_(*graph_, config) {
     torch::manual_seed(config.seed);
     net_ = net::CoralVlad(config.model);
+    InitNetVlad();
     optimizer_ = std::make_unique<torch::optim::Adam>(
         net_->parameters(),
         torch::optim::AdamOptions(config.learning_rate).weight_decay(config.weight_decay));
+}
+
+void Trainer::InitNetVlad() {
+    // Centroids from local features of up to 32 training samples spread over the set.
+    if (train_.size() == 0) return;
+    std::vector<const PreparedSample*> ptrs;
+    const size_t step = std::max<size_t>(1, train_.size() / 32);
+    for (size_t i = 0; i < train_.size() && ptrs.size() < 32; i += step)
+        ptrs.push_back(&train_.samples[i]);
+    net_->eval();
+    torch::NoGradGuard no_grad;
+    net_->vlad->InitFromFeatures(net_->Features(net::ToTensors(ptrs, config_.model)));
 }
 
 torch::Tensor Trainer::Embed(const SampleSet& set, const std::vector<int>& indices, int batch) {
