@@ -107,6 +107,11 @@ CoralVladImpl::CoralVladImpl(const NetConfig& c) : config(c) {
         mlp->push_back(torch::nn::Linear(vlad_out, c.descriptor_dim));
     }
     register_module("mlp", mlp);
+    // Zero biases: with default ones the last bias outweighs W * h, so every descriptor would
+    // start as normalize(bias), i.e. all alike (the lazy loss then sits at alpha + beta).
+    torch::NoGradGuard no_grad;
+    for (auto& p : mlp->named_parameters())
+        if (p.key().find("bias") != std::string::npos) p.value().zero_();
 }
 
 torch::Tensor CoralVladImpl::Features(const NetInput& in) {
