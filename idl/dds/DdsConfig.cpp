@@ -4,9 +4,13 @@
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <stdexcept>
+
 namespace coral::dds {
 
 using namespace eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
 
 bool ParseTransportKind(const std::string& text, TransportKind& kind) {
     if (text == "shm+udp") kind = TransportKind::kShmAndUdp;
@@ -18,6 +22,19 @@ bool ParseTransportKind(const std::string& text, TransportKind& kind) {
 
 DomainParticipantQos MakeParticipantQos(const std::string& name, const TransportConfig& config) {
     DomainParticipantQos qos = PARTICIPANT_QOS_DEFAULT;
+    if (!config.profiles_xml.empty()) {
+        auto* factory = DomainParticipantFactory::get_instance();
+        if (factory->load_XML_profiles_file(config.profiles_xml) != ReturnCode_t::RETCODE_OK) {
+            throw std::runtime_error("cannot load DDS profiles file " + config.profiles_xml);
+        }
+        if (factory->get_participant_qos_from_profile(config.participant_profile, qos) !=
+            ReturnCode_t::RETCODE_OK) {
+            throw std::runtime_error("no participant profile '" + config.participant_profile +
+                                     "' in " + config.profiles_xml);
+        }
+        qos.name(name);
+        return qos;
+    }
     qos.name(name);
     qos.transport().use_builtin_transports = false;
     if (config.kind != TransportKind::kUdpOnly) {

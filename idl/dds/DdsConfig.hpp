@@ -21,11 +21,16 @@ struct TransportConfig {
     std::vector<std::string> udp_interfaces;
     // Unicast peers for discovery without multicast ("192.168.1.10"); empty = multicast only.
     std::vector<std::string> initial_peers;
+    // Optional Fast DDS XML profiles file and participant profile name in it. When set, the
+    // participant QoS (transports, discovery, security) comes from that profile instead.
+    std::string profiles_xml;
+    std::string participant_profile;
 };
 
 // Parses "shm+udp", "shm", "udp"; returns false for anything else.
 bool ParseTransportKind(const std::string& text, TransportKind& kind);
 
+// Throws std::runtime_error when an XML profile is named but cannot be loaded (start-up path).
 eprosima::fastdds::dds::DomainParticipantQos MakeParticipantQos(const std::string& name,
                                                                 const TransportConfig& config);
 

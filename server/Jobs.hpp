@@ -1,0 +1,55 @@
+#pragma once
+// The work items of the server, free of generated DDS types: a recognise request being served
+// and what it produced. The sample identity travels with the job so that the reply can carry
+// it as related_sample_identity (FACTS.md section 5).
+#include <fastrtps/rtps/common/SampleIdentity.h>
+
+#include <string>
+#include <vector>
+
+#include "common/core/Status.hpp"
+#include "common/core/Types.hpp"
+#include "server/Session.hpp"
+
+namespace coral::server {
+
+struct RecognizeJob {
+    std::string client_id;
+    uint64_t request_id = 0;
+    std::string robot_id;
+    int k = 1;
+    TimestampNs min_scan_stamp = 0;
+    TimestampNs min_camera_stamp = 0;
+    eprosima::fastrtps::rtps::SampleIdentity identity;
+    SteadyClock::time_point received;
+    SteadyClock::time_point deadline;  // work must start before this
+    bool answered = false;             // set by the worker once the reply went out
+};
+
+struct MatchResult {
+    int place_id = -1;
+    float distance = 0.f;
+    float confidence = 0.f;
+    bool accepted = false;
+    Eigen::Isometry3d T_world_place = Eigen::Isometry3d::Identity();
+    std::string source_run;
+    int source_frame = 0;
+};
+
+struct TimingBreakdown {
+    float queue_ms = 0.f;
+    float elevation_ms = 0.f;
+    float network_ms = 0.f;
+    float search_ms = 0.f;
+    float total_ms = 0.f;
+    int batch_size = 0;
+};
+
+struct RecognizeOutcome {
+    Status status;
+    std::vector<MatchResult> matches;
+    uint64_t map_version = 0;
+    TimingBreakdown timing;
+};
+
+}  // namespace coral::server

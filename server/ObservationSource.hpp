@@ -1,0 +1,29 @@
+#pragma once
+// What a robot session needs from the elevation component: integrate scans with poses, keep the
+// latest camera frame, and build the observation the network embeds. The production source
+// wraps common/elevation's ObservationBuilder; tests substitute doubles.
+#include <functional>
+#include <memory>
+#include <opencv2/core.hpp>
+
+#include "common/core/Status.hpp"
+#include "common/core/Types.hpp"
+#include "common/elevation/Observation.hpp"
+
+namespace coral::server {
+
+class ObservationSource {
+public:
+    virtual ~ObservationSource() = default;
+    // Scans must come with increasing stamps; a rejected scan leaves the state unchanged.
+    virtual Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+                           TimestampNs stamp, const PoseCovariance* covariance) = 0;
+    virtual Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
+                             const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) = 0;
+    // NOT_READY while there is nothing to describe yet.
+    virtual Result<PlaceObservation> Build() const = 0;
+};
+
+using ObservationSourceFactory = std::function<std::unique_ptr<ObservationSource>()>;
+
+}  // namespace coral::server

@@ -1,0 +1,157 @@
+// The one place where coral-server's YAML config is read (keys: docs/service.md).
+#include <yaml-cpp/yaml.h>
+
+#include <set>
+
+#include "server/ServerConfig.hpp"
+
+namespace coral::server {
+
+namespace {
+
+// Throws YAML::Exception-free errors as std::runtime_error with the key path in the message;
+// LoadServerConfig turns them into a Status.
+struct KeyError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+void CheckKeys(const YAML::Node& node, const std::string& where, const std::set<std::string>& known) {
+    if (!node) return;
+    if (!node.IsMap()) throw KeyError(where + " must be a mapping");
+    for (const auto& kv : node) {
+        const std::string key = kv.first.as<std::string>();
+        if (!known.count(key)) throw KeyError("unknown key '" + (where.empty() ? key : where + "." + key) + "'");
+    }
+}
+
+template <typename T>
+void Read(const YAML::Node& node, const char* key, const std::string& where, T& out) {
+    if (!node || !node[key]) return;
+    try {
+        out = node[key].as<T>();
+    } catch (const YAML::Exception&) {
+        throw KeyError("key '" + (where.empty() ? std::string(key) : where + "." + key) + "' has the wrong type");
+    }
+}
+
+void ReadDds(const YAML::Node& n, ServerConfig& c) {
+    CheckKeys(n, "dds", {"domain", "topic_prefix", "transport", "shm_segment_mb", "shm_max_message_mb",
+                         "udp_buffer_mb", "udp_interfaces", "initial_peers", "profiles_xml", "participant_profile"});
+    Read(n, "domain", "dds", c.domain);
+    Read(n, "topic_prefix", "dds", c.topic_prefix);
+    std::string transport;
+    Read(n, "transport", "dds", transport);
+    if (!transport.empty() && !dds::ParseTransportKind(transport, c.transport.kind)) {
+        throw KeyError("dds.transport must be shm+udp, shm or udp, not '" + transport + "'");
+    }
+    double shm_mb = c.transport.shm_segment_bytes / 1048576.0, msg_mb = c.transport.shm_max_message_bytes / 1048576.0,
+           udp_mb = c.transport.udp_buffer_bytes / 1048576.0;
+    Read(n, "shm_segment_mb", "dds", shm_mb);
+    Read(n, "shm_max_message_mb", "dds", msg_mb);
+    Read(n, "udp_buffer_mb", "dds", udp_mb);
+    for (double v : {shm_mb, msg_mb, udp_mb}) {
+        if (!(v > 0 && v <= 1024)) throw KeyError("dds sizes (*_mb) must lie in (0, 1024]");
+    }
+    c.transport.shm_segment_bytes = static_cast<uint32_t>(shm_mb * 1048576.0);
+    c.transport.shm_max_message_bytes = static_cast<uint32_t>(msg_mb * 1048576.0);
+    c.transport.udp_buffer_bytes = static_cast<uint32_t>(udp_mb * 1048576.0);
+    Read(n, "udp_interfaces", "dds", c.transport.udp_interfaces);
+    Read(n, "initial_peers", "dds", c.transport.initial_peers);
+    Read(n, "profiles_xml", "dds", c.transport.profiles_xml);
+    Read(n, "participant_profile", "dds", c.transport.participant_profile);
+}
+
+void ReadIndex(const YAML::Node& n, IndexConfig& c) {
+    CheckKeys(n, "index", {"kind", "auto_flann_min_places", "kmeans_branching", "kmeans_iterations", "checks"});
+    Read(n, "kind", "index", c.kind);
+    Read(n, "auto_flann_min_places", "index", c.auto_flann_min_places);
+    Read(n, "kmeans_branching", "index", c.kmeans_branching);
+    Read(n, "kmeans_iterations", "index", c.kmeans_iterations);
+    Read(n, "checks", "index", c.checks);
+}
+
+void ReadQueue(const YAML::Node& n, QueueConfig& c) {
+    CheckKeys(n, "queue", {"worker_threads", "max_batch", "capacity", "default_deadline_ms", "max_deadline_ms",
+                           "sync_wait_ms", "map_op_capacity"});
+    Read(n, "worker_threads", "queue", c.worker_threads);
+    Read(n, "max_batch", "queue", c.max_batch);
+    Read(n, "capacity", "queue", c.capacity);
+    Read(n, "default_deadline_ms", "queue", c.default_deadline_ms);
+    Read(n, "max_deadline_ms", "queue", c.max_deadline_ms);
+    Read(n, "sync_wait_ms", "queue", c.sync_wait_ms);
+    Read(n, "map_op_capacity", "queue", c.map_op_capacity);
+}
+
+void ReadSessions(const YAML::Node& n, SessionConfig& c) {
+    CheckKeys(n, "sessions", {"max_robots", "timeout_s", "ingest_threads", "ingest_queue_per_thread"});
+    Read(n, "max_robots", "sessions", c.max_robots);
+    Read(n, "timeout_s", "sessions", c.timeout_s);
+    Read(n, "ingest_threads", "sessions", c.ingest_threads);
+    Read(n, "ingest_queue_per_thread", "sessions", c.ingest_queue_per_thread);
+}
+
+}  // namespace
+
+Status ValidateServerConfig(const ServerConfig& c) {
+    auto bad = [](const std::string& m) { return Status::BadInput("config: " + m); };
+    if (c.domain < 0 || c.domain > 232) return bad("dds.domain must lie in 0..232");
+    if (c.queue.worker_threads < 1 || c.queue.worker_threads > 64) return bad("queue.worker_threads must lie in 1..64");
+    if (c.queue.max_batch < 1 || c.queue.max_batch > 256) return bad("queue.max_batch must lie in 1..256");
+    if (c.queue.capacity < 1) return bad("queue.capacity must be at least 1");
+    if (c.queue.default_deadline_ms < 1 || c.queue.default_deadline_ms > c.queue.max_deadline_ms) {
+        return bad("queue.default_deadline_ms must lie in 1..max_deadline_ms");
+    }
+    if (c.queue.sync_wait_ms < 0) return bad("queue.sync_wait_ms must be >= 0");
+    if (c.queue.map_op_capacity < 1) return bad("queue.map_op_capacity must be at least 1");
+    if (c.sessions.max_robots < 1) return bad("sessions.max_robots must be at least 1");
+    if (!(c.sessions.timeout_s > 0)) return bad("sessions.timeout_s must be positive");
+    if (c.sessions.ingest_threads < 1 || c.sessions.ingest_threads > 64) return bad("sessions.ingest_threads must lie in 1..64");
+    if (c.sessions.ingest_queue_per_thread < 1) return bad("sessions.ingest_queue_per_thread must be at least 1");
+    if (!(c.status_period_s > 0)) return bad("status_period_s must be positive");
+    for (const auto& op : c.map_operations) {
+        if (op != "load" && op != "save" && op != "add_current" && op != "info") {
+            return bad("map_operations may hold load, save, add_current, info, not '" + op + "'");
+        }
+    }
+    static const std::set<std::string> levels{"trace", "debug", "info", "warn", "error", "critical", "off"};
+    if (!levels.count(c.log_level)) return bad("log_level must be one of trace, debug, info, warn, error");
+    if (c.model_path.empty()) return bad("no model given (model: or --model)");
+    if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
+        return bad("dds.profiles_xml needs dds.participant_profile");
+    }
+    return Status::Ok();
+}
+
+Result<ServerConfig> LoadServerConfig(const std::string& path) {
+    ServerConfig c;
+    try {
+        const YAML::Node root = YAML::LoadFile(path);
+        CheckKeys(root, "", {"server_id", "dds", "model", "map", "allowed_map_dirs", "map_operations", "index",
+                             "observation", "queue", "sessions", "status_period_s", "log_level"});
+        Read(root, "server_id", "", c.server_id);
+        ReadDds(root["dds"], c);
+        Read(root, "model", "", c.model_path);
+        Read(root, "map", "", c.map_path);
+        Read(root, "allowed_map_dirs", "", c.allowed_map_dirs);
+        Read(root, "map_operations", "", c.map_operations);
+        ReadIndex(root["index"], c.index);
+        if (root["observation"]) {
+            YAML::Emitter out;
+            out << root["observation"];
+            c.observation_yaml = out.c_str();
+        }
+        ReadQueue(root["queue"], c.queue);
+        ReadSessions(root["sessions"], c.sessions);
+        Read(root, "status_period_s", "", c.status_period_s);
+        Read(root, "log_level", "", c.log_level);
+    } catch (const YAML::BadFile&) {
+        return Status::NotFound("cannot read config file " + path);
+    } catch (const YAML::Exception& e) {
+        return Status::BadInput(path + ": " + e.what());
+    } catch (const KeyError& e) {
+        return Status::BadInput(path + ": " + e.what());
+    }
+    return c;
+}
+
+}  // namespace coral::server

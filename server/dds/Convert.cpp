@@ -1,0 +1,116 @@
+#include "server/dds/Convert.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include "idl/convert/MsgConvert.hpp"
+#include "idl/convert/StatusConvert.hpp"
+#include "server/RequestValidator.hpp"
+
+namespace coral::server {
+
+Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
+    ScanInput in;
+    if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
+    in.robot_id = msg.robot_id();
+    in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
+    if (in.stamp <= 0) return Status::BadInput("scan stamp must be positive");
+    auto pose = msgconv::PoseFromMsg(msg.T_world_lidar());
+    if (!pose.ok()) return Status::BadInput("T_world_lidar: " + pose.status().message());
+    in.T_world_lidar = *pose;
+    if (msg.has_covariance()) {
+        if (Status s = ValidateCovariance(msg.pose_covariance()); !s.ok()) return s;
+        PoseCovariance cov;
+        for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = msg.pose_covariance()[i];
+        in.covariance = cov;
+    }
+    auto cloud = msgconv::CloudFromMsg(msg.cloud());
+    if (!cloud.ok()) return cloud.status();
+    if (cloud->empty()) return Status::BadInput("scan has no finite points");
+    in.cloud = std::move(cloud).value();
+    return in;
+}
+
+Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg) {
+    CameraInput in;
+    if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
+    in.robot_id = msg.robot_id();
+    in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
+    if (in.stamp <= 0) return Status::BadInput("camera stamp must be positive");
+    auto image = msgconv::ImageFromMsg(msg.image());
+    if (!image.ok()) return image.status();
+    auto intrinsics = msgconv::IntrinsicsFromMsg(msg.camera_info());
+    if (!intrinsics.ok()) return intrinsics.status();
+    if (intrinsics->width != image->cols || intrinsics->height != image->rows) {
+        return Status::BadInput("camera info is for " + std::to_string(intrinsics->width) + "x" +
+                                std::to_string(intrinsics->height) + " but the image is " +
+                                std::to_string(image->cols) + "x" + std::to_string(image->rows));
+    }
+    auto pose = msgconv::PoseFromMsg(msg.T_lidar_camera());
+    if (!pose.ok()) return Status::BadInput("T_lidar_camera: " + pose.status().message());
+    const std::string& enc = msg.image().encoding();
+    cv::Mat bgr;
+    if (enc == "bgr8") bgr = *image;
+    else if (enc == "rgb8") cv::cvtColor(*image, bgr, cv::COLOR_RGB2BGR);
+    else if (enc == "rgba8") cv::cvtColor(*image, bgr, cv::COLOR_RGBA2BGR);
+    else if (enc == "bgra8") cv::cvtColor(*image, bgr, cv::COLOR_BGRA2BGR);
+    else if (enc == "mono8") cv::cvtColor(*image, bgr, cv::COLOR_GRAY2BGR);
+    else if (enc == "mono16") {
+        cv::Mat grey;
+        image->convertTo(grey, CV_8U, 1.0 / 256.0);
+        cv::cvtColor(grey, bgr, cv::COLOR_GRAY2BGR);
+    } else {
+        return Status::BadInput("unsupported camera encoding " + enc);
+    }
+    in.image = bgr;
+    in.intrinsics = std::move(intrinsics).value();
+    in.T_lidar_camera = *pose;
+    return in;
+}
+
+RecognizeJob JobFromMsg(const coral::msg::RecognizeRequest& msg, int default_deadline_ms) {
+    RecognizeJob job;
+    job.client_id = msg.client_id();
+    job.request_id = msg.request_id();
+    job.robot_id = msg.robot_id();
+    job.k = static_cast<int>(msg.k());
+    job.min_scan_stamp = msgconv::TimeFromMsg(msg.min_scan_stamp());
+    job.min_camera_stamp = msgconv::TimeFromMsg(msg.min_camera_stamp());
+    job.received = SteadyClock::now();
+    const int deadline_ms = msg.deadline_ms() > 0 ? static_cast<int>(msg.deadline_ms()) : default_deadline_ms;
+    job.deadline = job.received + std::chrono::milliseconds(deadline_ms);
+    return job;
+}
+
+void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome, coral::msg::RecognizeReply& reply) {
+    reply.client_id(job.client_id);
+    reply.request_id(job.request_id);
+    reply.robot_id(job.robot_id);
+    reply.status(msgconv::StatusCodeToMsg(outcome.status.code()));
+    reply.message(outcome.status.message());
+    reply.map_version(outcome.map_version);
+    std::vector<coral::msg::PlaceMatch> matches;
+    for (const MatchResult& m : outcome.matches) {
+        coral::msg::PlaceMatch pm;
+        pm.place_id(static_cast<uint32_t>(m.place_id));
+        pm.distance(m.distance);
+        pm.confidence(m.confidence);
+        pm.accepted(m.accepted);
+        pm.T_world_place(msgconv::PoseToMsg(m.T_world_place));
+        pm.source_run(m.source_run);
+        pm.source_frame(static_cast<uint32_t>(m.source_frame));
+        pm.T_place_query(msgconv::PoseToMsg(Eigen::Isometry3d::Identity()));
+        pm.verified(false);  // no geometric verification yet
+        matches.push_back(std::move(pm));
+    }
+    reply.matches(std::move(matches));
+    coral::msg::Timing t;
+    t.queue_ms(outcome.timing.queue_ms);
+    t.elevation_ms(outcome.timing.elevation_ms);
+    t.network_ms(outcome.timing.network_ms);
+    t.search_ms(outcome.timing.search_ms);
+    t.total_ms(outcome.timing.total_ms);
+    t.batch_size(static_cast<uint32_t>(outcome.timing.batch_size));
+    reply.timing(t);
+}
+
+}  // namespace coral::server

@@ -1,0 +1,35 @@
+#pragma once
+// The server's DDS boundary: incoming sensor messages to core types (validated through
+// idl/convert and the request validator), and outcomes to reply messages.
+#include <optional>
+#include <opencv2/core.hpp>
+
+#include "coral.h"
+#include "server/Jobs.hpp"
+
+namespace coral::server {
+
+struct ScanInput {
+    std::string robot_id;
+    LidarCloud cloud;
+    Eigen::Isometry3d T_world_lidar = Eigen::Isometry3d::Identity();
+    TimestampNs stamp = 0;
+    std::optional<PoseCovariance> covariance;
+};
+
+struct CameraInput {
+    std::string robot_id;
+    cv::Mat image;  // BGR8
+    CameraIntrinsics intrinsics;
+    Eigen::Isometry3d T_lidar_camera = Eigen::Isometry3d::Identity();
+    TimestampNs stamp = 0;
+};
+
+Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg);
+// Any supported encoding becomes BGR8; the camera info must describe the image's size.
+Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg);
+// A job from a request that passed ValidateRecognizeRequest.
+RecognizeJob JobFromMsg(const coral::msg::RecognizeRequest& msg, int default_deadline_ms);
+void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome, coral::msg::RecognizeReply& reply);
+
+}  // namespace coral::server
