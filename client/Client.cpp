@@ -1,0 +1,460 @@
+#include "client/Client.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "client/Pack.hpp"
+#include "coralPubSubTypes.h"
+#include "idl/convert/MsgConvert.hpp"
+#include "idl/convert/StatusConvert.hpp"
+#include "idl/dds/Participant.hpp"
+#include "idl/dds/Topics.hpp"
+
+namespace coral {
+
+namespace msg = coral::msg;
+using SteadyClock = std::chrono::steady_clock;
+using eprosima::fastrtps::rtps::SampleIdentity;
+
+namespace {
+
+std::string DefaultClientId() {
+    static std::atomic<int> counter{0};
+    char host[64] = {0};
+    gethostname(host, sizeof(host) - 1);
+    std::string id = std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+    for (char& c : id) {
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+    }
+    return id;
+}
+
+double MsBetween(SteadyClock::time_point a, SteadyClock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+PlaceMatchResult MatchFromMsg(const msg::PlaceMatch& m) {
+    PlaceMatchResult r;
+    r.place_id = static_cast<int>(m.place_id());
+    r.distance = m.distance();
+    r.confidence = m.confidence();
+    r.accepted = m.accepted();
+    auto pose = msgconv::PoseFromMsg(m.T_world_place());
+    if (pose.ok()) r.T_world_place = *pose;
+    r.source_run = m.source_run();
+    r.source_frame = static_cast<int>(m.source_frame());
+    return r;
+}
+
+}  // namespace
+
+struct Client::Impl {
+    template <typename Result>
+    struct Pending {
+        std::promise<Result> promise;
+        SteadyClock::time_point sent;
+        SteadyClock::time_point deadline;
+        SampleIdentity identity = SampleIdentity::unknown();
+    };
+    struct Published {
+        TimestampNs scan = 0;
+        TimestampNs camera = 0;
+    };
+
+    ClientConfig config;
+    std::string client_id;
+    std::unique_ptr<dds::Participant> participant;
+    std::unique_ptr<dds::Writer<msg::ScanWithPosePubSubType>> scan_writer;
+    std::unique_ptr<dds::Writer<msg::CameraFramePubSubType>> camera_writer;
+    std::unique_ptr<dds::Writer<msg::RecognizeRequestPubSubType>> recognize_writer;
+    std::unique_ptr<dds::Writer<msg::MapRequestPubSubType>> map_writer;
+    std::unique_ptr<dds::Reader<msg::RecognizeReplyPubSubType>> recognize_reader;
+    std::unique_ptr<dds::Reader<msg::MapReplyPubSubType>> map_reader;
+    std::unique_ptr<dds::Reader<msg::ServerStatusPubSubType>> status_reader;
+
+    std::mutex mutex;
+    std::condition_variable changed;
+    uint64_t next_request_id = 1;
+    std::map<uint64_t, Pending<RecognizeResult>> recognize_pending;
+    std::map<uint64_t, Pending<MapResult>> map_pending;
+    std::map<std::string, Published> published;
+    std::optional<ServerStatusInfo> latest_status;
+    bool stopping = false;
+    std::thread reaper;
+
+    static bool IdentityMatches(const SampleIdentity& expected, const SampleIdentity& related) {
+        if (expected == SampleIdentity::unknown() || related == SampleIdentity::unknown()) return true;
+        return expected == related;
+    }
+
+    void OnRecognizeReply(const msg::RecognizeReply& m, const dds::SampleInfo& info) {
+        if (m.client_id() != client_id) return;  // another client's reply
+        const auto now = SteadyClock::now();
+        std::unique_lock<std::mutex> lock(mutex);
+        auto it = recognize_pending.find(m.request_id());
+        if (it == recognize_pending.end()) return;  // already timed out, or a duplicate
+        if (!IdentityMatches(it->second.identity, info.related_sample_identity)) return;
+        RecognizeResult r;
+        r.replied = true;
+        r.request_id = m.request_id();
+        r.status = coral::Status(msgconv::StatusCodeFromMsg(m.status()), m.message());
+        for (const auto& match : m.matches()) r.matches.push_back(MatchFromMsg(match));
+        r.map_version = m.map_version();
+        const auto& t = m.timing();
+        r.server = {t.queue_ms(), t.elevation_ms(), t.network_ms(), t.search_ms(), t.total_ms(),
+                    static_cast<int>(t.batch_size())};
+        r.latency_ms = MsBetween(it->second.sent, now);
+        auto promise = std::move(it->second.promise);
+        recognize_pending.erase(it);
+        lock.unlock();
+        promise.set_value(std::move(r));
+    }
+
+    void OnMapReply(const msg::MapReply& m, const dds::SampleInfo& info) {
+        if (m.client_id() != client_id) return;
+        std::unique_lock<std::mutex> lock(mutex);
+        auto it = map_pending.find(m.request_id());
+        if (it == map_pending.end()) return;
+        if (!IdentityMatches(it->second.identity, info.related_sample_identity)) return;
+        MapResult r;
+        r.replied = true;
+        r.status = coral::Status(msgconv::StatusCodeFromMsg(m.status()), m.message());
+        r.map_version = m.map_version();
+        r.num_places = m.num_places();
+        r.model_fingerprint = m.model_fingerprint();
+        r.map_path = m.map_path();
+        auto promise = std::move(it->second.promise);
+        map_pending.erase(it);
+        lock.unlock();
+        promise.set_value(std::move(r));
+    }
+
+    void OnStatus(const msg::ServerStatus& m) {
+        ServerStatusInfo s;
+        s.server_id = m.server_id();
+        s.uptime_s = m.uptime_s();
+        s.map_version = m.map_version();
+        s.num_places = m.num_places();
+        s.model_fingerprint = m.model_fingerprint();
+        s.robots = m.robots();
+        s.queue_depth = m.queue_depth();
+        s.queue_capacity = m.queue_capacity();
+        s.p50_ms = m.latency().p50_ms();
+        s.p90_ms = m.latency().p90_ms();
+        s.p99_ms = m.latency().p99_ms();
+        s.max_ms = m.latency().max_ms();
+        s.latency_count = m.latency().count();
+        s.requests_total = m.requests_total();
+        s.rejected_total = m.rejected_total();
+        s.received = SteadyClock::now();
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            latest_status = std::move(s);
+        }
+        changed.notify_all();
+    }
+
+    // Gives up on requests whose timeout passed: they resolve as lost (replied = false).
+    void Reap() {
+        std::unique_lock<std::mutex> lock(mutex);
+        while (!stopping) {
+            const auto now = SteadyClock::now();
+            auto next = now + std::chrono::milliseconds(100);
+            std::vector<std::pair<std::promise<RecognizeResult>, RecognizeResult>> lost_r;
+            std::vector<std::promise<MapResult>> lost_m;
+            for (auto it = recognize_pending.begin(); it != recognize_pending.end();) {
+                if (it->second.deadline <= now) {
+                    RecognizeResult r;
+                    r.request_id = it->first;
+                    r.status = coral::Status::Timeout("no reply from coral-server within the timeout");
+                    r.latency_ms = MsBetween(it->second.sent, now);
+                    lost_r.emplace_back(std::move(it->second.promise), std::move(r));
+                    it = recognize_pending.erase(it);
+                } else {
+                    next = std::min(next, it->second.deadline);
+                    ++it;
+                }
+            }
+            for (auto it = map_pending.begin(); it != map_pending.end();) {
+                if (it->second.deadline <= now) {
+                    lost_m.push_back(std::move(it->second.promise));
+                    it = map_pending.erase(it);
+                } else {
+                    next = std::min(next, it->second.deadline);
+                    ++it;
+                }
+            }
+            if (!lost_r.empty() || !lost_m.empty()) {
+                lock.unlock();
+                for (auto& [promise, r] : lost_r) promise.set_value(std::move(r));
+                for (auto& promise : lost_m) {
+                    MapResult r;
+                    r.status = coral::Status::Timeout("no reply from coral-server within the timeout");
+                    promise.set_value(std::move(r));
+                }
+                lock.lock();
+                continue;
+            }
+            changed.wait_until(lock, next);
+        }
+    }
+
+    std::future<RecognizeResult> SendRecognize(const std::string& robot, uint32_t k, uint32_t deadline_ms,
+                                               std::chrono::milliseconds timeout) {
+        msg::RecognizeRequest request;
+        request.client_id(client_id);
+        request.robot_id(robot);
+        request.k(k);
+        request.deadline_ms(deadline_ms);
+        std::future<RecognizeResult> future;
+        uint64_t id;
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            id = next_request_id++;
+            auto pub = published.find(robot);
+            if (pub != published.end()) {
+                request.min_scan_stamp(msgconv::TimeToMsg(pub->second.scan));
+                request.min_camera_stamp(msgconv::TimeToMsg(pub->second.camera));
+            }
+            auto& pending = recognize_pending[id];
+            pending.sent = SteadyClock::now();
+            pending.deadline = pending.sent + timeout;
+            future = pending.promise.get_future();
+        }
+        request.request_id(id);
+        changed.notify_all();
+        SampleIdentity identity;
+        bool written;
+                    written = recognize_writer->Write(request, &identity);
+        std::unique_lock<std::mutex> lock(mutex);
+        auto it = recognize_pending.find(id);
+        if (it == recognize_pending.end()) return future;  // already answered
+        if (!written) {
+            RecognizeResult r;
+            r.request_id = id;
+            r.status = coral::Status::Internal("DDS write of the request failed");
+            auto promise = std::move(it->second.promise);
+            recognize_pending.erase(it);
+            lock.unlock();
+            promise.set_value(std::move(r));
+            return future;
+        }
+        it->second.identity = identity;
+        return future;
+    }
+
+    std::future<MapResult> SendMap(msg::MapOperation op, const std::string& path, const std::string& robot,
+                                   std::chrono::milliseconds timeout) {
+        msg::MapRequest request;
+        request.client_id(client_id);
+        request.op(op);
+        request.path(path);
+        request.robot_id(robot);
+        std::future<MapResult> future;
+        uint64_t id;
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            id = next_request_id++;
+            auto& pending = map_pending[id];
+            pending.sent = SteadyClock::now();
+            pending.deadline = pending.sent + timeout;
+            future = pending.promise.get_future();
+        }
+        request.request_id(id);
+        changed.notify_all();
+        SampleIdentity identity;
+        bool written;
+                    written = map_writer->Write(request, &identity);
+        std::unique_lock<std::mutex> lock(mutex);
+        auto it = map_pending.find(id);
+        if (it == map_pending.end()) return future;
+        if (!written) {
+            MapResult r;
+            r.status = coral::Status::Internal("DDS write of the map request failed");
+            auto promise = std::move(it->second.promise);
+            map_pending.erase(it);
+            lock.unlock();
+            promise.set_value(std::move(r));
+            return future;
+        }
+        it->second.identity = identity;
+        return future;
+    }
+};
+
+Client::Client(const ClientConfig& config) : impl_(std::make_unique<Impl>()) {
+    Impl& s = *impl_;
+    s.config = config;
+    s.client_id = config.client_id.empty() ? DefaultClientId() : config.client_id;
+    s.participant = std::make_unique<dds::Participant>(config.domain, "coral-client " + s.client_id, config.transport);
+    const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
+    s.scan_writer = s.participant->CreateWriter<msg::ScanWithPosePubSubType>(topics.scan, dds::ReliableWriterQos(4));
+    s.camera_writer = s.participant->CreateWriter<msg::CameraFramePubSubType>(topics.camera, dds::ReliableWriterQos(4));
+    s.recognize_writer = s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(topics.recognize_request,
+                                                                                       dds::ReliableWriterQos(256));
+    s.map_writer = s.participant->CreateWriter<msg::MapRequestPubSubType>(topics.map_request, dds::ReliableWriterQos(64));
+    s.recognize_reader = s.participant->CreateReader<msg::RecognizeReplyPubSubType>(
+        topics.recognize_reply, dds::ReliableReaderQos(256),
+        [&s](msg::RecognizeReply&& m, const dds::SampleInfo& info) { s.OnRecognizeReply(m, info); });
+    s.map_reader = s.participant->CreateReader<msg::MapReplyPubSubType>(
+        topics.map_reply, dds::ReliableReaderQos(64),
+        [&s](msg::MapReply&& m, const dds::SampleInfo& info) { s.OnMapReply(m, info); });
+    auto status_qos = dds::ReliableReaderQos(1);
+    status_qos.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    s.status_reader = s.participant->CreateReader<msg::ServerStatusPubSubType>(
+        topics.status, status_qos, [&s](msg::ServerStatus&& m, const dds::SampleInfo&) { s.OnStatus(m); });
+    s.reaper = std::thread([&s] { s.Reap(); });
+}
+
+Client::~Client() {
+    Impl& s = *impl_;
+    // Readers first: no callback may run while the rest is torn down.
+    s.status_reader.reset();
+    s.map_reader.reset();
+    s.recognize_reader.reset();
+    {
+        std::lock_guard<std::mutex> lock(s.mutex);
+        s.stopping = true;
+    }
+    s.changed.notify_all();
+    s.reaper.join();
+    for (auto& [id, p] : s.recognize_pending) {
+        RecognizeResult r;
+        r.request_id = id;
+        r.status = coral::Status::Internal("client destroyed before the reply arrived");
+        p.promise.set_value(std::move(r));
+    }
+    for (auto& [id, p] : s.map_pending) {
+        MapResult r;
+        r.status = coral::Status::Internal("client destroyed before the reply arrived");
+        p.promise.set_value(std::move(r));
+    }
+    s.map_writer.reset();
+    s.recognize_writer.reset();
+    s.camera_writer.reset();
+    s.scan_writer.reset();
+    s.participant.reset();
+}
+
+const std::string& Client::client_id() const { return impl_->client_id; }
+
+bool Client::WaitForServer(std::chrono::milliseconds timeout) {
+    Impl& s = *impl_;
+    const auto until = SteadyClock::now() + timeout;
+    for (;;) {
+        if (s.recognize_writer->MatchedReaders() > 0 && s.recognize_reader->MatchedWriters() > 0 &&
+            s.map_writer->MatchedReaders() > 0 && s.map_reader->MatchedWriters() > 0 &&
+            s.scan_writer->MatchedReaders() > 0 && s.camera_writer->MatchedReaders() > 0) {
+            return true;
+        }
+        if (SteadyClock::now() >= until) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+}
+
+namespace {
+
+msg::ScanWithPose ScanMessage(const std::string& robot, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                              const PoseCovariance* covariance) {
+    msg::ScanWithPose m;
+    m.robot_id(robot);
+    m.header().stamp(msgconv::TimeToMsg(stamp));
+    m.header().frame_id("lidar");
+    m.cloud().header(m.header());
+    m.T_world_lidar(msgconv::PoseToMsg(T_world_lidar));
+    m.has_covariance(covariance != nullptr);
+    if (covariance) {
+        for (int i = 0; i < 36; ++i) m.pose_covariance()[i] = (*covariance)(i / 6, i % 6);
+    }
+    return m;
+}
+
+}  // namespace
+
+coral::Status Client::PublishScan(const std::string& robot, const pcl::PointCloud<pcl::PointXYZI>& cloud,
+                                  const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                                  const PoseCovariance* covariance) {
+    if (robot.empty()) return coral::Status::BadInput("robot id is empty");
+    msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
+    client::PackCloud(cloud, m.cloud());
+    m.cloud().header(m.header());
+            if (!impl_->scan_writer->Write(m)) return coral::Status::Internal("DDS write of the scan failed");
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    auto& pub = impl_->published[robot];
+    pub.scan = std::max(pub.scan, stamp);
+    return coral::Status::Ok();
+}
+
+coral::Status Client::PublishScan(const std::string& robot, const LidarCloud& cloud,
+                                  const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                                  const PoseCovariance* covariance) {
+    if (robot.empty()) return coral::Status::BadInput("robot id is empty");
+    msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
+    msgconv::CloudToMsg(cloud, m.cloud());
+    m.cloud().header(m.header());
+            if (!impl_->scan_writer->Write(m)) return coral::Status::Internal("DDS write of the scan failed");
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    auto& pub = impl_->published[robot];
+    pub.scan = std::max(pub.scan, stamp);
+    return coral::Status::Ok();
+}
+
+coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& image, const CameraIntrinsics& intrinsics,
+                                    const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
+    if (robot.empty()) return coral::Status::BadInput("robot id is empty");
+    msg::CameraFrame m;
+    m.robot_id(robot);
+    m.header().stamp(msgconv::TimeToMsg(stamp));
+    m.header().frame_id("camera");
+    if (coral::Status s = msgconv::ImageToMsg(image, "", m.image()); !s.ok()) return s;
+    m.image().header(m.header());
+    msgconv::IntrinsicsToMsg(intrinsics, m.camera_info());
+    m.camera_info().header(m.header());
+    m.T_lidar_camera(msgconv::PoseToMsg(T_lidar_camera));
+            if (!impl_->camera_writer->Write(m)) return coral::Status::Internal("DDS write of the camera frame failed");
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    auto& pub = impl_->published[robot];
+    pub.camera = std::max(pub.camera, stamp);
+    return coral::Status::Ok();
+}
+
+std::future<RecognizeResult> Client::Recognize(const std::string& robot, int k, std::chrono::milliseconds timeout) {
+    const auto deadline_ms = static_cast<uint32_t>(std::clamp<int64_t>(timeout.count(), 1, 60000));
+    return impl_->SendRecognize(robot, static_cast<uint32_t>(std::max(k, 0)), deadline_ms, timeout);
+}
+
+std::future<RecognizeResult> Client::RecognizeRaw(const std::string& robot, uint32_t k, uint32_t deadline_ms,
+                                                  std::chrono::milliseconds timeout) {
+    return impl_->SendRecognize(robot, k, deadline_ms, timeout);
+}
+
+std::future<MapResult> Client::LoadMap(const std::string& path, std::chrono::milliseconds timeout) {
+    return impl_->SendMap(msg::MAP_LOAD, path, "", timeout);
+}
+
+std::future<MapResult> Client::SaveMap(const std::string& path, std::chrono::milliseconds timeout) {
+    return impl_->SendMap(msg::MAP_SAVE, path, "", timeout);
+}
+
+std::future<MapResult> Client::AddCurrentPlace(const std::string& robot, std::chrono::milliseconds timeout) {
+    return impl_->SendMap(msg::MAP_ADD_CURRENT, "", robot, timeout);
+}
+
+std::future<MapResult> Client::MapInfo(std::chrono::milliseconds timeout) {
+    return impl_->SendMap(msg::MAP_INFO, "", "", timeout);
+}
+
+Result<ServerStatusInfo> Client::Status(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(impl_->mutex);
+    if (!impl_->changed.wait_for(lock, timeout, [&] { return impl_->latest_status.has_value(); })) {
+        return coral::Status::Timeout("no ServerStatus received within " + std::to_string(timeout.count()) + " ms");
+    }
+    return *impl_->latest_status;
+}
+
+}  // namespace coral

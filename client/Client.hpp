@@ -1,0 +1,121 @@
+#pragma once
+// libcoral_client: what a robot (or a test script) links to talk to coral-server over DDS.
+// Thread-safe; several Clients per process work (each is its own DDS participant). No DDS types
+// in this header: requests go out as RecognizeRequest/MapRequest and replies are matched back by
+// sample identity and request id.
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <chrono>
+#include <future>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/core/Status.hpp"
+#include "common/core/Types.hpp"
+#include "idl/dds/DdsConfig.hpp"
+
+namespace coral {
+
+struct ClientConfig {
+    int domain = 0;
+    std::string topic_prefix = "coral";
+    dds::TransportConfig transport;
+    std::string client_id;  // empty = "<host>-<pid>-<n>"
+};
+
+struct PlaceMatchResult {
+    int place_id = -1;
+    float distance = 0.f;
+    float confidence = 0.f;  // 0..1 (0 when the model is uncalibrated)
+    bool accepted = false;
+    Eigen::Isometry3d T_world_place = Eigen::Isometry3d::Identity();
+    std::string source_run;
+    int source_frame = 0;
+};
+
+// The server's own timing of a request [ms].
+struct ServerTiming {
+    float queue_ms = 0.f, elevation_ms = 0.f, network_ms = 0.f, search_ms = 0.f, total_ms = 0.f;
+    int batch_size = 0;
+};
+
+struct RecognizeResult {
+    coral::Status status;               // TIMEOUT with "no reply" when nothing came back in time
+    bool replied = false;               // false: the client gave up waiting (a lost request)
+    uint64_t request_id = 0;
+    std::vector<PlaceMatchResult> matches;
+    uint64_t map_version = 0;
+    ServerTiming server;
+    double latency_ms = 0.0;            // request written to reply received, end to end
+};
+
+struct MapResult {
+    coral::Status status;
+    bool replied = false;
+    uint64_t map_version = 0;
+    uint32_t num_places = 0;
+    std::string model_fingerprint;
+    std::string map_path;
+};
+
+struct ServerStatusInfo {
+    std::string server_id;
+    double uptime_s = 0.0;
+    uint64_t map_version = 0;
+    uint32_t num_places = 0;
+    std::string model_fingerprint;
+    std::vector<std::string> robots;
+    uint32_t queue_depth = 0, queue_capacity = 0;
+    float p50_ms = 0.f, p90_ms = 0.f, p99_ms = 0.f, max_ms = 0.f;
+    uint32_t latency_count = 0;
+    uint64_t requests_total = 0, rejected_total = 0;
+    std::chrono::steady_clock::time_point received;
+};
+
+class Client {
+public:
+    // Creates the DDS participant and endpoints; throws std::runtime_error if DDS cannot start.
+    explicit Client(const ClientConfig& config = {});
+    ~Client();
+    Client(const Client&) = delete;
+    Client& operator=(const Client&) = delete;
+
+    const std::string& client_id() const;
+    // True once a server's request readers and reply writers are matched (or false at timeout).
+    bool WaitForServer(std::chrono::milliseconds timeout);
+
+    // Sensor data for robot `robot`. Later Recognize calls on this client wait until the
+    // server has integrated what this client published (read-your-writes).
+    coral::Status PublishScan(const std::string& robot, const pcl::PointCloud<pcl::PointXYZI>& cloud,
+                              const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                              const PoseCovariance* covariance = nullptr);
+    coral::Status PublishScan(const std::string& robot, const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+                              TimestampNs stamp, const PoseCovariance* covariance = nullptr);
+    // image: CV_8UC3 is taken as BGR (bgr8), CV_8UC1 mono8, CV_16UC1 mono16, CV_8UC4 bgra8.
+    coral::Status PublishCamera(const std::string& robot, const cv::Mat& image, const CameraIntrinsics& intrinsics,
+                                const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
+
+    // Top-k places for the robot's current observation. The future always becomes ready: with
+    // the server's reply, or with TIMEOUT (replied = false) once `timeout` has passed.
+    std::future<RecognizeResult> Recognize(const std::string& robot, int k, std::chrono::milliseconds timeout);
+    std::future<MapResult> LoadMap(const std::string& path, std::chrono::milliseconds timeout);
+    std::future<MapResult> SaveMap(const std::string& path, std::chrono::milliseconds timeout);
+    std::future<MapResult> AddCurrentPlace(const std::string& robot, std::chrono::milliseconds timeout);
+    std::future<MapResult> MapInfo(std::chrono::milliseconds timeout);
+    // The newest ServerStatus, waiting up to `timeout` for one if none has arrived yet.
+    Result<ServerStatusInfo> Status(std::chrono::milliseconds timeout);
+
+    // For tests and fuzzing: sends a recognise request with raw field values (k, deadline).
+    std::future<RecognizeResult> RecognizeRaw(const std::string& robot, uint32_t k, uint32_t deadline_ms,
+                                              std::chrono::milliseconds timeout);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace coral

@@ -1,0 +1,49 @@
+#pragma once
+// coral-client subcommands register themselves from their own file (CmdQuery.cpp, ...), and share
+// the DDS options and JSON output helpers declared here.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "client/Client.hpp"
+
+namespace coral::clienttool {
+
+using SetupFn = std::function<void(CLI::App& app, int& exit_code)>;
+struct Registration {
+    Registration(std::string name, SetupFn setup);
+};
+struct RegisteredCommand {
+    std::string name;
+    SetupFn setup;
+};
+std::vector<RegisteredCommand>& Commands();
+
+// Options every subcommand takes: where the server is and how to talk to it.
+struct DdsOptions {
+    int domain = 0;
+    std::string prefix = "coral";
+    std::string transport = "shm+udp";
+    std::vector<std::string> interfaces;
+    std::vector<std::string> peers;
+    std::string profiles_xml;
+    std::string profile;
+    int discovery_ms = 5000;  // how long to wait for the server to be discovered
+    bool json = false;
+};
+// json_flag: add --json as a flag (bench takes --json OUT instead).
+void AddDdsOptions(CLI::App* sub, DdsOptions& options, bool json_flag = true);
+// Throws CLI::ValidationError for a bad transport.
+ClientConfig MakeClientConfig(const DdsOptions& options, const std::string& client_id = "");
+
+// Prints `j` (with --json) or `text`; returns the exit code for a status.
+int Report(const DdsOptions& options, const nlohmann::json& j, const std::string& text, const coral::Status& status);
+int ExitCodeFor(const coral::Status& status);
+nlohmann::json ToJson(const RecognizeResult& r);
+nlohmann::json ToJson(const MapResult& r);
+nlohmann::json ToJson(const ServerStatusInfo& s);
+
+}  // namespace coral::clienttool
