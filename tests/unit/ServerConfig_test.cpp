@@ -1,0 +1,79 @@
+// coral-server's YAML config: defaults, every section, unknown keys and bad values named.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "server/ServerConfig.hpp"
+
+namespace coral::server {
+namespace {
+
+std::string Write(const std::string& text) {
+    static int n = 0;
+    const auto path = std::filesystem::temp_directory_path() /
+                      ("coral_server_cfg_" + std::to_string(::getpid()) + "_" + std::to_string(n++) + ".yaml");
+    std::ofstream(path) << text;
+    return path.string();
+}
+
+TEST(ServerConfig, ReadsEverySection) {
+    auto c = LoadServerConfig(Write(R"(
+server_id: test
+dds: {domain: 7, topic_prefix: x, transport: udp, udp_interfaces: [127.0.0.1], initial_peers: [10.0.0.2]}
+model: m.pt
+map: a.map
+allowed_map_dirs: [maps, /tmp]
+map_operations: [info]
+index: {kind: linear}
+observation: {elevation: {rows: 80}}
+queue: {worker_threads: 2, max_batch: 8, capacity: 5}
+sessions: {max_robots: 3, timeout_s: 2.5}
+status_period_s: 0.5
+log_level: debug
+)"));
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    EXPECT_EQ(c->server_id, "test");
+    EXPECT_EQ(c->domain, 7);
+    EXPECT_EQ(c->topic_prefix, "x");
+    EXPECT_EQ(c->transport.kind, dds::TransportKind::kUdpOnly);
+    EXPECT_EQ(c->transport.udp_interfaces.at(0), "127.0.0.1");
+    EXPECT_EQ(c->transport.initial_peers.at(0), "10.0.0.2");
+    EXPECT_EQ(c->allowed_map_dirs.size(), 2u);
+    EXPECT_EQ(c->map_operations.size(), 1u);
+    EXPECT_EQ(c->index.kind, "linear");
+    EXPECT_NE(c->observation_yaml.find("rows"), std::string::npos);
+    EXPECT_EQ(c->queue.worker_threads, 2);
+    EXPECT_EQ(c->queue.max_batch, 8);
+    EXPECT_EQ(c->queue.capacity, 5);
+    EXPECT_EQ(c->sessions.max_robots, 3);
+    EXPECT_DOUBLE_EQ(c->sessions.timeout_s, 2.5);
+    EXPECT_TRUE(ValidateServerConfig(*c).ok());
+}
+
+TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
+    auto c = LoadServerConfig(Write("queue: {workers: 2}\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("queue.workers"), std::string::npos);
+    c = LoadServerConfig(Write("dds: {transport: tcp}\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("dds.transport"), std::string::npos);
+    c = LoadServerConfig(Write("queue: {capacity: lots}\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("queue.capacity"), std::string::npos);
+    EXPECT_EQ(LoadServerConfig("/nonexistent/server.yaml").status().code(), StatusCode::kNotFound);
+
+    ServerConfig bad;
+    bad.model_path = "m.pt";
+    EXPECT_TRUE(ValidateServerConfig(bad).ok());
+    bad.queue.max_batch = 0;
+    EXPECT_FALSE(ValidateServerConfig(bad).ok());
+    bad = ServerConfig();
+    EXPECT_NE(ValidateServerConfig(bad).message().find("model"), std::string::npos);
+    bad.model_path = "m.pt";
+    bad.map_operations = {"delete"};
+    EXPECT_FALSE(ValidateServerConfig(bad).ok());
+}
+
+}  // namespace
+}  // namespace coral::server
