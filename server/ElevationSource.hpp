@@ -7,7 +7,7 @@
 
 namespace coral::server {
 
-// BAD_INPUT when the observation section is invalid or disagrees with the model's inputs.
+// The image size comes from the model; BAD_INPUT when the resulting config is invalid.
 Result<ObservationSourceFactory> MakeElevationSourceFactory(const ServerConfig& config, const ModelInfo& model);
 
 }  // namespace coral::server

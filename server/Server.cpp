@@ -310,6 +310,10 @@ void Server::Stop() {
     if (s.recognizer) s.recognizer->Stop();
     if (s.map_service) s.map_service->Stop();
     s.maps.WaitForLoad();
+    // Let the last replies reach their clients before the writers go away.
+    const eprosima::fastrtps::Duration_t ack_wait(1, 0);
+    s.recognize_reply->raw()->wait_for_acknowledgments(ack_wait);
+    s.map_reply->raw()->wait_for_acknowledgments(ack_wait);
     s.status_writer.reset();
     s.map_reply.reset();
     s.recognize_reply.reset();

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "common/elevation/ObservationBuilder.hpp"
 #include "common/map/PlaceIndex.hpp"
 #include "idl/dds/DdsConfig.hpp"
 
@@ -36,9 +37,7 @@ struct ServerConfig {
     // Map operations remote clients may request; the authorisation hook enforces this list.
     std::vector<std::string> map_operations = {"load", "save", "add_current", "info"};
     IndexConfig index;
-    // The `observation:` section (elevation map, image, projection) as YAML text, parsed by the
-    // elevation component's own reader when the observation source is made.
-    std::string observation_yaml;
+    ObservationConfig elevation;      // elevation map and image (the `elevation:` section)
     QueueConfig queue;
     SessionConfig sessions;
     double status_period_s = 1.0;

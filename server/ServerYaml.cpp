@@ -3,6 +3,7 @@
 
 #include <set>
 
+#include "common/elevation/ElevationYaml.hpp"
 #include "server/ServerConfig.hpp"
 
 namespace coral::server {
@@ -116,6 +117,7 @@ Status ValidateServerConfig(const ServerConfig& c) {
     static const std::set<std::string> levels{"trace", "debug", "info", "warn", "error", "critical", "off"};
     if (!levels.count(c.log_level)) return bad("log_level must be one of trace, debug, info, warn, error");
     if (c.model_path.empty()) return bad("no model given (model: or --model)");
+    if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
         return bad("dds.profiles_xml needs dds.participant_profile");
     }
@@ -127,7 +129,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
     try {
         const YAML::Node root = YAML::LoadFile(path);
         CheckKeys(root, "", {"server_id", "dds", "model", "map", "allowed_map_dirs", "map_operations", "index",
-                             "observation", "queue", "sessions", "status_period_s", "log_level"});
+                             "elevation", "queue", "sessions", "status_period_s", "log_level"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
@@ -135,10 +137,10 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         Read(root, "allowed_map_dirs", "", c.allowed_map_dirs);
         Read(root, "map_operations", "", c.map_operations);
         ReadIndex(root["index"], c.index);
-        if (root["observation"]) {
-            YAML::Emitter out;
-            out << root["observation"];
-            c.observation_yaml = out.c_str();
+        if (root["elevation"]) {
+            auto elevation = ObservationConfigFromYaml(root["elevation"], "elevation");
+            if (!elevation.ok()) return Status::BadInput(path + ": " + elevation.status().message());
+            c.elevation = std::move(elevation).value();
         }
         ReadQueue(root["queue"], c.queue);
         ReadSessions(root["sessions"], c.sessions);

@@ -26,7 +26,7 @@ map: a.map
 allowed_map_dirs: [maps, /tmp]
 map_operations: [info]
 index: {kind: linear}
-observation: {elevation: {rows: 80}}
+elevation: {image: {rows: 64, cols: 64}}
 queue: {worker_threads: 2, max_batch: 8, capacity: 5}
 sessions: {max_robots: 3, timeout_s: 2.5}
 status_period_s: 0.5
@@ -42,7 +42,7 @@ log_level: debug
     EXPECT_EQ(c->allowed_map_dirs.size(), 2u);
     EXPECT_EQ(c->map_operations.size(), 1u);
     EXPECT_EQ(c->index.kind, "linear");
-    EXPECT_NE(c->observation_yaml.find("rows"), std::string::npos);
+    EXPECT_EQ(c->elevation.image.rows, 64);
     EXPECT_EQ(c->queue.worker_threads, 2);
     EXPECT_EQ(c->queue.max_batch, 8);
     EXPECT_EQ(c->queue.capacity, 5);

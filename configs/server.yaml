@@ -1,0 +1,39 @@
+# coral-server configuration (keys: docs/service.md). Relative paths are relative to the
+# working directory coral-server is started from (the repository root in the README).
+server_id: coral-server
+dds:
+  domain: 0
+  topic_prefix: coral            # topics coral/scan, coral/camera, coral/recognize/{request,reply}, ...
+  transport: shm+udp             # shm+udp | shm | udp (udp across hosts or network namespaces)
+  shm_segment_mb: 32             # megabyte scans need a large segment (FACTS.md section 5)
+  shm_max_message_mb: 4
+  udp_buffer_mb: 4               # socket buffers; net.core.rmem_max must allow this
+  udp_interfaces: []             # addresses UDP may use; empty = all
+  initial_peers: []              # unicast discovery peers when multicast is unavailable
+  profiles_xml: ""               # a Fast DDS XML file (configs/dds/*.xml) replaces the above
+  participant_profile: ""
+model: models/coral-lite.pt
+map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
+allowed_map_dirs: [maps]
+map_operations: [load, save, add_current, info]
+index:
+  kind: auto                     # auto | linear | kmeans | kdtree
+  auto_flann_min_places: 20000
+  checks: 1024
+elevation:                       # common/elevation (docs/elevation.md); image rows/cols come from the model
+  image: {cell_size_m: 0.5, forward: true}
+queue:
+  worker_threads: 1              # each worker runs batched network calls on all intra-op threads
+  max_batch: 4                   # queued requests embedded together in one call
+  capacity: 32                   # beyond this many waiting requests: OVERLOADED
+  default_deadline_ms: 2000
+  max_deadline_ms: 60000
+  sync_wait_ms: 500              # longest wait for a robot's just-published scan (read-your-writes)
+  map_op_capacity: 16
+sessions:
+  max_robots: 16
+  timeout_s: 60
+  ingest_threads: 1
+  ingest_queue_per_thread: 16
+status_period_s: 1.0
+log_level: info
