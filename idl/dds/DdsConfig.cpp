@@ -13,10 +13,14 @@ using namespace eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
 bool ParseTransportKind(const std::string& text, TransportKind& kind) {
-    if (text == "shm+udp") kind = TransportKind::kShmAndUdp;
-    else if (text == "shm") kind = TransportKind::kShmOnly;
-    else if (text == "udp") kind = TransportKind::kUdpOnly;
-    else return false;
+    if (text == "shm+udp")
+        kind = TransportKind::kShmAndUdp;
+    else if (text == "shm")
+        kind = TransportKind::kShmOnly;
+    else if (text == "udp")
+        kind = TransportKind::kUdpOnly;
+    else
+        return false;
     return true;
 }
 
