@@ -17,6 +17,7 @@ struct QueryOptions {
     std::string dataset, run;
     int frame = -1;
     int accumulate = 10;
+    bool ground_truth_poses = false;
 };
 
 int RunQuery(QueryOptions& o) {
@@ -36,6 +37,7 @@ int RunQuery(QueryOptions& o) {
         StreamOptions stream;
         stream.rate_hz = 0;
         stream.query_every = 1000000;  // publish only
+        stream.odometry = !o.ground_truth_poses;
         StreamRobot(client, **frames, o.robot, first, o.frame - first + 1, stream, nullptr, nullptr, false);
     }
     const RecognizeResult r = client.Recognize(o.robot, o.k, std::chrono::milliseconds(o.timeout_ms)).get();
@@ -67,6 +69,8 @@ Registration reg{"query", [](CLI::App& app, int& exit_code) {
     sub->add_option("--accumulate", o->accumulate, "Frames published up to --frame")
         ->check(CLI::Range(1, 1000))
         ->capture_default_str();
+    sub->add_flag("--ground-truth-poses", o->ground_truth_poses,
+                  "Publish ground-truth poses instead of the run's odometry estimate");
     AddDdsOptions(sub, o->dds);
     sub->callback([o, &exit_code] {
         if (!o->dataset.empty() && (o->run.empty() || o->frame < 0)) {

@@ -1,0 +1,233 @@
+#pragma once
+// Shared by the process-level service tests: a tiny simulated dataset (`coral sim`), an untrained
+// lite model file, map files built from one run with the same code path as `coral build-map` /
+// `coral eval` (ObservationBuilder + DescriptorModel::Embed), a coral-server child process and
+// the offline reference answer for a frame.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "client/Client.hpp"
+#include "common/dataset/Dataset.hpp"
+#include "common/elevation/ObservationBuilder.hpp"
+#include "common/map/PlaceIndex.hpp"
+#include "common/map/PlaceMap.hpp"
+#include "common/net/DescriptorModel.hpp"
+
+namespace coral::testing {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+inline std::string BinDir() {
+    const char* dir = std::getenv("CORAL_BIN_DIR");
+    return dir ? dir : "";
+}
+
+// Runs a command line (sh -c), returns its exit status.
+inline int Shell(const std::string& command) {
+    const int rc = std::system(command.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+inline ObservationConfig ObservationFor(const ModelInfo& model) {
+    ObservationConfig c;  // the server's defaults (configs/server.yaml changes none that matter)
+    c.image.rows = model.elevation_rows;
+    c.image.cols = model.elevation_cols;
+    return c;
+}
+
+// What a robot sends for a frame: the stamp shifted by 1 s (as coral-client replay does) and
+// the ground-truth pose.
+inline TimestampNs SentStamp(const Frame& f) { return f.stamp + 1000000000LL; }
+
+// The observation after frames [last - accumulate + 1, last], built offline.
+inline Result<PlaceObservation> OfflineObservation(const Dataset& data, const std::string& run, int last,
+                                                   int accumulate, const ObservationConfig& config) {
+    ObservationBuilder builder(config);
+    for (int i = std::max(0, last - accumulate + 1); i <= last; ++i) {
+        auto frame = data.Load(run, i, kFrameAll);
+        if (!frame.ok()) return frame.status();
+        if (Status s = builder.SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera, SentStamp(*frame)); !s.ok())
+            return s;
+        if (Status s = builder.AddScan(frame->cloud, frame->T_world_lidar, SentStamp(*frame)); !s.ok()) return s;
+    }
+    return builder.Build();
+}
+
+// The same frames through a client, as robot `robot`.
+inline Status PublishFrames(Client& client, const Dataset& data, const std::string& robot, const std::string& run,
+                            int last, int accumulate) {
+    for (int i = std::max(0, last - accumulate + 1); i <= last; ++i) {
+        auto frame = data.Load(run, i, kFrameAll);
+        if (!frame.ok()) return frame.status();
+        if (Status s = client.PublishCamera(robot, frame->image, frame->intrinsics, frame->T_lidar_camera, SentStamp(*frame));
+            !s.ok())
+            return s;
+        if (Status s = client.PublishScan(robot, frame->cloud, frame->T_world_lidar, SentStamp(*frame)); !s.ok()) return s;
+    }
+    return Status::Ok();
+}
+
+// Dataset, model and maps in a temp dir, made once per test file.
+struct ServiceData {
+    fs::path dir;
+    fs::path dataset, model, map_a, map_b, maps_dir;
+    std::shared_ptr<Dataset> data;
+    std::shared_ptr<DescriptorModel> net;
+    ObservationConfig observation;
+    int accumulate = 5;
+    int frames = 16;
+
+    // Builds a map from every `every`-th frame of a run, each observation from `accumulate` scans.
+    Status BuildMap(const std::string& run, int every, const fs::path& out) {
+        PlaceMap map;
+        map.descriptor_dim = net->info().descriptor_dim;
+        map.model_fingerprint = net->info().fingerprint;
+        for (int f = accumulate - 1; f < frames; f += every) {
+            auto obs = OfflineObservation(*data, run, f, accumulate, observation);
+            if (!obs.ok()) return obs.status();
+            auto d = net->Embed({&obs.value()});
+            if (!d.ok()) return d.status();
+            Place p;
+            p.descriptor = d->front();
+            p.T_world_lidar = data->PosesWorldLidar(run).at(f);
+            p.run = run;
+            p.frame = f;
+            map.places.push_back(std::move(p));
+        }
+        return SavePlaceMap(map, out.string());
+    }
+
+    static std::unique_ptr<ServiceData> Make(const std::string& name) {
+        auto s = std::make_unique<ServiceData>();
+        s->dir = fs::temp_directory_path() / ("coral_" + name + "_" + std::to_string(::getpid()));
+        fs::remove_all(s->dir);
+        s->maps_dir = s->dir / "maps";
+        fs::create_directories(s->maps_dir);
+        s->dataset = s->dir / "data";
+        const std::string sim = BinDir() + "/coral sim --small --out " + s->dataset.string() + " --seed 5 --frames " +
+                                std::to_string(s->frames) + " --conditions overcast,night,snow > " +
+                                (s->dir / "sim.log").string() + " 2>&1";
+        EXPECT_EQ(Shell(sim), 0) << sim;
+        auto data = Dataset::Open(s->dataset.string());
+        EXPECT_TRUE(data.ok()) << data.status().ToString();
+        if (!data.ok()) return nullptr;
+        s->data = *data;
+        auto net = DescriptorModel::CreateUntrained("lite", 3);
+        EXPECT_TRUE(net.ok()) << net.status().ToString();
+        if (!net.ok()) return nullptr;
+        s->model = s->dir / "model.pt";
+        EXPECT_TRUE((*net)->Save(s->model.string()).ok());
+        auto loaded = DescriptorModel::Load(s->model.string());  // what the server will run
+        EXPECT_TRUE(loaded.ok()) << loaded.status().ToString();
+        if (!loaded.ok()) return nullptr;
+        s->net = *loaded;
+        s->observation = ObservationFor(s->net->info());
+        s->map_a = s->maps_dir / "a.map";
+        s->map_b = s->maps_dir / "b.map";
+        const auto& runs = s->data->runs();
+        EXPECT_GE(runs.size(), 3u);
+        EXPECT_TRUE(s->BuildMap(runs.at(0).name, 2, s->map_a).ok());
+        EXPECT_TRUE(s->BuildMap(runs.at(1).name, 3, s->map_b).ok());
+        return s;
+    }
+
+    ~ServiceData() {
+        if (!dir.empty()) fs::remove_all(dir);
+    }
+
+    // A server config for domain `domain` (loopback UDP + SHM), written to the temp dir.
+    fs::path WriteConfig(int domain, const std::string& extra = "") const {
+        const fs::path path = dir / ("server_" + std::to_string(domain) + ".yaml");
+        std::ofstream(path) << "server_id: test-server\n"
+                            << "dds: {domain: " << domain << ", udp_interfaces: [127.0.0.1]}\n"
+                            << "model: " << model.string() << "\n"
+                            << "map: " << map_a.string() << "\n"
+                            << "allowed_map_dirs: [" << maps_dir.string() << "]\n"
+                            << "index: {kind: linear}\n"
+                            << "sessions: {timeout_s: 600}\n"
+                            << "log_level: info\n"
+                            << extra;
+        return path;
+    }
+
+    // Top-k of the offline path for the frame (the reference a server reply must equal).
+    Result<std::vector<Match>> OfflineMatches(const std::string& run, int last, int k, const fs::path& map_file) const {
+        auto obs = OfflineObservation(*data, run, last, accumulate, observation);
+        if (!obs.ok()) return obs.status();
+        auto d = net->Embed({&obs.value()});
+        if (!d.ok()) return d.status();
+        auto map = LoadPlaceMap(map_file.string());
+        if (!map.ok()) return map.status();
+        IndexConfig ic;
+        ic.kind = "linear";
+        PlaceIndex index(ic);
+        std::vector<Descriptor> descriptors;
+        for (const auto& p : map->places) descriptors.push_back(p.descriptor);
+        if (Status s = index.Build(descriptors, map->descriptor_dim); !s.ok()) return s;
+        return index.Query(d->front(), k);
+    }
+};
+
+// coral-server as a child process (optionally inside a network namespace); killed on destruction.
+class ServerProcess {
+public:
+    ServerProcess(const fs::path& config, const fs::path& log, const std::string& netns = "") {
+        pid_ = fork();
+        if (pid_ == 0) {
+            const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+            if (fd >= 0) {
+                dup2(fd, 1);
+                dup2(fd, 2);
+            }
+            const std::string server = BinDir() + "/coral-server";
+            if (netns.empty()) {
+                execl(server.c_str(), server.c_str(), "--config", config.c_str(), static_cast<char*>(nullptr));
+            } else {
+                execlp("ip", "ip", "netns", "exec", netns.c_str(), server.c_str(), "--config", config.c_str(),
+                       static_cast<char*>(nullptr));
+            }
+            _exit(127);
+        }
+    }
+    ~ServerProcess() {
+        if (pid_ > 0) Kill(SIGKILL);
+    }
+    // Sends the signal and waits for the exit; returns the exit status (-signal if killed).
+    int Kill(int sig) {
+        if (pid_ <= 0) return -1;
+        ::kill(pid_, sig);
+        int status = 0;
+        waitpid(pid_, &status, 0);
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+    }
+    bool Running() const {
+        if (pid_ <= 0) return false;
+        return waitpid(pid_, nullptr, WNOHANG) == 0;
+    }
+
+private:
+    pid_t pid_ = -1;
+};
+
+inline ClientConfig LoopbackClient(int domain) {
+    ClientConfig c;
+    c.domain = domain;
+    c.transport.udp_interfaces = {"127.0.0.1"};
+    return c;
+}
+
+}  // namespace coral::testing

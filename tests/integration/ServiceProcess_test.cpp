@@ -1,0 +1,81 @@
+// A real coral-server process and real clients on loopback (DDS domain 62): the server's
+// matches equal the offline path's (ObservationBuilder + Embed + PlaceIndex) for the same frame
+// and model; two robots at once get correct, separate answers; bad fields get BAD_INPUT and the
+// server keeps serving; SIGINT stops it cleanly.
+#include "tests/integration/ServiceFixture.hpp"
+
+namespace coral::testing {
+namespace {
+
+constexpr int kDomain = 62;
+
+class ServiceProcess : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() { data_ = ServiceData::Make("svcproc"); }
+    static void TearDownTestSuite() { data_.reset(); }
+    void SetUp() override {
+        ASSERT_TRUE(data_) << "fixture failed";
+        server_ = std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
+        client_ = std::make_unique<Client>(LoopbackClient(kDomain));
+        ASSERT_TRUE(client_->WaitForServer(30s)) << "server did not come up; see " << (data_->dir / "server.log");
+    }
+    void TearDown() override {
+        client_.reset();
+        if (server_) EXPECT_EQ(server_->Kill(SIGINT), 0) << "coral-server did not exit cleanly on SIGINT";
+    }
+
+    // Publishes the frames as `robot`, queries, and compares with the offline reference.
+    void ExpectSameAsOffline(Client& client, const std::string& robot, const std::string& run, int last) {
+        ASSERT_TRUE(PublishFrames(client, *data_->data, robot, run, last, data_->accumulate).ok());
+        RecognizeResult r = client.Recognize(robot, 5, 20s).get();
+        ASSERT_TRUE(r.status.ok()) << robot << ": " << r.status.ToString();
+        auto offline = data_->OfflineMatches(run, last, 5, data_->map_a);
+        ASSERT_TRUE(offline.ok()) << offline.status().ToString();
+        ASSERT_EQ(r.matches.size(), offline->size()) << robot;
+        for (size_t i = 0; i < offline->size(); ++i) {
+            EXPECT_EQ(r.matches[i].place_id, (*offline)[i].place) << robot << " rank " << i;
+            EXPECT_NEAR(r.matches[i].distance, (*offline)[i].distance, 1e-4) << robot << " rank " << i;
+        }
+        EXPECT_EQ(r.map_version, 1u);
+    }
+
+    static std::unique_ptr<ServiceData> data_;
+    std::unique_ptr<ServerProcess> server_;
+    std::unique_ptr<Client> client_;
+};
+std::unique_ptr<ServiceData> ServiceProcess::data_;
+
+TEST_F(ServiceProcess, MatchesEqualTheOfflinePath) {
+    const std::string run = data_->data->runs().at(1).name;
+    ExpectSameAsOffline(*client_, "eq-robot", run, data_->frames - 1);
+}
+
+TEST_F(ServiceProcess, TwoRobotsAtOnceGetCorrectSeparateAnswers) {
+    Client second(LoopbackClient(kDomain));
+    ASSERT_TRUE(second.WaitForServer(30s));
+    const auto& runs = data_->data->runs();
+    std::thread a([&] { ExpectSameAsOffline(*client_, "robot-a", runs.at(1).name, data_->frames - 1); });
+    std::thread b([&] { ExpectSameAsOffline(second, "robot-b", runs.at(2).name, data_->accumulate + 2); });
+    a.join();
+    b.join();
+}
+
+TEST_F(ServiceProcess, BadFieldsGetBadInputAndServingContinues) {
+    const std::string run = data_->data->runs().at(1).name;
+    ASSERT_TRUE(PublishFrames(*client_, *data_->data, "bad-robot", run, data_->accumulate, data_->accumulate).ok());
+    EXPECT_EQ(client_->RecognizeRaw("bad-robot", 0, 1000, 20s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("bad-robot", 5000, 1000, 20s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("", 1, 1000, 20s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("bad robot", 1, 1000, 20s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->LoadMap("", 20s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->Recognize("never-seen", 1, 20s).get().status.code(), StatusCode::kNotReady);
+    RecognizeResult ok = client_->Recognize("bad-robot", 3, 20s).get();
+    EXPECT_TRUE(ok.status.ok()) << ok.status.ToString();
+    EXPECT_EQ(ok.matches.size(), 3u);
+    auto status = client_->Status(10s);
+    ASSERT_TRUE(status.ok());
+    EXPECT_EQ(status->server_id, "test-server");
+}
+
+}  // namespace
+}  // namespace coral::testing
