@@ -27,9 +27,11 @@ std::string DefaultClientId() {
     static std::atomic<int> counter{0};
     char host[64] = {0};
     gethostname(host, sizeof(host) - 1);
-    std::string id = std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+    std::string id =
+        std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
     for (char& c : id) {
-        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.')
+            c = '_';
     }
     return id;
 }
@@ -88,7 +90,8 @@ struct Client::Impl {
     std::thread reaper;
 
     static bool IdentityMatches(const SampleIdentity& expected, const SampleIdentity& related) {
-        if (expected == SampleIdentity::unknown() || related == SampleIdentity::unknown()) return true;
+        if (expected == SampleIdentity::unknown() || related == SampleIdentity::unknown())
+            return true;
         return expected == related;
     }
 
@@ -106,8 +109,8 @@ struct Client::Impl {
         for (const auto& match : m.matches()) r.matches.push_back(MatchFromMsg(match));
         r.map_version = m.map_version();
         const auto& t = m.timing();
-        r.server = {t.queue_ms(), t.elevation_ms(), t.network_ms(), t.search_ms(), t.total_ms(),
-                    static_cast<int>(t.batch_size())};
+        r.server = {t.queue_ms(),  t.elevation_ms(), t.network_ms(),
+                    t.search_ms(), t.total_ms(),     static_cast<int>(t.batch_size())};
         r.latency_ms = MsBetween(it->second.sent, now);
         auto promise = std::move(it->second.promise);
         recognize_pending.erase(it);
@@ -171,7 +174,8 @@ struct Client::Impl {
                 if (it->second.deadline <= now) {
                     RecognizeResult r;
                     r.request_id = it->first;
-                    r.status = coral::Status::Timeout("no reply from coral-server within the timeout");
+                    r.status =
+                        coral::Status::Timeout("no reply from coral-server within the timeout");
                     r.latency_ms = MsBetween(it->second.sent, now);
                     lost_r.emplace_back(std::move(it->second.promise), std::move(r));
                     it = recognize_pending.erase(it);
@@ -194,7 +198,8 @@ struct Client::Impl {
                 for (auto& [promise, r] : lost_r) promise.set_value(std::move(r));
                 for (auto& promise : lost_m) {
                     MapResult r;
-                    r.status = coral::Status::Timeout("no reply from coral-server within the timeout");
+                    r.status =
+                        coral::Status::Timeout("no reply from coral-server within the timeout");
                     promise.set_value(std::move(r));
                 }
                 lock.lock();
@@ -204,7 +209,8 @@ struct Client::Impl {
         }
     }
 
-    std::future<RecognizeResult> SendRecognize(const std::string& robot, uint32_t k, uint32_t deadline_ms,
+    std::future<RecognizeResult> SendRecognize(const std::string& robot, uint32_t k,
+                                               uint32_t deadline_ms,
                                                std::chrono::milliseconds timeout) {
         msg::RecognizeRequest request;
         request.client_id(client_id);
@@ -230,7 +236,7 @@ struct Client::Impl {
         changed.notify_all();
         SampleIdentity identity;
         bool written;
-                    written = recognize_writer->Write(request, &identity);
+        written = recognize_writer->Write(request, &identity);
         std::unique_lock<std::mutex> lock(mutex);
         auto it = recognize_pending.find(id);
         if (it == recognize_pending.end()) return future;  // already answered
@@ -248,8 +254,8 @@ struct Client::Impl {
         return future;
     }
 
-    std::future<MapResult> SendMap(msg::MapOperation op, const std::string& path, const std::string& robot,
-                                   std::chrono::milliseconds timeout) {
+    std::future<MapResult> SendMap(msg::MapOperation op, const std::string& path,
+                                   const std::string& robot, std::chrono::milliseconds timeout) {
         msg::MapRequest request;
         request.client_id(client_id);
         request.op(op);
@@ -269,7 +275,7 @@ struct Client::Impl {
         changed.notify_all();
         SampleIdentity identity;
         bool written;
-                    written = map_writer->Write(request, &identity);
+        written = map_writer->Write(request, &identity);
         std::unique_lock<std::mutex> lock(mutex);
         auto it = map_pending.find(id);
         if (it == map_pending.end()) return future;
@@ -291,23 +297,30 @@ Client::Client(const ClientConfig& config) : impl_(std::make_unique<Impl>()) {
     Impl& s = *impl_;
     s.config = config;
     s.client_id = config.client_id.empty() ? DefaultClientId() : config.client_id;
-    s.participant = std::make_unique<dds::Participant>(config.domain, "coral-client " + s.client_id, config.transport);
+    s.participant = std::make_unique<dds::Participant>(config.domain, "coral-client " + s.client_id,
+                                                       config.transport);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
-    s.scan_writer = s.participant->CreateWriter<msg::ScanWithPosePubSubType>(topics.scan, dds::ReliableWriterQos(4));
-    s.camera_writer = s.participant->CreateWriter<msg::CameraFramePubSubType>(topics.camera, dds::ReliableWriterQos(4));
-    s.recognize_writer = s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(topics.recognize_request,
-                                                                                       dds::ReliableWriterQos(256));
-    s.map_writer = s.participant->CreateWriter<msg::MapRequestPubSubType>(topics.map_request, dds::ReliableWriterQos(64));
+    s.scan_writer = s.participant->CreateWriter<msg::ScanWithPosePubSubType>(
+        topics.scan, dds::ReliableWriterQos(4));
+    s.camera_writer = s.participant->CreateWriter<msg::CameraFramePubSubType>(
+        topics.camera, dds::ReliableWriterQos(4));
+    s.recognize_writer = s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(
+        topics.recognize_request, dds::ReliableWriterQos(256));
+    s.map_writer = s.participant->CreateWriter<msg::MapRequestPubSubType>(
+        topics.map_request, dds::ReliableWriterQos(64));
     s.recognize_reader = s.participant->CreateReader<msg::RecognizeReplyPubSubType>(
         topics.recognize_reply, dds::ReliableReaderQos(256),
-        [&s](msg::RecognizeReply&& m, const dds::SampleInfo& info) { s.OnRecognizeReply(m, info); });
+        [&s](msg::RecognizeReply&& m, const dds::SampleInfo& info) {
+            s.OnRecognizeReply(m, info);
+        });
     s.map_reader = s.participant->CreateReader<msg::MapReplyPubSubType>(
         topics.map_reply, dds::ReliableReaderQos(64),
         [&s](msg::MapReply&& m, const dds::SampleInfo& info) { s.OnMapReply(m, info); });
     auto status_qos = dds::ReliableReaderQos(1);
     status_qos.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
     s.status_reader = s.participant->CreateReader<msg::ServerStatusPubSubType>(
-        topics.status, status_qos, [&s](msg::ServerStatus&& m, const dds::SampleInfo&) { s.OnStatus(m); });
+        topics.status, status_qos,
+        [&s](msg::ServerStatus&& m, const dds::SampleInfo&) { s.OnStatus(m); });
     s.reaper = std::thread([&s] { s.Reap(); });
 }
 
@@ -359,8 +372,8 @@ bool Client::WaitForServer(std::chrono::milliseconds timeout) {
 
 namespace {
 
-msg::ScanWithPose ScanMessage(const std::string& robot, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
-                              const PoseCovariance* covariance) {
+msg::ScanWithPose ScanMessage(const std::string& robot, const Eigen::Isometry3d& T_world_lidar,
+                              TimestampNs stamp, const PoseCovariance* covariance) {
     msg::ScanWithPose m;
     m.robot_id(robot);
     m.header().stamp(msgconv::TimeToMsg(stamp));
@@ -376,14 +389,16 @@ msg::ScanWithPose ScanMessage(const std::string& robot, const Eigen::Isometry3d&
 
 }  // namespace
 
-coral::Status Client::PublishScan(const std::string& robot, const pcl::PointCloud<pcl::PointXYZI>& cloud,
+coral::Status Client::PublishScan(const std::string& robot,
+                                  const pcl::PointCloud<pcl::PointXYZI>& cloud,
                                   const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
                                   const PoseCovariance* covariance) {
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
     msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
     client::PackCloud(cloud, m.cloud());
     m.cloud().header(m.header());
-            if (!impl_->scan_writer->Write(m)) return coral::Status::Internal("DDS write of the scan failed");
+    if (!impl_->scan_writer->Write(m))
+        return coral::Status::Internal("DDS write of the scan failed");
     std::lock_guard<std::mutex> lock(impl_->mutex);
     auto& pub = impl_->published[robot];
     pub.scan = std::max(pub.scan, stamp);
@@ -397,14 +412,16 @@ coral::Status Client::PublishScan(const std::string& robot, const LidarCloud& cl
     msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
     msgconv::CloudToMsg(cloud, m.cloud());
     m.cloud().header(m.header());
-            if (!impl_->scan_writer->Write(m)) return coral::Status::Internal("DDS write of the scan failed");
+    if (!impl_->scan_writer->Write(m))
+        return coral::Status::Internal("DDS write of the scan failed");
     std::lock_guard<std::mutex> lock(impl_->mutex);
     auto& pub = impl_->published[robot];
     pub.scan = std::max(pub.scan, stamp);
     return coral::Status::Ok();
 }
 
-coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& image, const CameraIntrinsics& intrinsics,
+coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& image,
+                                    const CameraIntrinsics& intrinsics,
                                     const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
     msg::CameraFrame m;
@@ -416,19 +433,22 @@ coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& ima
     msgconv::IntrinsicsToMsg(intrinsics, m.camera_info());
     m.camera_info().header(m.header());
     m.T_lidar_camera(msgconv::PoseToMsg(T_lidar_camera));
-            if (!impl_->camera_writer->Write(m)) return coral::Status::Internal("DDS write of the camera frame failed");
+    if (!impl_->camera_writer->Write(m))
+        return coral::Status::Internal("DDS write of the camera frame failed");
     std::lock_guard<std::mutex> lock(impl_->mutex);
     auto& pub = impl_->published[robot];
     pub.camera = std::max(pub.camera, stamp);
     return coral::Status::Ok();
 }
 
-std::future<RecognizeResult> Client::Recognize(const std::string& robot, int k, std::chrono::milliseconds timeout) {
+std::future<RecognizeResult> Client::Recognize(const std::string& robot, int k,
+                                               std::chrono::milliseconds timeout) {
     const auto deadline_ms = static_cast<uint32_t>(std::clamp<int64_t>(timeout.count(), 1, 60000));
     return impl_->SendRecognize(robot, static_cast<uint32_t>(std::max(k, 0)), deadline_ms, timeout);
 }
 
-std::future<RecognizeResult> Client::RecognizeRaw(const std::string& robot, uint32_t k, uint32_t deadline_ms,
+std::future<RecognizeResult> Client::RecognizeRaw(const std::string& robot, uint32_t k,
+                                                  uint32_t deadline_ms,
                                                   std::chrono::milliseconds timeout) {
     return impl_->SendRecognize(robot, k, deadline_ms, timeout);
 }
@@ -441,7 +461,8 @@ std::future<MapResult> Client::SaveMap(const std::string& path, std::chrono::mil
     return impl_->SendMap(msg::MAP_SAVE, path, "", timeout);
 }
 
-std::future<MapResult> Client::AddCurrentPlace(const std::string& robot, std::chrono::milliseconds timeout) {
+std::future<MapResult> Client::AddCurrentPlace(const std::string& robot,
+                                               std::chrono::milliseconds timeout) {
     return impl_->SendMap(msg::MAP_ADD_CURRENT, "", robot, timeout);
 }
 
@@ -452,7 +473,8 @@ std::future<MapResult> Client::MapInfo(std::chrono::milliseconds timeout) {
 Result<ServerStatusInfo> Client::Status(std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> lock(impl_->mutex);
     if (!impl_->changed.wait_for(lock, timeout, [&] { return impl_->latest_status.has_value(); })) {
-        return coral::Status::Timeout("no ServerStatus received within " + std::to_string(timeout.count()) + " ms");
+        return coral::Status::Timeout("no ServerStatus received within " +
+                                      std::to_string(timeout.count()) + " ms");
     }
     return *impl_->latest_status;
 }

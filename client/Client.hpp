@@ -44,13 +44,13 @@ struct ServerTiming {
 };
 
 struct RecognizeResult {
-    coral::Status status;               // TIMEOUT with "no reply" when nothing came back in time
-    bool replied = false;               // false: the client gave up waiting (a lost request)
+    coral::Status status;  // TIMEOUT with "no reply" when nothing came back in time
+    bool replied = false;  // false: the client gave up waiting (a lost request)
     uint64_t request_id = 0;
     std::vector<PlaceMatchResult> matches;
     uint64_t map_version = 0;
     ServerTiming server;
-    double latency_ms = 0.0;            // request written to reply received, end to end
+    double latency_ms = 0.0;  // request written to reply received, end to end
 };
 
 struct MapResult {
@@ -77,7 +77,7 @@ struct ServerStatusInfo {
 };
 
 class Client {
-public:
+  public:
     // Creates the DDS participant and endpoints; throws std::runtime_error if DDS cannot start.
     explicit Client(const ClientConfig& config = {});
     ~Client();
@@ -90,30 +90,36 @@ public:
 
     // Sensor data for robot `robot`. Later Recognize calls on this client wait until the
     // server has integrated what this client published (read-your-writes).
-    coral::Status PublishScan(const std::string& robot, const pcl::PointCloud<pcl::PointXYZI>& cloud,
+    coral::Status PublishScan(const std::string& robot,
+                              const pcl::PointCloud<pcl::PointXYZI>& cloud,
                               const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
                               const PoseCovariance* covariance = nullptr);
-    coral::Status PublishScan(const std::string& robot, const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                              TimestampNs stamp, const PoseCovariance* covariance = nullptr);
+    coral::Status PublishScan(const std::string& robot, const LidarCloud& cloud,
+                              const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                              const PoseCovariance* covariance = nullptr);
     // image: CV_8UC3 is taken as BGR (bgr8), CV_8UC1 mono8, CV_16UC1 mono16, CV_8UC4 bgra8.
-    coral::Status PublishCamera(const std::string& robot, const cv::Mat& image, const CameraIntrinsics& intrinsics,
+    coral::Status PublishCamera(const std::string& robot, const cv::Mat& image,
+                                const CameraIntrinsics& intrinsics,
                                 const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
 
     // Top-k places for the robot's current observation. The future always becomes ready: with
     // the server's reply, or with TIMEOUT (replied = false) once `timeout` has passed.
-    std::future<RecognizeResult> Recognize(const std::string& robot, int k, std::chrono::milliseconds timeout);
+    std::future<RecognizeResult> Recognize(const std::string& robot, int k,
+                                           std::chrono::milliseconds timeout);
     std::future<MapResult> LoadMap(const std::string& path, std::chrono::milliseconds timeout);
     std::future<MapResult> SaveMap(const std::string& path, std::chrono::milliseconds timeout);
-    std::future<MapResult> AddCurrentPlace(const std::string& robot, std::chrono::milliseconds timeout);
+    std::future<MapResult> AddCurrentPlace(const std::string& robot,
+                                           std::chrono::milliseconds timeout);
     std::future<MapResult> MapInfo(std::chrono::milliseconds timeout);
     // The newest ServerStatus, waiting up to `timeout` for one if none has arrived yet.
     Result<ServerStatusInfo> Status(std::chrono::milliseconds timeout);
 
     // For tests and fuzzing: sends a recognise request with raw field values (k, deadline).
-    std::future<RecognizeResult> RecognizeRaw(const std::string& robot, uint32_t k, uint32_t deadline_ms,
+    std::future<RecognizeResult> RecognizeRaw(const std::string& robot, uint32_t k,
+                                              uint32_t deadline_ms,
                                               std::chrono::milliseconds timeout);
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

@@ -10,7 +10,7 @@ namespace coral::server {
 
 template <typename T>
 class BoundedQueue {
-public:
+  public:
     explicit BoundedQueue(size_t capacity) : capacity_(capacity) {}
 
     // False when the queue is full or closed; the item is then left untouched.
@@ -57,7 +57,7 @@ public:
     }
     size_t capacity() const { return capacity_; }
 
-private:
+  private:
     const size_t capacity_;
     mutable std::mutex mutex_;
     std::condition_variable ready_;

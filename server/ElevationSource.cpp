@@ -5,33 +5,35 @@ namespace coral::server {
 namespace {
 
 class ElevationSource : public ObservationSource {
-public:
+  public:
     explicit ElevationSource(const ObservationConfig& config) : builder_(config) {}
 
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
-                   const PoseCovariance* covariance) override {
+    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+                   TimestampNs stamp, const PoseCovariance* covariance) override {
         std::optional<PoseCovariance> cov;
         if (covariance) cov = *covariance;
         return builder_.AddScan(cloud, T_world_lidar, stamp, cov);
     }
-    Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics, const Eigen::Isometry3d& T_lidar_camera,
-                     TimestampNs stamp) override {
+    Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
+                     const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) override {
         return builder_.SetCamera(image, intrinsics, T_lidar_camera, stamp);
     }
     Result<PlaceObservation> Build() const override { return builder_.Build(); }
 
-private:
+  private:
     ObservationBuilder builder_;
 };
 
 }  // namespace
 
-Result<ObservationSourceFactory> MakeElevationSourceFactory(const ServerConfig& config, const ModelInfo& model) {
+Result<ObservationSourceFactory> MakeElevationSourceFactory(const ServerConfig& config,
+                                                            const ModelInfo& model) {
     // The model fixes the image size it was trained on; the rest comes from the config.
     ObservationConfig c = config.elevation;
     c.image.rows = model.elevation_rows;
     c.image.cols = model.elevation_cols;
-    if (Status s = c.Validate(); !s.ok()) return Status::BadInput("elevation config: " + s.message());
+    if (Status s = c.Validate(); !s.ok())
+        return Status::BadInput("elevation config: " + s.message());
     return ObservationSourceFactory([c] { return std::make_unique<ElevationSource>(c); });
 }
 

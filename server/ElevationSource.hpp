@@ -8,6 +8,7 @@
 namespace coral::server {
 
 // The image size comes from the model; BAD_INPUT when the resulting config is invalid.
-Result<ObservationSourceFactory> MakeElevationSourceFactory(const ServerConfig& config, const ModelInfo& model);
+Result<ObservationSourceFactory> MakeElevationSourceFactory(const ServerConfig& config,
+                                                            const ModelInfo& model);
 
 }  // namespace coral::server

@@ -15,19 +15,20 @@
 namespace coral::server {
 
 class IngestPool {
-public:
+  public:
     IngestPool(int threads, int queue_per_thread);
     ~IngestPool();
 
     // Queues `run` for the robot's thread. When the lane is full the oldest task is dropped and
     // its `on_drop` runs instead (so waiters learn of it); returns false in that case.
-    bool Post(const std::string& robot_id, std::function<void()> run, std::function<void()> on_drop);
+    bool Post(const std::string& robot_id, std::function<void()> run,
+              std::function<void()> on_drop);
     // Stops the threads after the queued tasks have run.
     void Stop();
     int64_t dropped() const { return dropped_.load(); }
     size_t pending() const;
 
-private:
+  private:
     struct Task {
         std::function<void()> run;
         std::function<void()> on_drop;

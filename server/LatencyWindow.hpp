@@ -16,12 +16,13 @@ struct LatencySummary {
 float Percentile(std::vector<float> values, double q);
 
 class LatencyWindow {
-public:
-    explicit LatencyWindow(double window_s = 60.0) : window_(std::chrono::duration<double>(window_s)) {}
+  public:
+    explicit LatencyWindow(double window_s = 60.0)
+        : window_(std::chrono::duration<double>(window_s)) {}
     void Add(float ms, SteadyClock::time_point at = SteadyClock::now());
     LatencySummary Summary(SteadyClock::time_point now = SteadyClock::now());
 
-private:
+  private:
     const std::chrono::duration<double> window_;
     std::mutex mutex_;
     std::deque<std::pair<SteadyClock::time_point, float>> samples_;

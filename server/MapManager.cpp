@@ -7,7 +7,9 @@
 namespace coral::server {
 
 MapManager::MapManager(const IndexConfig& index, std::string model_fingerprint, int descriptor_dim)
-    : index_config_(index), model_fingerprint_(std::move(model_fingerprint)), descriptor_dim_(descriptor_dim) {}
+    : index_config_(index),
+      model_fingerprint_(std::move(model_fingerprint)),
+      descriptor_dim_(descriptor_dim) {}
 
 MapManager::~MapManager() { WaitForLoad(); }
 
@@ -27,14 +29,16 @@ uint64_t MapManager::version() const {
     return map ? map->version : 0;
 }
 
-Result<std::shared_ptr<ServedMap>> MapManager::Prepare(PlaceMap map, const std::string& path) const {
+Result<std::shared_ptr<ServedMap>> MapManager::Prepare(PlaceMap map,
+                                                       const std::string& path) const {
     if (map.model_fingerprint != model_fingerprint_) {
         return Status::BadInput("map " + path + " was built with model " + map.model_fingerprint +
                                 ", the server runs model " + model_fingerprint_);
     }
     if (map.descriptor_dim != descriptor_dim_) {
         return Status::BadInput("map " + path + " has " + std::to_string(map.descriptor_dim) +
-                                "-D descriptors, the model gives " + std::to_string(descriptor_dim_));
+                                "-D descriptors, the model gives " +
+                                std::to_string(descriptor_dim_));
     }
     auto next = std::make_shared<ServedMap>(index_config_);
     next->map = std::move(map);
@@ -44,7 +48,8 @@ Result<std::shared_ptr<ServedMap>> MapManager::Prepare(PlaceMap map, const std::
     for (const auto& place : next->map.places) descriptors.push_back(place.descriptor);
     if (!descriptors.empty()) {
         Status built = next->index.Build(descriptors, descriptor_dim_);
-        if (!built.ok()) return Status::Internal("cannot index map " + path + ": " + built.message());
+        if (!built.ok())
+            return Status::Internal("cannot index map " + path + ": " + built.message());
     }
     return next;
 }
@@ -63,8 +68,10 @@ Status MapManager::Load(const std::string& path) {
     std::lock_guard<std::mutex> lock(swap_mutex_);
     const size_t places = (*prepared)->map.places.size();
     Swap(std::move(prepared).value());
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    spdlog::info("map {} loaded: {} places, version {}, {:.0f} ms", path, places, last_version_, ms);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    spdlog::info("map {} loaded: {} places, version {}, {:.0f} ms", path, places, last_version_,
+                 ms);
     return Status::Ok();
 }
 
@@ -75,7 +82,9 @@ Status MapManager::LoadAsync(const std::string& path, std::function<void(const S
     loading_ = true;
     loader_ = std::thread([this, path, done = std::move(done)] {
         Status status = Load(path);
-        if (!status.ok()) spdlog::warn("map load of {} refused, keeping the old map: {}", path, status.ToString());
+        if (!status.ok())
+            spdlog::warn("map load of {} refused, keeping the old map: {}", path,
+                         status.ToString());
         {
             std::lock_guard<std::mutex> guard(load_mutex_);
             loading_ = false;
@@ -98,8 +107,8 @@ Status MapManager::Save(const std::string& path) const {
 
 Result<int> MapManager::AddPlace(Place place) {
     if (static_cast<int>(place.descriptor.size()) != descriptor_dim_) {
-        return Status::BadInput("descriptor has " + std::to_string(place.descriptor.size()) + " values, expected " +
-                                std::to_string(descriptor_dim_));
+        return Status::BadInput("descriptor has " + std::to_string(place.descriptor.size()) +
+                                " values, expected " + std::to_string(descriptor_dim_));
     }
     std::lock_guard<std::mutex> lock(swap_mutex_);
     auto old = Current();
@@ -110,7 +119,8 @@ Result<int> MapManager::AddPlace(Place place) {
         map.descriptor_dim = descriptor_dim_;
         map.model_fingerprint = model_fingerprint_;
         map.created_unix_s = std::chrono::duration_cast<std::chrono::seconds>(
-                                 std::chrono::system_clock::now().time_since_epoch()).count();
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count();
     }
     map.places.push_back(std::move(place));
     const int id = static_cast<int>(map.places.size()) - 1;

@@ -24,7 +24,7 @@ struct ServedMap {
 };
 
 class MapManager {
-public:
+  public:
     MapManager(const IndexConfig& index, std::string model_fingerprint, int descriptor_dim);
     ~MapManager();  // waits for a running load
 
@@ -46,7 +46,7 @@ public:
     uint64_t version() const;
     const std::string& model_fingerprint() const { return model_fingerprint_; }
 
-private:
+  private:
     Result<std::shared_ptr<ServedMap>> Prepare(PlaceMap map, const std::string& path) const;
     void Swap(std::shared_ptr<ServedMap> next);
 

@@ -9,7 +9,7 @@
 namespace coral::server {
 
 class MapPathPolicy {
-public:
+  public:
     explicit MapPathPolicy(const std::vector<std::string>& allowed_dirs);
 
     // The resolved path, or DENIED (outside every allowed folder), NOT_FOUND (for_reading and
@@ -17,7 +17,7 @@ public:
     Result<std::string> Resolve(const std::string& path, bool for_reading) const;
     const std::vector<std::string>& allowed() const { return allowed_; }
 
-private:
+  private:
     std::vector<std::string> allowed_;  // canonical folders
 };
 

@@ -8,10 +8,14 @@ namespace coral::server {
 
 const char* ToString(MapOp op) {
     switch (op) {
-        case MapOp::kLoad: return "load";
-        case MapOp::kSave: return "save";
-        case MapOp::kAddCurrent: return "add_current";
-        case MapOp::kInfo: return "info";
+        case MapOp::kLoad:
+            return "load";
+        case MapOp::kSave:
+            return "save";
+        case MapOp::kAddCurrent:
+            return "add_current";
+        case MapOp::kInfo:
+            return "info";
     }
     return "unknown";
 }
@@ -19,13 +23,16 @@ const char* ToString(MapOp op) {
 MapAuthorizer AllowOperations(const std::vector<std::string>& operations) {
     return [operations](const MapJob& job) {
         const std::string op = ToString(job.op);
-        if (std::find(operations.begin(), operations.end(), op) != operations.end()) return Status::Ok();
-        return Status::Denied("map operation '" + op + "' is not allowed by this server (map_operations)");
+        if (std::find(operations.begin(), operations.end(), op) != operations.end())
+            return Status::Ok();
+        return Status::Denied("map operation '" + op +
+                              "' is not allowed by this server (map_operations)");
     };
 }
 
-MapService::MapService(MapManager& maps, SessionTable& sessions, std::shared_ptr<const DescriptorModel> model,
-                       MapPathPolicy paths, MapAuthorizer authorize, int capacity, ReplyFn reply)
+MapService::MapService(MapManager& maps, SessionTable& sessions,
+                       std::shared_ptr<const DescriptorModel> model, MapPathPolicy paths,
+                       MapAuthorizer authorize, int capacity, ReplyFn reply)
     : maps_(maps),
       sessions_(sessions),
       model_(std::move(model)),
@@ -62,7 +69,8 @@ MapOutcome MapService::Info(Status status) const {
 
 void MapService::Answer(const MapJob& job, MapOutcome outcome) {
     if (!outcome.status.ok()) {
-        spdlog::info("map {} from {} refused: {}", ToString(job.op), job.client_id, outcome.status.ToString());
+        spdlog::info("map {} from {} refused: {}", ToString(job.op), job.client_id,
+                     outcome.status.ToString());
     }
     reply_(job, outcome);
 }
@@ -93,7 +101,8 @@ MapOutcome MapService::Serve(const MapJob& job) {
             auto path = paths_.Resolve(job.path, /*for_reading=*/true);
             if (!path.ok()) return Info(path.status());
             spdlog::info("map load of {} requested by {}", *path, job.client_id);
-            Status started = maps_.LoadAsync(*path, [this, job](const Status& status) { Answer(job, Info(status)); });
+            Status started = maps_.LoadAsync(
+                *path, [this, job](const Status& status) { Answer(job, Info(status)); });
             return Info(started);
         }
         case MapOp::kSave: {
@@ -107,12 +116,16 @@ MapOutcome MapService::Serve(const MapJob& job) {
         }
         case MapOp::kAddCurrent: {
             auto session = sessions_.Find(job.robot_id);
-            if (!session) return Info(Status::NotReady("no scans from robot '" + job.robot_id + "' yet"));
+            if (!session)
+                return Info(Status::NotReady("no scans from robot '" + job.robot_id + "' yet"));
             auto observation = session->Build();
             if (!observation.ok()) return Info(observation.status());
             auto descriptors = model_->Embed({&observation.value()});
-            if (!descriptors.ok()) return Info(Status::Internal("descriptor computation failed: " + descriptors.status().message()));
-            if (descriptors->size() != 1) return Info(Status::Internal("model returned no descriptor"));
+            if (!descriptors.ok())
+                return Info(Status::Internal("descriptor computation failed: " +
+                                             descriptors.status().message()));
+            if (descriptors->size() != 1)
+                return Info(Status::Internal("model returned no descriptor"));
             Place place;
             place.descriptor = std::move(descriptors->front());
             place.T_world_lidar = observation->T_world_lidar;
@@ -122,7 +135,8 @@ MapOutcome MapService::Serve(const MapJob& job) {
             place.condition = "live";
             auto id = maps_.AddPlace(std::move(place));
             if (!id.ok()) return Info(id.status());
-            spdlog::info("place {} added from robot {} (map version {})", *id, job.robot_id, maps_.version());
+            spdlog::info("place {} added from robot {} (map version {})", *id, job.robot_id,
+                         maps_.version());
             return Info(Status::Ok());
         }
     }

@@ -42,17 +42,18 @@ using MapAuthorizer = std::function<Status(const MapJob&)>;
 MapAuthorizer AllowOperations(const std::vector<std::string>& operations);
 
 class MapService {
-public:
+  public:
     using ReplyFn = std::function<void(const MapJob&, const MapOutcome&)>;
-    MapService(MapManager& maps, SessionTable& sessions, std::shared_ptr<const DescriptorModel> model,
-               MapPathPolicy paths, MapAuthorizer authorize, int capacity, ReplyFn reply);
+    MapService(MapManager& maps, SessionTable& sessions,
+               std::shared_ptr<const DescriptorModel> model, MapPathPolicy paths,
+               MapAuthorizer authorize, int capacity, ReplyFn reply);
     ~MapService();
 
     // Queues the request, or answers OVERLOADED at once when the queue is full.
     void Submit(MapJob job);
     void Stop();  // queued requests are answered INTERNAL
 
-private:
+  private:
     void Work();
     MapOutcome Serve(const MapJob& job);
     MapOutcome Info(Status status) const;

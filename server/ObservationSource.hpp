@@ -13,7 +13,7 @@
 namespace coral::server {
 
 class ObservationSource {
-public:
+  public:
     virtual ~ObservationSource() = default;
     // Scans must come with increasing stamps; a rejected scan leaves the state unchanged.
     virtual Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,

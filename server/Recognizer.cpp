@@ -17,7 +17,8 @@ float MsSince(SteadyClock::time_point start, SteadyClock::time_point end = Stead
 
 std::pair<float, bool> Calibrate(const ModelInfo& info, float distance) {
     if (info.accept_distance <= 0.0) return {0.f, false};
-    const double scale = info.confidence_scale > 0.0 ? info.confidence_scale : 10.0 / info.accept_distance;
+    const double scale =
+        info.confidence_scale > 0.0 ? info.confidence_scale : 10.0 / info.accept_distance;
     const double confidence = 1.0 / (1.0 + std::exp(scale * (distance - info.accept_distance)));
     return {static_cast<float>(confidence), distance <= info.accept_distance};
 }
@@ -30,7 +31,8 @@ Recognizer::Recognizer(const RecognizerConfig& config, std::shared_ptr<const Des
       maps_(maps),
       reply_(std::move(reply)),
       queue_(static_cast<size_t>(std::max(1, config.capacity))) {
-    for (int i = 0; i < std::max(1, config.worker_threads); ++i) workers_.emplace_back([this] { Work(); });
+    for (int i = 0; i < std::max(1, config.worker_threads); ++i)
+        workers_.emplace_back([this] { Work(); });
 }
 
 Recognizer::~Recognizer() { Stop(); }
@@ -38,9 +40,10 @@ Recognizer::~Recognizer() { Stop(); }
 void Recognizer::Submit(RecognizeJob job) {
     if (queue_.TryPush(job)) return;
     RecognizeOutcome outcome;
-    outcome.status = stopped_ ? Status::Internal("server is shutting down")
-                              : Status::Overloaded("request queue is full (" + std::to_string(queue_.capacity()) +
-                                                   " waiting); retry later");
+    outcome.status =
+        stopped_ ? Status::Internal("server is shutting down")
+                 : Status::Overloaded("request queue is full (" +
+                                      std::to_string(queue_.capacity()) + " waiting); retry later");
     Answer(job, std::move(outcome));
 }
 
@@ -61,7 +64,8 @@ void Recognizer::Answer(const RecognizeJob& job, RecognizeOutcome outcome) {
 
 void Recognizer::Work() {
     for (;;) {
-        std::vector<RecognizeJob> batch = queue_.PopBatch(static_cast<size_t>(std::max(1, config_.max_batch)));
+        std::vector<RecognizeJob> batch =
+            queue_.PopBatch(static_cast<size_t>(std::max(1, config_.max_batch)));
         if (batch.empty()) return;  // closed
         try {
             Serve(batch);
@@ -70,7 +74,11 @@ void Recognizer::Work() {
             // last guard so that no request goes unanswered.
             spdlog::error("recognition batch failed: {}", e.what());
             for (auto& job : batch) {
-                if (!job.answered) Answer(job, {Status::Internal(std::string("unexpected error: ") + e.what()), {}, 0, {}});
+                if (!job.answered)
+                    Answer(job, {Status::Internal(std::string("unexpected error: ") + e.what()),
+                                 {},
+                                 0,
+                                 {}});
             }
         }
     }
@@ -103,13 +111,15 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             continue;
         }
         if (job.min_scan_stamp > 0 || job.min_camera_stamp > 0) {
-            const auto until = std::min(job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
+            const auto until = std::min(
+                job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
             if (!session->WaitFor(job.min_scan_stamp, job.min_camera_stamp, until)) {
                 const SessionStats stats = session->stats();
-                fail(Status::NotReady("robot '" + job.robot_id + "': scan " + std::to_string(job.min_scan_stamp) +
-                                      " / camera " + std::to_string(job.min_camera_stamp) +
-                                      " ns not received in time (latest " + std::to_string(stats.last_scan_stamp) +
-                                      " / " + std::to_string(stats.last_camera_stamp) + ")"));
+                fail(Status::NotReady(
+                    "robot '" + job.robot_id + "': scan " + std::to_string(job.min_scan_stamp) +
+                    " / camera " + std::to_string(job.min_camera_stamp) +
+                    " ns not received in time (latest " + std::to_string(stats.last_scan_stamp) +
+                    " / " + std::to_string(stats.last_camera_stamp) + ")"));
                 continue;
             }
         }
@@ -134,8 +144,9 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
     Result<std::vector<Descriptor>> descriptors = model_->Embed(inputs);
     const float network_ms = MsSince(net_start);
     if (descriptors.ok() && descriptors->size() != ready.size()) {
-        descriptors = Status::Internal("model returned " + std::to_string(descriptors->size()) + " descriptors for " +
-                                       std::to_string(ready.size()) + " observations");
+        descriptors =
+            Status::Internal("model returned " + std::to_string(descriptors->size()) +
+                             " descriptors for " + std::to_string(ready.size()) + " observations");
     }
     for (size_t i = 0; i < ready.size(); ++i) {
         RecognizeJob& job = *ready[i].job;
@@ -145,7 +156,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
         outcome.timing.batch_size = static_cast<int>(ready.size());
         outcome.map_version = map->version;
         if (!descriptors.ok()) {
-            outcome.status = Status::Internal("descriptor computation failed: " + descriptors.status().message());
+            outcome.status = Status::Internal("descriptor computation failed: " +
+                                              descriptors.status().message());
         } else {
             const auto search_start = SteadyClock::now();
             const std::vector<Match> found = map->index.Query((*descriptors)[i], job.k);

@@ -24,7 +24,7 @@ struct RecognizerConfig {
 };
 
 class Recognizer {
-public:
+  public:
     using ReplyFn = std::function<void(const RecognizeJob&, const RecognizeOutcome&)>;
 
     Recognizer(const RecognizerConfig& config, std::shared_ptr<const DescriptorModel> model,
@@ -38,7 +38,7 @@ public:
     size_t depth() const { return queue_.size(); }
     size_t capacity() const { return queue_.capacity(); }
 
-private:
+  private:
     void Work();
     void Serve(std::vector<RecognizeJob>& batch);
     void Answer(const RecognizeJob& job, RecognizeOutcome outcome);

@@ -8,11 +8,13 @@ namespace coral::server {
 Status ValidateId(const std::string& id, const char* what) {
     if (id.empty()) return Status::BadInput(std::string(what) + " is empty");
     if (id.size() > kMaxIdLength) {
-        return Status::BadInput(std::string(what) + " is longer than " + std::to_string(kMaxIdLength) + " characters");
+        return Status::BadInput(std::string(what) + " is longer than " +
+                                std::to_string(kMaxIdLength) + " characters");
     }
     for (unsigned char c : id) {
         if (!std::isalnum(c) && c != '_' && c != '.' && c != ':' && c != '/' && c != '-') {
-            return Status::BadInput(std::string(what) + " '" + id + "' has a character outside [A-Za-z0-9_.:/-]");
+            return Status::BadInput(std::string(what) + " '" + id +
+                                    "' has a character outside [A-Za-z0-9_.:/-]");
         }
     }
     return Status::Ok();
@@ -22,15 +24,17 @@ Status ValidateRecognizeRequest(const coral::msg::RecognizeRequest& request, int
     if (Status s = ValidateId(request.client_id(), "client_id"); !s.ok()) return s;
     if (Status s = ValidateId(request.robot_id(), "robot_id"); !s.ok()) return s;
     if (request.k() < 1 || request.k() > static_cast<uint32_t>(kMaxMatches)) {
-        return Status::BadInput("k = " + std::to_string(request.k()) + " is outside 1.." + std::to_string(kMaxMatches));
+        return Status::BadInput("k = " + std::to_string(request.k()) + " is outside 1.." +
+                                std::to_string(kMaxMatches));
     }
     if (request.deadline_ms() > static_cast<uint32_t>(max_deadline_ms)) {
-        return Status::BadInput("deadline_ms = " + std::to_string(request.deadline_ms()) + " exceeds the server's " +
-                                std::to_string(max_deadline_ms) + " ms");
+        return Status::BadInput("deadline_ms = " + std::to_string(request.deadline_ms()) +
+                                " exceeds the server's " + std::to_string(max_deadline_ms) + " ms");
     }
     for (const auto* t : {&request.min_scan_stamp(), &request.min_camera_stamp()}) {
         if (t->sec() < 0 || t->nanosec() >= 1000000000u) {
-            return Status::BadInput("min_scan_stamp/min_camera_stamp must be >= 0 with nanosec < 1e9");
+            return Status::BadInput(
+                "min_scan_stamp/min_camera_stamp must be >= 0 with nanosec < 1e9");
         }
     }
     return Status::Ok();
@@ -42,15 +46,18 @@ Status ValidateMapRequest(const coral::msg::MapRequest& request) {
         case coral::msg::MAP_LOAD:
         case coral::msg::MAP_SAVE:
             if (request.path().empty()) return Status::BadInput("map operation needs a path");
-            if (request.path().size() > 4096) return Status::BadInput("path is longer than 4096 characters");
-            if (request.path().find('\0') != std::string::npos) return Status::BadInput("path contains a NUL byte");
+            if (request.path().size() > 4096)
+                return Status::BadInput("path is longer than 4096 characters");
+            if (request.path().find('\0') != std::string::npos)
+                return Status::BadInput("path contains a NUL byte");
             return Status::Ok();
         case coral::msg::MAP_ADD_CURRENT:
             return ValidateId(request.robot_id(), "robot_id");
         case coral::msg::MAP_INFO:
             return Status::Ok();
     }
-    return Status::BadInput("unknown map operation " + std::to_string(static_cast<int>(request.op())));
+    return Status::BadInput("unknown map operation " +
+                            std::to_string(static_cast<int>(request.op())));
 }
 
 Status ValidateCovariance(const std::array<double, 36>& c) {

@@ -36,10 +36,14 @@ std::string GuidText(const eprosima::fastrtps::rtps::SampleIdentity& id) {
 
 MapOp MapOpFromMsg(msg::MapOperation op) {
     switch (op) {
-        case msg::MAP_LOAD: return MapOp::kLoad;
-        case msg::MAP_SAVE: return MapOp::kSave;
-        case msg::MAP_ADD_CURRENT: return MapOp::kAddCurrent;
-        case msg::MAP_INFO: return MapOp::kInfo;
+        case msg::MAP_LOAD:
+            return MapOp::kLoad;
+        case msg::MAP_SAVE:
+            return MapOp::kSave;
+        case msg::MAP_ADD_CURRENT:
+            return MapOp::kAddCurrent;
+        case msg::MAP_INFO:
+            return MapOp::kInfo;
     }
     return MapOp::kInfo;
 }
@@ -74,7 +78,8 @@ struct Server::Impl {
     std::condition_variable stop_cv;
     bool stopping = false;
 
-    Impl(const ServerConfig& c, std::shared_ptr<const DescriptorModel> m, ObservationSourceFactory sources)
+    Impl(const ServerConfig& c, std::shared_ptr<const DescriptorModel> m,
+         ObservationSourceFactory sources)
         : config(c),
           model(std::move(m)),
           sessions(c.sessions.max_robots, std::move(sources)),
@@ -84,15 +89,17 @@ struct Server::Impl {
         msg::RecognizeReply reply;
         FillRecognizeReply(job, outcome, reply);
         const StatusCode code = outcome.status.code();
-        if (code == StatusCode::kOverloaded || code == StatusCode::kTimeout || code == StatusCode::kBadInput) {
+        if (code == StatusCode::kOverloaded || code == StatusCode::kTimeout ||
+            code == StatusCode::kBadInput) {
             ++rejected_total;
         }
         latency.Add(outcome.timing.total_ms);
         if (!recognize_reply->WriteReply(reply, job.identity)) {
             spdlog::error("cannot write the reply to {} request {}", job.client_id, job.request_id);
         }
-        spdlog::debug("recognise {}#{} robot {}: {} ({:.1f} ms, batch {})", job.client_id, job.request_id, job.robot_id,
-                      ToString(code), outcome.timing.total_ms, outcome.timing.batch_size);
+        spdlog::debug("recognise {}#{} robot {}: {} ({:.1f} ms, batch {})", job.client_id,
+                      job.request_id, job.robot_id, ToString(code), outcome.timing.total_ms,
+                      outcome.timing.batch_size);
     }
 
     void ReplyMap(const MapJob& job, const MapOutcome& outcome) {
@@ -106,25 +113,30 @@ struct Server::Impl {
         reply.model_fingerprint(model->info().fingerprint);
         reply.map_path(outcome.map_path);
         if (!map_reply->WriteReply(reply, job.identity)) {
-            spdlog::error("cannot write the map reply to {} request {}", job.client_id, job.request_id);
+            spdlog::error("cannot write the map reply to {} request {}", job.client_id,
+                          job.request_id);
         }
     }
 
     void OnScan(const msg::ScanWithPose& m) {
         auto scan = ScanFromMsg(m);
-        std::shared_ptr<Session> session = ValidateId(m.robot_id(), "robot_id").ok() ? sessions.Find(m.robot_id()) : nullptr;
+        std::shared_ptr<Session> session =
+            ValidateId(m.robot_id(), "robot_id").ok() ? sessions.Find(m.robot_id()) : nullptr;
         if (!scan.ok()) {
             ++scans_refused;
-            if (ShouldLog(log_refused)) spdlog::warn("scan from '{}' refused: {}", m.robot_id(), scan.status().message());
-            if (session) session->MarkDropped(true, msgconv::TimeFromMsg(m.header().stamp()), scan.status().message());
+            if (ShouldLog(log_refused))
+                spdlog::warn("scan from '{}' refused: {}", m.robot_id(), scan.status().message());
+            if (session)
+                session->MarkDropped(true, msgconv::TimeFromMsg(m.header().stamp()),
+                                     scan.status().message());
             return;
         }
         if (!session) session = sessions.GetOrCreate(scan->robot_id);
         if (!session) {
             ++scans_refused;
             if (ShouldLog(log_full)) {
-                spdlog::warn("scan from '{}' refused: {} robots have sessions already (max_robots)", scan->robot_id,
-                             config.sessions.max_robots);
+                spdlog::warn("scan from '{}' refused: {} robots have sessions already (max_robots)",
+                             scan->robot_id, config.sessions.max_robots);
             }
             return;
         }
@@ -134,25 +146,34 @@ struct Server::Impl {
             ++scans_total;
         } else {
             ++scans_refused;
-            if (ShouldLog(log_refused)) spdlog::warn("scan from '{}' not integrated: {}", scan->robot_id, added.message());
+            if (ShouldLog(log_refused))
+                spdlog::warn("scan from '{}' not integrated: {}", scan->robot_id, added.message());
         }
     }
 
     void OnCamera(const msg::CameraFrame& m) {
         auto frame = CameraFromMsg(m);
-        std::shared_ptr<Session> session = ValidateId(m.robot_id(), "robot_id").ok() ? sessions.Find(m.robot_id()) : nullptr;
+        std::shared_ptr<Session> session =
+            ValidateId(m.robot_id(), "robot_id").ok() ? sessions.Find(m.robot_id()) : nullptr;
         if (!frame.ok()) {
-            if (ShouldLog(log_refused)) spdlog::warn("camera frame from '{}' refused: {}", m.robot_id(), frame.status().message());
-            if (session) session->MarkDropped(false, msgconv::TimeFromMsg(m.header().stamp()), frame.status().message());
+            if (ShouldLog(log_refused))
+                spdlog::warn("camera frame from '{}' refused: {}", m.robot_id(),
+                             frame.status().message());
+            if (session)
+                session->MarkDropped(false, msgconv::TimeFromMsg(m.header().stamp()),
+                                     frame.status().message());
             return;
         }
         if (!session) session = sessions.GetOrCreate(frame->robot_id);
         if (!session) {
-            if (ShouldLog(log_full)) spdlog::warn("camera frame from '{}' refused: max_robots reached", frame->robot_id);
+            if (ShouldLog(log_full))
+                spdlog::warn("camera frame from '{}' refused: max_robots reached", frame->robot_id);
             return;
         }
-        Status set = session->SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera, frame->stamp);
-        if (!set.ok() && ShouldLog(log_refused)) spdlog::warn("camera frame from '{}' refused: {}", frame->robot_id, set.message());
+        Status set = session->SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera,
+                                        frame->stamp);
+        if (!set.ok() && ShouldLog(log_refused))
+            spdlog::warn("camera frame from '{}' refused: {}", frame->robot_id, set.message());
     }
 
     // Sensor data is integrated on the ingest threads, never on the DDS receive threads.
@@ -164,11 +185,14 @@ struct Server::Impl {
         ingest->Post(
             robot,
             [this, shared, is_scan] {
-                if constexpr (std::is_same_v<Msg, msg::ScanWithPose>) OnScan(*shared);
-                else OnCamera(*shared);
+                if constexpr (std::is_same_v<Msg, msg::ScanWithPose>)
+                    OnScan(*shared);
+                else
+                    OnCamera(*shared);
             },
             [this, robot, stamp, is_scan] {
-                if (auto session = sessions.Find(robot)) session->MarkDropped(is_scan, stamp, "server ingest queue full");
+                if (auto session = sessions.Find(robot))
+                    session->MarkDropped(is_scan, stamp, "server ingest queue full");
             });
     }
 
@@ -208,8 +232,8 @@ struct Server::Impl {
         msg::ServerStatus s;
         s.server_id(config.server_id);
         s.stamp(msgconv::TimeToMsg(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                        std::chrono::system_clock::now().time_since_epoch())
-                                        .count()));
+                                       std::chrono::system_clock::now().time_since_epoch())
+                                       .count()));
         s.uptime_s(std::chrono::duration<double>(SteadyClock::now() - started).count());
         auto map = maps.Current();
         s.map_version(map ? map->version : 0);
@@ -237,40 +261,49 @@ struct Server::Impl {
         while (!stopping) {
             lock.unlock();
             PublishStatus();
-            const auto idle_since = SteadyClock::now() - std::chrono::duration_cast<SteadyClock::duration>(
-                                                              std::chrono::duration<double>(config.sessions.timeout_s));
-            for (const auto& robot : sessions.ExpireIdle(idle_since)) spdlog::info("session of robot {} expired", robot);
+            const auto idle_since =
+                SteadyClock::now() - std::chrono::duration_cast<SteadyClock::duration>(
+                                         std::chrono::duration<double>(config.sessions.timeout_s));
+            for (const auto& robot : sessions.ExpireIdle(idle_since))
+                spdlog::info("session of robot {} expired", robot);
             lock.lock();
             stop_cv.wait_for(lock, period, [&] { return stopping; });
         }
     }
 };
 
-Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel> model, ObservationSourceFactory sources)
+Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel> model,
+               ObservationSourceFactory sources)
     : impl_(std::make_unique<Impl>(config, std::move(model), std::move(sources))) {
     Impl& s = *impl_;
     if (!config.map_path.empty()) ThrowIfError(s.maps.Load(config.map_path));
 
-    s.participant = std::make_unique<dds::Participant>(config.domain, config.server_id, config.transport);
+    s.participant =
+        std::make_unique<dds::Participant>(config.domain, config.server_id, config.transport);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
-    s.recognize_reply = s.participant->CreateWriter<msg::RecognizeReplyPubSubType>(topics.recognize_reply,
-                                                                                    dds::ReliableWriterQos(256));
-    s.map_reply = s.participant->CreateWriter<msg::MapReplyPubSubType>(topics.map_reply, dds::ReliableWriterQos(64));
+    s.recognize_reply = s.participant->CreateWriter<msg::RecognizeReplyPubSubType>(
+        topics.recognize_reply, dds::ReliableWriterQos(256));
+    s.map_reply = s.participant->CreateWriter<msg::MapReplyPubSubType>(topics.map_reply,
+                                                                       dds::ReliableWriterQos(64));
     auto status_qos = dds::ReliableWriterQos(1);
     status_qos.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-    s.status_writer = s.participant->CreateWriter<msg::ServerStatusPubSubType>(topics.status, status_qos);
+    s.status_writer =
+        s.participant->CreateWriter<msg::ServerStatusPubSubType>(topics.status, status_qos);
 
-    s.ingest = std::make_unique<IngestPool>(config.sessions.ingest_threads, config.sessions.ingest_queue_per_thread);
+    s.ingest = std::make_unique<IngestPool>(config.sessions.ingest_threads,
+                                            config.sessions.ingest_queue_per_thread);
     RecognizerConfig rc;
     rc.worker_threads = config.queue.worker_threads;
     rc.max_batch = config.queue.max_batch;
     rc.capacity = config.queue.capacity;
     rc.sync_wait_ms = config.queue.sync_wait_ms;
-    s.recognizer = std::make_unique<Recognizer>(rc, s.model, s.sessions, s.maps,
-                                                [&s](const RecognizeJob& j, const RecognizeOutcome& o) { s.ReplyRecognize(j, o); });
+    s.recognizer = std::make_unique<Recognizer>(
+        rc, s.model, s.sessions, s.maps,
+        [&s](const RecognizeJob& j, const RecognizeOutcome& o) { s.ReplyRecognize(j, o); });
     s.map_service = std::make_unique<MapService>(
-        s.maps, s.sessions, s.model, MapPathPolicy(config.allowed_map_dirs), AllowOperations(config.map_operations),
-        config.queue.map_op_capacity, [&s](const MapJob& j, const MapOutcome& o) { s.ReplyMap(j, o); });
+        s.maps, s.sessions, s.model, MapPathPolicy(config.allowed_map_dirs),
+        AllowOperations(config.map_operations), config.queue.map_op_capacity,
+        [&s](const MapJob& j, const MapOutcome& o) { s.ReplyMap(j, o); });
 
     s.scan_reader = s.participant->CreateReader<msg::ScanWithPosePubSubType>(
         topics.scan, dds::ReliableReaderQos(16),
@@ -280,14 +313,17 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
         [&s](msg::CameraFrame&& m, const dds::SampleInfo&) { s.Ingest(std::move(m), false); });
     s.recognize_reader = s.participant->CreateReader<msg::RecognizeRequestPubSubType>(
         topics.recognize_request, dds::ReliableReaderQos(256),
-        [&s](msg::RecognizeRequest&& m, const dds::SampleInfo& info) { s.OnRecognizeRequest(m, info); });
+        [&s](msg::RecognizeRequest&& m, const dds::SampleInfo& info) {
+            s.OnRecognizeRequest(m, info);
+        });
     s.map_reader = s.participant->CreateReader<msg::MapRequestPubSubType>(
         topics.map_request, dds::ReliableReaderQos(64),
         [&s](msg::MapRequest&& m, const dds::SampleInfo& info) { s.OnMapRequest(m, info); });
 
     s.status_thread = std::thread([&s] { s.StatusLoop(); });
-    spdlog::info("coral-server '{}' on DDS domain {}, topics {}/*, model {}, map version {}", config.server_id,
-                 config.domain, config.topic_prefix, s.model->info().fingerprint, s.maps.version());
+    spdlog::info("coral-server '{}' on DDS domain {}, topics {}/*, model {}, map version {}",
+                 config.server_id, config.domain, config.topic_prefix, s.model->info().fingerprint,
+                 s.maps.version());
 }
 
 Server::~Server() { Stop(); }

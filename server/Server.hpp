@@ -13,15 +13,15 @@
 namespace coral::server {
 
 struct ServerCounters {
-    uint64_t requests_total = 0;   // recognise requests received
-    uint64_t rejected_total = 0;   // OVERLOADED + TIMEOUT + BAD_INPUT replies
-    uint64_t scans_total = 0;      // scans integrated
-    uint64_t scans_refused = 0;    // scans that failed validation or integration
-    uint64_t scans_dropped = 0;    // dropped because ingest fell behind
+    uint64_t requests_total = 0;  // recognise requests received
+    uint64_t rejected_total = 0;  // OVERLOADED + TIMEOUT + BAD_INPUT replies
+    uint64_t scans_total = 0;     // scans integrated
+    uint64_t scans_refused = 0;   // scans that failed validation or integration
+    uint64_t scans_dropped = 0;   // dropped because ingest fell behind
 };
 
 class Server {
-public:
+  public:
     // Creates the DDS entities and loads the configured map; throws at start-up on failure.
     Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel> model,
            ObservationSourceFactory sources);
@@ -34,7 +34,7 @@ public:
     ServerCounters counters() const;
     uint64_t map_version() const;
 
-private:
+  private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

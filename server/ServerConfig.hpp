@@ -10,19 +10,19 @@
 namespace coral::server {
 
 struct QueueConfig {
-    int worker_threads = 1;        // recognition workers (each runs batched network calls)
-    int max_batch = 4;             // requests popped and embedded together
-    int capacity = 32;             // queued recognise requests; beyond: OVERLOADED
+    int worker_threads = 1;          // recognition workers (each runs batched network calls)
+    int max_batch = 4;               // requests popped and embedded together
+    int capacity = 32;               // queued recognise requests; beyond: OVERLOADED
     int default_deadline_ms = 2000;  // when the request's deadline_ms is 0
     int max_deadline_ms = 60000;
-    int sync_wait_ms = 500;        // longest wait for a scan/camera named by min_*_stamp
-    int map_op_capacity = 16;      // queued map requests; beyond: OVERLOADED
+    int sync_wait_ms = 500;    // longest wait for a scan/camera named by min_*_stamp
+    int map_op_capacity = 16;  // queued map requests; beyond: OVERLOADED
 };
 
 struct SessionConfig {
-    int max_robots = 16;            // sessions beyond this are refused (scans dropped, logged)
-    double timeout_s = 60.0;        // a session with no scan or camera for this long expires
-    int ingest_threads = 1;         // threads integrating scans (robots hashed to threads)
+    int max_robots = 16;               // sessions beyond this are refused (scans dropped, logged)
+    double timeout_s = 60.0;           // a session with no scan or camera for this long expires
+    int ingest_threads = 1;            // threads integrating scans (robots hashed to threads)
     int ingest_queue_per_thread = 16;  // pending scans/frames per ingest thread; oldest dropped
 };
 
@@ -30,18 +30,18 @@ struct ServerConfig {
     std::string server_id = "coral-server";
     int domain = 0;
     std::string topic_prefix = "coral";
-    dds::TransportConfig transport;   // also names the optional XML profile
+    dds::TransportConfig transport;  // also names the optional XML profile
     std::string model_path;
-    std::string map_path;             // loaded at start-up (not subject to allowed_map_dirs)
+    std::string map_path;  // loaded at start-up (not subject to allowed_map_dirs)
     std::vector<std::string> allowed_map_dirs;  // LOAD/SAVE paths must lie inside one of these
     // Map operations remote clients may request; the authorisation hook enforces this list.
     std::vector<std::string> map_operations = {"load", "save", "add_current", "info"};
     IndexConfig index;
-    ObservationConfig elevation;      // elevation map and image (the `elevation:` section)
+    ObservationConfig elevation;  // elevation map and image (the `elevation:` section)
     QueueConfig queue;
     SessionConfig sessions;
     double status_period_s = 1.0;
-    std::string log_level = "info";   // trace, debug, info, warn, error
+    std::string log_level = "info";  // trace, debug, info, warn, error
 };
 
 // Reads a YAML file; unknown keys and out-of-range values are errors naming the key.

@@ -16,12 +16,14 @@ struct KeyError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-void CheckKeys(const YAML::Node& node, const std::string& where, const std::set<std::string>& known) {
+void CheckKeys(const YAML::Node& node, const std::string& where,
+               const std::set<std::string>& known) {
     if (!node) return;
     if (!node.IsMap()) throw KeyError(where + " must be a mapping");
     for (const auto& kv : node) {
         const std::string key = kv.first.as<std::string>();
-        if (!known.count(key)) throw KeyError("unknown key '" + (where.empty() ? key : where + "." + key) + "'");
+        if (!known.count(key))
+            throw KeyError("unknown key '" + (where.empty() ? key : where + "." + key) + "'");
     }
 }
 
@@ -31,13 +33,16 @@ void Read(const YAML::Node& node, const char* key, const std::string& where, T& 
     try {
         out = node[key].as<T>();
     } catch (const YAML::Exception&) {
-        throw KeyError("key '" + (where.empty() ? std::string(key) : where + "." + key) + "' has the wrong type");
+        throw KeyError("key '" + (where.empty() ? std::string(key) : where + "." + key) +
+                       "' has the wrong type");
     }
 }
 
 void ReadDds(const YAML::Node& n, ServerConfig& c) {
-    CheckKeys(n, "dds", {"domain", "topic_prefix", "transport", "shm_segment_mb", "shm_max_message_mb",
-                         "udp_buffer_mb", "udp_interfaces", "initial_peers", "profiles_xml", "participant_profile"});
+    CheckKeys(n, "dds",
+              {"domain", "topic_prefix", "transport", "shm_segment_mb", "shm_max_message_mb",
+               "udp_buffer_mb", "udp_interfaces", "initial_peers", "profiles_xml",
+               "participant_profile"});
     Read(n, "domain", "dds", c.domain);
     Read(n, "topic_prefix", "dds", c.topic_prefix);
     std::string transport;
@@ -45,7 +50,8 @@ void ReadDds(const YAML::Node& n, ServerConfig& c) {
     if (!transport.empty() && !dds::ParseTransportKind(transport, c.transport.kind)) {
         throw KeyError("dds.transport must be shm+udp, shm or udp, not '" + transport + "'");
     }
-    double shm_mb = c.transport.shm_segment_bytes / 1048576.0, msg_mb = c.transport.shm_max_message_bytes / 1048576.0,
+    double shm_mb = c.transport.shm_segment_bytes / 1048576.0,
+           msg_mb = c.transport.shm_max_message_bytes / 1048576.0,
            udp_mb = c.transport.udp_buffer_bytes / 1048576.0;
     Read(n, "shm_segment_mb", "dds", shm_mb);
     Read(n, "shm_max_message_mb", "dds", msg_mb);
@@ -63,7 +69,8 @@ void ReadDds(const YAML::Node& n, ServerConfig& c) {
 }
 
 void ReadIndex(const YAML::Node& n, IndexConfig& c) {
-    CheckKeys(n, "index", {"kind", "auto_flann_min_places", "kmeans_branching", "kmeans_iterations", "checks"});
+    CheckKeys(n, "index",
+              {"kind", "auto_flann_min_places", "kmeans_branching", "kmeans_iterations", "checks"});
     Read(n, "kind", "index", c.kind);
     Read(n, "auto_flann_min_places", "index", c.auto_flann_min_places);
     Read(n, "kmeans_branching", "index", c.kmeans_branching);
@@ -72,8 +79,9 @@ void ReadIndex(const YAML::Node& n, IndexConfig& c) {
 }
 
 void ReadQueue(const YAML::Node& n, QueueConfig& c) {
-    CheckKeys(n, "queue", {"worker_threads", "max_batch", "capacity", "default_deadline_ms", "max_deadline_ms",
-                           "sync_wait_ms", "map_op_capacity"});
+    CheckKeys(n, "queue",
+              {"worker_threads", "max_batch", "capacity", "default_deadline_ms", "max_deadline_ms",
+               "sync_wait_ms", "map_op_capacity"});
     Read(n, "worker_threads", "queue", c.worker_threads);
     Read(n, "max_batch", "queue", c.max_batch);
     Read(n, "capacity", "queue", c.capacity);
@@ -84,7 +92,8 @@ void ReadQueue(const YAML::Node& n, QueueConfig& c) {
 }
 
 void ReadSessions(const YAML::Node& n, SessionConfig& c) {
-    CheckKeys(n, "sessions", {"max_robots", "timeout_s", "ingest_threads", "ingest_queue_per_thread"});
+    CheckKeys(n, "sessions",
+              {"max_robots", "timeout_s", "ingest_threads", "ingest_queue_per_thread"});
     Read(n, "max_robots", "sessions", c.max_robots);
     Read(n, "timeout_s", "sessions", c.timeout_s);
     Read(n, "ingest_threads", "sessions", c.ingest_threads);
@@ -96,8 +105,10 @@ void ReadSessions(const YAML::Node& n, SessionConfig& c) {
 Status ValidateServerConfig(const ServerConfig& c) {
     auto bad = [](const std::string& m) { return Status::BadInput("config: " + m); };
     if (c.domain < 0 || c.domain > 232) return bad("dds.domain must lie in 0..232");
-    if (c.queue.worker_threads < 1 || c.queue.worker_threads > 64) return bad("queue.worker_threads must lie in 1..64");
-    if (c.queue.max_batch < 1 || c.queue.max_batch > 256) return bad("queue.max_batch must lie in 1..256");
+    if (c.queue.worker_threads < 1 || c.queue.worker_threads > 64)
+        return bad("queue.worker_threads must lie in 1..64");
+    if (c.queue.max_batch < 1 || c.queue.max_batch > 256)
+        return bad("queue.max_batch must lie in 1..256");
     if (c.queue.capacity < 1) return bad("queue.capacity must be at least 1");
     if (c.queue.default_deadline_ms < 1 || c.queue.default_deadline_ms > c.queue.max_deadline_ms) {
         return bad("queue.default_deadline_ms must lie in 1..max_deadline_ms");
@@ -106,16 +117,20 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (c.queue.map_op_capacity < 1) return bad("queue.map_op_capacity must be at least 1");
     if (c.sessions.max_robots < 1) return bad("sessions.max_robots must be at least 1");
     if (!(c.sessions.timeout_s > 0)) return bad("sessions.timeout_s must be positive");
-    if (c.sessions.ingest_threads < 1 || c.sessions.ingest_threads > 64) return bad("sessions.ingest_threads must lie in 1..64");
-    if (c.sessions.ingest_queue_per_thread < 1) return bad("sessions.ingest_queue_per_thread must be at least 1");
+    if (c.sessions.ingest_threads < 1 || c.sessions.ingest_threads > 64)
+        return bad("sessions.ingest_threads must lie in 1..64");
+    if (c.sessions.ingest_queue_per_thread < 1)
+        return bad("sessions.ingest_queue_per_thread must be at least 1");
     if (!(c.status_period_s > 0)) return bad("status_period_s must be positive");
     for (const auto& op : c.map_operations) {
         if (op != "load" && op != "save" && op != "add_current" && op != "info") {
             return bad("map_operations may hold load, save, add_current, info, not '" + op + "'");
         }
     }
-    static const std::set<std::string> levels{"trace", "debug", "info", "warn", "error", "critical", "off"};
-    if (!levels.count(c.log_level)) return bad("log_level must be one of trace, debug, info, warn, error");
+    static const std::set<std::string> levels{"trace", "debug",    "info", "warn",
+                                              "error", "critical", "off"};
+    if (!levels.count(c.log_level))
+        return bad("log_level must be one of trace, debug, info, warn, error");
     if (c.model_path.empty()) return bad("no model given (model: or --model)");
     if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
@@ -128,8 +143,9 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
     ServerConfig c;
     try {
         const YAML::Node root = YAML::LoadFile(path);
-        CheckKeys(root, "", {"server_id", "dds", "model", "map", "allowed_map_dirs", "map_operations", "index",
-                             "elevation", "queue", "sessions", "status_period_s", "log_level"});
+        CheckKeys(root, "",
+                  {"server_id", "dds", "model", "map", "allowed_map_dirs", "map_operations",
+                   "index", "elevation", "queue", "sessions", "status_period_s", "log_level"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
@@ -139,7 +155,8 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         ReadIndex(root["index"], c.index);
         if (root["elevation"]) {
             auto elevation = ObservationConfigFromYaml(root["elevation"], "elevation");
-            if (!elevation.ok()) return Status::BadInput(path + ": " + elevation.status().message());
+            if (!elevation.ok())
+                return Status::BadInput(path + ": " + elevation.status().message());
             c.elevation = std::move(elevation).value();
         }
         ReadQueue(root["queue"], c.queue);

@@ -32,7 +32,8 @@ Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsi
         ++stats_.cameras;
         stats_.last_camera_stamp = stamp;
     } else {
-        stats_.last_error = "camera frame at " + std::to_string(stamp) + " ns refused: " + status.message();
+        stats_.last_error =
+            "camera frame at " + std::to_string(stamp) + " ns refused: " + status.message();
     }
     handled_camera_stamp_ = std::max(handled_camera_stamp_, stamp);
     last_seen_ = SteadyClock::now();

@@ -14,21 +14,21 @@ namespace coral::server {
 using SteadyClock = std::chrono::steady_clock;
 
 struct SessionStats {
-    int64_t scans = 0;              // integrated
-    int64_t scans_rejected = 0;     // refused by the source (stamp order, pose jump, ...)
+    int64_t scans = 0;           // integrated
+    int64_t scans_rejected = 0;  // refused by the source (stamp order, pose jump, ...)
     int64_t cameras = 0;
     TimestampNs last_scan_stamp = 0;
     TimestampNs last_camera_stamp = 0;
-    std::string last_error;         // why the last scan or frame was refused
+    std::string last_error;  // why the last scan or frame was refused
 };
 
 class Session {
-public:
+  public:
     Session(std::string robot_id, std::unique_ptr<ObservationSource> source);
 
     const std::string& robot_id() const { return robot_id_; }
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
-                   const PoseCovariance* covariance);
+    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+                   TimestampNs stamp, const PoseCovariance* covariance);
     Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                      const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
     // Records that a scan (or camera frame) with this stamp was dropped before integration.
@@ -40,13 +40,13 @@ public:
     SessionStats stats() const;
     SteadyClock::time_point last_seen() const;
 
-private:
+  private:
     const std::string robot_id_;
     std::unique_ptr<ObservationSource> source_;
     mutable std::mutex mutex_;
     mutable std::condition_variable changed_;
     SessionStats stats_;
-    TimestampNs handled_scan_stamp_ = 0;    // newest stamp seen, even when refused
+    TimestampNs handled_scan_stamp_ = 0;  // newest stamp seen, even when refused
     TimestampNs handled_camera_stamp_ = 0;
     SteadyClock::time_point last_seen_;
 };

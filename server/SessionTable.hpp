@@ -12,7 +12,7 @@
 namespace coral::server {
 
 class SessionTable {
-public:
+  public:
     SessionTable(int max_robots, ObservationSourceFactory factory);
 
     // The robot's session, created if needed; null when max_robots sessions exist already.
@@ -23,7 +23,7 @@ public:
     std::vector<std::string> Robots() const;
     size_t size() const;
 
-private:
+  private:
     const int max_robots_;
     ObservationSourceFactory factory_;
     mutable std::mutex mutex_;

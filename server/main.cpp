@@ -1,6 +1,6 @@
 // coral-server: the place-recognition service (docs/service.md).
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <csignal>
 #include <iostream>
@@ -17,12 +17,18 @@ int main(int argc, char** argv) {
     std::string config_path = "configs/server.yaml", model, map, log_level;
     int domain = -1;
     std::vector<std::string> allow_dirs;
-    app.add_option("--config", config_path, "Server YAML config")->check(CLI::ExistingFile)->capture_default_str();
-    app.add_option("--model", model, "Model file (overrides the config's model)")->check(CLI::ExistingFile);
-    app.add_option("--map", map, "Map file loaded at start-up (overrides the config's map)")->check(CLI::ExistingFile);
-    app.add_option("--domain", domain, "DDS domain id (overrides the config)")->check(CLI::Range(0, 232));
+    app.add_option("--config", config_path, "Server YAML config")
+        ->check(CLI::ExistingFile)
+        ->capture_default_str();
+    app.add_option("--model", model, "Model file (overrides the config's model)")
+        ->check(CLI::ExistingFile);
+    app.add_option("--map", map, "Map file loaded at start-up (overrides the config's map)")
+        ->check(CLI::ExistingFile);
+    app.add_option("--domain", domain, "DDS domain id (overrides the config)")
+        ->check(CLI::Range(0, 232));
     app.add_option("--allow-map-dir", allow_dirs, "Add a folder remote LOAD/SAVE may use (repeat)");
-    app.add_option("--log-level", log_level, "trace, debug, info, warn or error (overrides the config)");
+    app.add_option("--log-level", log_level,
+                   "trace, debug, info, warn or error (overrides the config)");
     CLI11_PARSE(app, argc, argv);
 
     // SIGINT/SIGTERM are taken by sigwait below; block them before any thread exists so that
@@ -35,19 +41,24 @@ int main(int argc, char** argv) {
 
     coral::WarnIfNotOpenBlas();
     try {
-        coral::server::ServerConfig config = coral::ValueOrThrow(coral::server::LoadServerConfig(config_path));
+        coral::server::ServerConfig config =
+            coral::ValueOrThrow(coral::server::LoadServerConfig(config_path));
         if (!model.empty()) config.model_path = model;
         if (!map.empty()) config.map_path = map;
         if (domain >= 0) config.domain = domain;
         if (!log_level.empty()) config.log_level = log_level;
-        config.allowed_map_dirs.insert(config.allowed_map_dirs.end(), allow_dirs.begin(), allow_dirs.end());
+        config.allowed_map_dirs.insert(config.allowed_map_dirs.end(), allow_dirs.begin(),
+                                       allow_dirs.end());
         coral::ThrowIfError(coral::server::ValidateServerConfig(config));
         spdlog::set_level(spdlog::level::from_str(config.log_level));
 
         auto loaded = coral::DescriptorModel::Load(config.model_path);
-        if (!loaded.ok()) throw std::runtime_error("model " + config.model_path + ": " + loaded.status().ToString());
+        if (!loaded.ok())
+            throw std::runtime_error("model " + config.model_path + ": " +
+                                     loaded.status().ToString());
         std::shared_ptr<const coral::DescriptorModel> descriptor_model = std::move(loaded).value();
-        auto sources = coral::ValueOrThrow(coral::server::MakeElevationSourceFactory(config, descriptor_model->info()));
+        auto sources = coral::ValueOrThrow(
+            coral::server::MakeElevationSourceFactory(config, descriptor_model->info()));
         coral::server::Server server(config, descriptor_model, std::move(sources));
 
         int signal_number = 0;

@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
     Eigen::Isometry3d T_lidar_camera = Eigen::Isometry3d::Identity();
     T_lidar_camera.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // camera z forward = LiDAR x
 
-    if (auto s = client.PublishCamera("example-robot", image, intrinsics, T_lidar_camera, stamp); !s.ok()) {
+    if (auto s = client.PublishCamera("example-robot", image, intrinsics, T_lidar_camera, stamp);
+        !s.ok()) {
         std::cerr << s.ToString() << "\n";
         return 1;
     }
@@ -50,11 +51,13 @@ int main(int argc, char** argv) {
         return 1;
     }
     // The reply waits until the server has integrated the scan above (read-your-writes).
-    const coral::RecognizeResult r = client.Recognize("example-robot", 3, std::chrono::seconds(5)).get();
-    std::cout << r.status.ToString() << ", map version " << r.map_version << ", " << r.latency_ms << " ms\n";
+    const coral::RecognizeResult r =
+        client.Recognize("example-robot", 3, std::chrono::seconds(5)).get();
+    std::cout << r.status.ToString() << ", map version " << r.map_version << ", " << r.latency_ms
+              << " ms\n";
     for (const auto& m : r.matches) {
-        std::cout << "  place " << m.place_id << " run " << m.source_run << " frame " << m.source_frame
-                  << " distance " << m.distance << "\n";
+        std::cout << "  place " << m.place_id << " run " << m.source_run << " frame "
+                  << m.source_frame << " distance " << m.distance << "\n";
     }
     return r.status.ok() ? 0 : 2;
 }

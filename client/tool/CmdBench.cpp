@@ -41,7 +41,8 @@ int RunBench(BenchOptions& o) {
     std::vector<std::unique_ptr<Client>> clients;
     const std::string tag = "bench" + std::to_string(getpid());
     for (int i = 0; i < o.robots; ++i) {
-        clients.push_back(std::make_unique<Client>(MakeClientConfig(o.dds, tag + "-c" + std::to_string(i))));
+        clients.push_back(
+            std::make_unique<Client>(MakeClientConfig(o.dds, tag + "-c" + std::to_string(i))));
     }
     for (auto& c : clients) {
         if (!c->WaitForServer(std::chrono::milliseconds(o.dds.discovery_ms))) {
@@ -49,19 +50,22 @@ int RunBench(BenchOptions& o) {
             return 4;
         }
     }
-    std::cerr << "bench: " << o.robots << " robots x " << count << " frames at " << o.stream.rate_hz << " Hz\n";
+    std::cerr << "bench: " << o.robots << " robots x " << count << " frames at " << o.stream.rate_hz
+              << " Hz\n";
     std::vector<std::vector<QueryRecord>> per_robot(o.robots);
     std::vector<std::thread> threads;
     const auto start = std::chrono::steady_clock::now();
     for (int i = 0; i < o.robots; ++i) {
         threads.emplace_back([&, i] {
             const int first = i * (*frames)->size() / o.robots;
-            per_robot[i] = StreamRobot(*clients[i], **frames, tag + "-r" + std::to_string(i), first, count, o.stream,
-                                       places ? &*places : nullptr, nullptr, false);
+            per_robot[i] =
+                StreamRobot(*clients[i], **frames, tag + "-r" + std::to_string(i), first, count,
+                            o.stream, places ? &*places : nullptr, nullptr, false);
         });
     }
     for (auto& t : threads) t.join();
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     std::vector<QueryRecord> all;
     nlohmann::json robots = nlohmann::json::array();
@@ -88,45 +92,61 @@ int RunBench(BenchOptions& o) {
         }
         file << j.dump(2) << "\n";
     }
-    std::printf("bench: %d robots, sent %d, answered %d, lost %d, timeouts %d, errors %d, latency p50 %.1f p90 %.1f "
-                "p99 %.1f max %.1f ms, server compute share %.2f, recall@1 %.3f\n",
-                o.robots, j["sent"].get<int>(), j["answered"].get<int>(), j["lost"].get<int>(),
-                j["timeouts"].get<int>(), j["errors"].get<int>(), j["latency_ms"]["p50"].get<double>(),
-                j["latency_ms"]["p90"].get<double>(), j["latency_ms"]["p99"].get<double>(),
-                j["latency_ms"]["max"].get<double>(), j["server_compute_share"].get<double>(),
-                j["recall_at_1"].get<double>());
+    std::printf(
+        "bench: %d robots, sent %d, answered %d, lost %d, timeouts %d, errors %d, latency p50 %.1f "
+        "p90 %.1f "
+        "p99 %.1f max %.1f ms, server compute share %.2f, recall@1 %.3f\n",
+        o.robots, j["sent"].get<int>(), j["answered"].get<int>(), j["lost"].get<int>(),
+        j["timeouts"].get<int>(), j["errors"].get<int>(), j["latency_ms"]["p50"].get<double>(),
+        j["latency_ms"]["p90"].get<double>(), j["latency_ms"]["p99"].get<double>(),
+        j["latency_ms"]["max"].get<double>(), j["server_compute_share"].get<double>(),
+        j["recall_at_1"].get<double>());
     return j["lost"].get<int>() == 0 ? 0 : 4;
 }
 
-Registration reg{"bench", [](CLI::App& app, int& exit_code) {
-    auto o = std::make_shared<BenchOptions>();
-    auto* sub = app.add_subcommand("bench", "Latency test: N robots stream a run in parallel and query at a fixed rate");
-    sub->add_option("--dataset", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
-    sub->add_option("--run", o->run, "Run the robots stream (each starts at a different frame)")->required();
-    sub->add_option("--robots", o->robots, "Simulated robots")->check(CLI::Range(1, 64))->capture_default_str();
-    sub->add_option("--rate", o->stream.rate_hz, "Frames per second per robot")
-        ->check(CLI::Range(0.1, 1000.0))
-        ->capture_default_str();
-    sub->add_option("--duration", o->duration_s, "Seconds to stream")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
-    sub->add_option("--json", o->out, "Write the results to this JSON file");
-    sub->add_option("--query-every", o->stream.query_every, "Query after every N-th frame")
-        ->check(CLI::Range(1, 100000))
-        ->capture_default_str();
-    sub->add_option("--k", o->stream.k, "Matches per query")->check(CLI::Range(1, 100))->capture_default_str();
-    sub->add_option("--timeout-ms", o->stream.timeout_ms, "A query with no reply by then counts as lost [ms]")
-        ->check(CLI::Range(1, 600000))
-        ->capture_default_str();
-    sub->add_option("--max-frames", o->max_frames, "Frames preloaded from the run")
-        ->check(CLI::Range(1, 100000))
-        ->capture_default_str();
-    sub->add_option("--map", o->map, "Map file the server uses, to skip queries with no true place for recall")
-        ->check(CLI::ExistingFile);
-    sub->add_option("--positive-m", o->stream.positive_m, "Top-1 within this distance of the truth is a hit [m]")
-        ->check(CLI::PositiveNumber)
-        ->capture_default_str();
-    AddDdsOptions(sub, o->dds, /*json_flag=*/false);
-    sub->callback([o, &exit_code] { exit_code = RunBench(*o); });
-}};
+Registration reg{
+    "bench", [](CLI::App& app, int& exit_code) {
+        auto o = std::make_shared<BenchOptions>();
+        auto* sub = app.add_subcommand(
+            "bench", "Latency test: N robots stream a run in parallel and query at a fixed rate");
+        sub->add_option("--dataset", o->dataset, "Dataset folder")
+            ->required()
+            ->check(CLI::ExistingDirectory);
+        sub->add_option("--run", o->run, "Run the robots stream (each starts at a different frame)")
+            ->required();
+        sub->add_option("--robots", o->robots, "Simulated robots")
+            ->check(CLI::Range(1, 64))
+            ->capture_default_str();
+        sub->add_option("--rate", o->stream.rate_hz, "Frames per second per robot")
+            ->check(CLI::Range(0.1, 1000.0))
+            ->capture_default_str();
+        sub->add_option("--duration", o->duration_s, "Seconds to stream")
+            ->check(CLI::Range(0.1, 3600.0))
+            ->capture_default_str();
+        sub->add_option("--json", o->out, "Write the results to this JSON file");
+        sub->add_option("--query-every", o->stream.query_every, "Query after every N-th frame")
+            ->check(CLI::Range(1, 100000))
+            ->capture_default_str();
+        sub->add_option("--k", o->stream.k, "Matches per query")
+            ->check(CLI::Range(1, 100))
+            ->capture_default_str();
+        sub->add_option("--timeout-ms", o->stream.timeout_ms,
+                        "A query with no reply by then counts as lost [ms]")
+            ->check(CLI::Range(1, 600000))
+            ->capture_default_str();
+        sub->add_option("--max-frames", o->max_frames, "Frames preloaded from the run")
+            ->check(CLI::Range(1, 100000))
+            ->capture_default_str();
+        sub->add_option("--map", o->map,
+                        "Map file the server uses, to skip queries with no true place for recall")
+            ->check(CLI::ExistingFile);
+        sub->add_option("--positive-m", o->stream.positive_m,
+                        "Top-1 within this distance of the truth is a hit [m]")
+            ->check(CLI::PositiveNumber)
+            ->capture_default_str();
+        AddDdsOptions(sub, o->dds, /*json_flag=*/false);
+        sub->callback([o, &exit_code] { exit_code = RunBench(*o); });
+    }};
 
 }  // namespace
 }  // namespace coral::clienttool

@@ -28,8 +28,9 @@ double Mean(const std::vector<double>& v) {
 
 }  // namespace
 
-Result<std::shared_ptr<FrameSource>> FrameSource::Open(const std::string& dataset_dir, const std::string& run,
-                                                       bool preload, int max_frames) {
+Result<std::shared_ptr<FrameSource>> FrameSource::Open(const std::string& dataset_dir,
+                                                       const std::string& run, bool preload,
+                                                       int max_frames) {
     auto dataset = Dataset::Open(dataset_dir);
     if (!dataset.ok()) return dataset.status();
     auto info = (*dataset)->Run(run);
@@ -52,7 +53,8 @@ Result<std::shared_ptr<FrameSource>> FrameSource::Open(const std::string& datase
 }
 
 Result<Frame> FrameSource::Get(int i) const {
-    if (i < 0 || i >= size()) return Status::BadInput("frame " + std::to_string(i) + " is outside the run");
+    if (i < 0 || i >= size())
+        return Status::BadInput("frame " + std::to_string(i) + " is outside the run");
     if (!preloaded_.empty()) return preloaded_[i];
     return dataset_->Load(run_, indices_[i], kFrameAll);
 }
@@ -65,8 +67,9 @@ Result<PlacePositions> ReadPlacePositions(const std::string& map_path) {
     return positions;
 }
 
-std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames, const std::string& robot, int first,
-                                     int count, const StreamOptions& o, const PlacePositions* places,
+std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
+                                     const std::string& robot, int first, int count,
+                                     const StreamOptions& o, const PlacePositions* places,
                                      const std::atomic<bool>* stop, bool progress) {
     struct Waiting {
         int frame;
@@ -75,7 +78,8 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames, 
     };
     std::vector<Waiting> waiting;
     const int n = frames.size();
-    const auto period = o.rate_hz > 0 ? std::chrono::duration<double>(1.0 / o.rate_hz) : std::chrono::duration<double>(0);
+    const auto period = o.rate_hz > 0 ? std::chrono::duration<double>(1.0 / o.rate_hz)
+                                      : std::chrono::duration<double>(0);
     const auto start = SteadyClock::now();
     // Stamps: the run's own spacing, shifted so that none is 0 and laps keep increasing.
     TimestampNs lap_offset = 1000000000LL, last_stamp = 0;
@@ -93,23 +97,29 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames, 
             stamp = frame->stamp + lap_offset;
         }
         last_stamp = stamp;
-        const Eigen::Isometry3d T_world_lidar =
-            (o.odometry && frame->T_world_lidar_odom) ? *frame->T_world_lidar_odom : frame->T_world_lidar;
+        const Eigen::Isometry3d T_world_lidar = (o.odometry && frame->T_world_lidar_odom)
+                                                    ? *frame->T_world_lidar_odom
+                                                    : frame->T_world_lidar;
         if (!frame->image.empty()) {
-            coral::Status s = client.PublishCamera(robot, frame->image, frame->intrinsics, frame->T_lidar_camera, stamp);
-            if (!s.ok()) std::cerr << "coral-client: " << robot << ": camera: " << s.ToString() << "\n";
+            coral::Status s = client.PublishCamera(robot, frame->image, frame->intrinsics,
+                                                   frame->T_lidar_camera, stamp);
+            if (!s.ok())
+                std::cerr << "coral-client: " << robot << ": camera: " << s.ToString() << "\n";
         }
         coral::Status s = client.PublishScan(robot, frame->cloud, T_world_lidar, stamp);
         if (!s.ok()) std::cerr << "coral-client: " << robot << ": scan: " << s.ToString() << "\n";
         if ((step + 1) % std::max(1, o.query_every) == 0) {
-            waiting.push_back({index, frame->T_world_lidar.translation(),
-                               client.Recognize(robot, o.k, std::chrono::milliseconds(o.timeout_ms))});
+            waiting.push_back(
+                {index, frame->T_world_lidar.translation(),
+                 client.Recognize(robot, o.k, std::chrono::milliseconds(o.timeout_ms))});
         }
         if (progress && (step + 1) % 10 == 0) {
-            std::cerr << "\r" << robot << ": " << (step + 1) << "/" << count << " frames" << std::flush;
+            std::cerr << "\r" << robot << ": " << (step + 1) << "/" << count << " frames"
+                      << std::flush;
         }
         if (period.count() > 0) {
-            std::this_thread::sleep_until(start + std::chrono::duration_cast<SteadyClock::duration>(period * (step + 1)));
+            std::this_thread::sleep_until(
+                start + std::chrono::duration_cast<SteadyClock::duration>(period * (step + 1)));
         }
     }
     if (progress) std::cerr << "\n";
@@ -121,11 +131,13 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames, 
         r.result = w.future.get();
         r.has_positive = true;
         if (places) {
-            r.has_positive = std::any_of(places->begin(), places->end(),
-                                         [&](const Eigen::Vector3d& p) { return (p - w.truth).norm() <= o.positive_m; });
+            r.has_positive = std::any_of(
+                places->begin(), places->end(),
+                [&](const Eigen::Vector3d& p) { return (p - w.truth).norm() <= o.positive_m; });
         }
         if (r.result.status.ok() && !r.result.matches.empty()) {
-            r.hit = (r.result.matches.front().T_world_place.translation() - w.truth).norm() <= o.positive_m;
+            r.hit = (r.result.matches.front().T_world_place.translation() - w.truth).norm() <=
+                    o.positive_m;
         }
         records.push_back(std::move(r));
     }
@@ -145,8 +157,10 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
         ++answered;
         latency.push_back(r.result.latency_ms);
         statuses[ToString(r.result.status.code())]++;
-        if (r.result.status.code() == StatusCode::kTimeout) ++timeouts;
-        else if (!r.result.status.ok()) ++errors;
+        if (r.result.status.code() == StatusCode::kTimeout)
+            ++timeouts;
+        else if (!r.result.status.ok())
+            ++errors;
         if (!r.result.status.ok()) continue;
         ++ok;
         versions[r.result.map_version]++;
@@ -170,15 +184,20 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
     j["errors"] = errors;
     j["ok"] = ok;
     j["statuses"] = statuses;
-    j["latency_ms"] = {{"p50", Percentile(latency, 0.5)},
-                       {"p90", Percentile(latency, 0.9)},
-                       {"p99", Percentile(latency, 0.99)},
-                       {"max", latency.empty() ? 0.0 : *std::max_element(latency.begin(), latency.end())},
-                       {"mean", Mean(latency)}};
-    j["server_ms"] = {{"queue_mean", Mean(queue)},         {"elevation_mean", Mean(elevation)},
-                      {"network_mean", Mean(network)},     {"search_mean", Mean(search)},
-                      {"total_mean", Mean(total)},         {"total_p50", Percentile(total, 0.5)},
-                      {"total_p99", Percentile(total, 0.99)}, {"batch_mean", Mean(batch)}};
+    j["latency_ms"] = {
+        {"p50", Percentile(latency, 0.5)},
+        {"p90", Percentile(latency, 0.9)},
+        {"p99", Percentile(latency, 0.99)},
+        {"max", latency.empty() ? 0.0 : *std::max_element(latency.begin(), latency.end())},
+        {"mean", Mean(latency)}};
+    j["server_ms"] = {{"queue_mean", Mean(queue)},
+                      {"elevation_mean", Mean(elevation)},
+                      {"network_mean", Mean(network)},
+                      {"search_mean", Mean(search)},
+                      {"total_mean", Mean(total)},
+                      {"total_p50", Percentile(total, 0.5)},
+                      {"total_p99", Percentile(total, 0.99)},
+                      {"batch_mean", Mean(batch)}};
     // Share of the end-to-end latency the server spent computing (elevation + network + search).
     j["server_compute_share"] = Mean(latency) > 0 ? compute / Mean(latency) : 0.0;
     j["recall_at_1"] = scored > 0 ? static_cast<double>(hits) / scored : 0.0;

@@ -14,26 +14,27 @@
 namespace coral::clienttool {
 
 struct StreamOptions {
-    double rate_hz = 10.0;      // frames per second (0 = as fast as possible)
-    int query_every = 1;        // query after every n-th frame
+    double rate_hz = 10.0;  // frames per second (0 = as fast as possible)
+    int query_every = 1;    // query after every n-th frame
     int k = 5;
-    int timeout_ms = 2000;      // a query without a reply by then counts as lost
-    bool odometry = true;       // send the drifting odometry poses when the run has them
-    double positive_m = 25.0;   // a top-1 place this close to the true position is a hit
+    int timeout_ms = 2000;     // a query without a reply by then counts as lost
+    bool odometry = true;      // send the drifting odometry poses when the run has them
+    double positive_m = 25.0;  // a top-1 place this close to the true position is a hit
 };
 
 // Frames of one run, read lazily from disk or all preloaded (bench: disk reads must not
 // disturb the timing).
 class FrameSource {
-public:
-    static Result<std::shared_ptr<FrameSource>> Open(const std::string& dataset_dir, const std::string& run,
-                                                     bool preload, int max_frames);
+  public:
+    static Result<std::shared_ptr<FrameSource>> Open(const std::string& dataset_dir,
+                                                     const std::string& run, bool preload,
+                                                     int max_frames);
     int size() const { return static_cast<int>(indices_.size()); }
     Result<Frame> Get(int i) const;  // i in [0, size())
     const std::string& run() const { return run_; }
     const std::vector<Eigen::Isometry3d>& ground_truth() const { return truth_; }
 
-private:
+  private:
     std::shared_ptr<Dataset> dataset_;
     std::string run_;
     std::vector<int> indices_;
@@ -56,8 +57,9 @@ Result<PlacePositions> ReadPlacePositions(const std::string& map_path);
 
 // Streams frames [first, first + count) (wrapping around the run) as `robot`; stops early when
 // *stop becomes true. Stamps increase by the frame spacing of the run, never repeat.
-std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames, const std::string& robot, int first,
-                                     int count, const StreamOptions& options, const PlacePositions* places,
+std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
+                                     const std::string& robot, int first, int count,
+                                     const StreamOptions& options, const PlacePositions* places,
                                      const std::atomic<bool>* stop, bool progress);
 
 // sent, answered, lost, timeouts, errors, latency_ms {p50, p90, p99, max}, server breakdown,

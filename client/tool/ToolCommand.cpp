@@ -9,20 +9,28 @@ std::vector<RegisteredCommand>& Commands() {
     return commands;
 }
 
-Registration::Registration(std::string name, SetupFn setup) { Commands().push_back({std::move(name), std::move(setup)}); }
+Registration::Registration(std::string name, SetupFn setup) {
+    Commands().push_back({std::move(name), std::move(setup)});
+}
 
 void AddDdsOptions(CLI::App* sub, DdsOptions& o, bool json_flag) {
-    sub->add_option("--domain", o.domain, "DDS domain id of the server")->check(CLI::Range(0, 232))->capture_default_str();
+    sub->add_option("--domain", o.domain, "DDS domain id of the server")
+        ->check(CLI::Range(0, 232))
+        ->capture_default_str();
     sub->add_option("--prefix", o.prefix, "Topic prefix of the server")->capture_default_str();
     sub->add_option("--transport", o.transport, "DDS transports: shm+udp, shm or udp")
         ->check(CLI::IsMember({"shm+udp", "shm", "udp"}))
         ->capture_default_str();
-    sub->add_option("--interface", o.interfaces, "Address UDP may use (repeat; add 127.0.0.1 for loopback peers)");
-    sub->add_option("--peer", o.peers, "Initial peer address for discovery without multicast (repeat)");
-    sub->add_option("--dds-xml", o.profiles_xml, "Fast DDS XML profiles file (overrides the transport options)")
+    sub->add_option("--interface", o.interfaces,
+                    "Address UDP may use (repeat; add 127.0.0.1 for loopback peers)");
+    sub->add_option("--peer", o.peers,
+                    "Initial peer address for discovery without multicast (repeat)");
+    sub->add_option("--dds-xml", o.profiles_xml,
+                    "Fast DDS XML profiles file (overrides the transport options)")
         ->check(CLI::ExistingFile);
     sub->add_option("--dds-profile", o.profile, "Participant profile name in --dds-xml");
-    sub->add_option("--discovery-ms", o.discovery_ms, "How long to wait for the server to be discovered [ms]")
+    sub->add_option("--discovery-ms", o.discovery_ms,
+                    "How long to wait for the server to be discovered [ms]")
         ->check(CLI::Range(0, 600000))
         ->capture_default_str();
     if (json_flag) sub->add_flag("--json", o.json, "Print the result as JSON on stdout");
@@ -48,14 +56,19 @@ ClientConfig MakeClientConfig(const DdsOptions& o, const std::string& client_id)
 
 int ExitCodeFor(const coral::Status& status) {
     switch (status.code()) {
-        case StatusCode::kOk: return 0;
-        case StatusCode::kTimeout: return 4;
-        case StatusCode::kBadInput: return 2;
-        default: return 3;
+        case StatusCode::kOk:
+            return 0;
+        case StatusCode::kTimeout:
+            return 4;
+        case StatusCode::kBadInput:
+            return 2;
+        default:
+            return 3;
     }
 }
 
-int Report(const DdsOptions& options, const nlohmann::json& j, const std::string& text, const coral::Status& status) {
+int Report(const DdsOptions& options, const nlohmann::json& j, const std::string& text,
+           const coral::Status& status) {
     if (options.json) {
         std::cout << j.dump(2) << "\n";
     } else {
@@ -73,9 +86,9 @@ nlohmann::json ToJson(const RecognizeResult& r) {
     j["request_id"] = r.request_id;
     j["map_version"] = r.map_version;
     j["latency_ms"] = r.latency_ms;
-    j["server"] = {{"queue_ms", r.server.queue_ms},       {"elevation_ms", r.server.elevation_ms},
-                   {"network_ms", r.server.network_ms},   {"search_ms", r.server.search_ms},
-                   {"total_ms", r.server.total_ms},       {"batch_size", r.server.batch_size}};
+    j["server"] = {{"queue_ms", r.server.queue_ms},     {"elevation_ms", r.server.elevation_ms},
+                   {"network_ms", r.server.network_ms}, {"search_ms", r.server.search_ms},
+                   {"total_ms", r.server.total_ms},     {"batch_size", r.server.batch_size}};
     j["matches"] = nlohmann::json::array();
     for (const auto& m : r.matches) {
         const Eigen::Vector3d t = m.T_world_place.translation();
@@ -91,8 +104,12 @@ nlohmann::json ToJson(const RecognizeResult& r) {
 }
 
 nlohmann::json ToJson(const MapResult& r) {
-    return {{"status", ToString(r.status.code())}, {"message", r.status.message()}, {"replied", r.replied},
-            {"map_version", r.map_version},       {"num_places", r.num_places},    {"model_fingerprint", r.model_fingerprint},
+    return {{"status", ToString(r.status.code())},
+            {"message", r.status.message()},
+            {"replied", r.replied},
+            {"map_version", r.map_version},
+            {"num_places", r.num_places},
+            {"model_fingerprint", r.model_fingerprint},
             {"map_path", r.map_path}};
 }
 
@@ -105,7 +122,12 @@ nlohmann::json ToJson(const ServerStatusInfo& s) {
             {"robots", s.robots},
             {"queue_depth", s.queue_depth},
             {"queue_capacity", s.queue_capacity},
-            {"latency_ms", {{"p50", s.p50_ms}, {"p90", s.p90_ms}, {"p99", s.p99_ms}, {"max", s.max_ms}, {"count", s.latency_count}}},
+            {"latency_ms",
+             {{"p50", s.p50_ms},
+              {"p90", s.p90_ms},
+              {"p99", s.p99_ms},
+              {"max", s.max_ms},
+              {"count", s.latency_count}}},
             {"requests_total", s.requests_total},
             {"rejected_total", s.rejected_total}};
 }

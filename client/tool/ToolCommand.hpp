@@ -40,7 +40,8 @@ void AddDdsOptions(CLI::App* sub, DdsOptions& options, bool json_flag = true);
 ClientConfig MakeClientConfig(const DdsOptions& options, const std::string& client_id = "");
 
 // Prints `j` (with --json) or `text`; returns the exit code for a status.
-int Report(const DdsOptions& options, const nlohmann::json& j, const std::string& text, const coral::Status& status);
+int Report(const DdsOptions& options, const nlohmann::json& j, const std::string& text,
+           const coral::Status& status);
 int ExitCodeFor(const coral::Status& status);
 nlohmann::json ToJson(const RecognizeResult& r);
 nlohmann::json ToJson(const MapResult& r);

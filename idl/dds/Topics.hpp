@@ -17,8 +17,13 @@ struct Topics {
     // prefix "coral" gives coral/scan, coral/camera, coral/recognize/request, ...
     static Topics WithPrefix(const std::string& prefix) {
         const std::string p = prefix.empty() ? std::string() : prefix + "/";
-        return {p + "scan",        p + "camera",      p + "recognize/request", p + "recognize/reply",
-                p + "map/request", p + "map/reply",   p + "status"};
+        return {p + "scan",
+                p + "camera",
+                p + "recognize/request",
+                p + "recognize/reply",
+                p + "map/request",
+                p + "map/reply",
+                p + "status"};
     }
 };
 

@@ -49,11 +49,16 @@ Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg) {
     if (!pose.ok()) return Status::BadInput("T_lidar_camera: " + pose.status().message());
     const std::string& enc = msg.image().encoding();
     cv::Mat bgr;
-    if (enc == "bgr8") bgr = *image;
-    else if (enc == "rgb8") cv::cvtColor(*image, bgr, cv::COLOR_RGB2BGR);
-    else if (enc == "rgba8") cv::cvtColor(*image, bgr, cv::COLOR_RGBA2BGR);
-    else if (enc == "bgra8") cv::cvtColor(*image, bgr, cv::COLOR_BGRA2BGR);
-    else if (enc == "mono8") cv::cvtColor(*image, bgr, cv::COLOR_GRAY2BGR);
+    if (enc == "bgr8")
+        bgr = *image;
+    else if (enc == "rgb8")
+        cv::cvtColor(*image, bgr, cv::COLOR_RGB2BGR);
+    else if (enc == "rgba8")
+        cv::cvtColor(*image, bgr, cv::COLOR_RGBA2BGR);
+    else if (enc == "bgra8")
+        cv::cvtColor(*image, bgr, cv::COLOR_BGRA2BGR);
+    else if (enc == "mono8")
+        cv::cvtColor(*image, bgr, cv::COLOR_GRAY2BGR);
     else if (enc == "mono16") {
         cv::Mat grey;
         image->convertTo(grey, CV_8U, 1.0 / 256.0);
@@ -76,12 +81,14 @@ RecognizeJob JobFromMsg(const coral::msg::RecognizeRequest& msg, int default_dea
     job.min_scan_stamp = msgconv::TimeFromMsg(msg.min_scan_stamp());
     job.min_camera_stamp = msgconv::TimeFromMsg(msg.min_camera_stamp());
     job.received = SteadyClock::now();
-    const int deadline_ms = msg.deadline_ms() > 0 ? static_cast<int>(msg.deadline_ms()) : default_deadline_ms;
+    const int deadline_ms =
+        msg.deadline_ms() > 0 ? static_cast<int>(msg.deadline_ms()) : default_deadline_ms;
     job.deadline = job.received + std::chrono::milliseconds(deadline_ms);
     return job;
 }
 
-void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome, coral::msg::RecognizeReply& reply) {
+void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome,
+                        coral::msg::RecognizeReply& reply) {
     reply.client_id(job.client_id);
     reply.request_id(job.request_id);
     reply.robot_id(job.robot_id);

@@ -1,8 +1,8 @@
 #pragma once
 // The server's DDS boundary: incoming sensor messages to core types (validated through
 // idl/convert and the request validator), and outcomes to reply messages.
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "coral.h"
 #include "server/Jobs.hpp"
@@ -30,6 +30,7 @@ Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg);
 Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg);
 // A job from a request that passed ValidateRecognizeRequest.
 RecognizeJob JobFromMsg(const coral::msg::RecognizeRequest& msg, int default_deadline_ms);
-void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome, coral::msg::RecognizeReply& reply);
+void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome,
+                        coral::msg::RecognizeReply& reply);
 
 }  // namespace coral::server

@@ -3,8 +3,8 @@
 // lite model file, map files built from one run with the same code path as `coral build-map` /
 // `coral eval` (ObservationBuilder + DescriptorModel::Embed), a coral-server child process and
 // the offline reference answer for a frame.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -53,29 +53,38 @@ inline ObservationConfig ObservationFor(const ModelInfo& model) {
 inline TimestampNs SentStamp(const Frame& f) { return f.stamp + 1000000000LL; }
 
 // The observation after frames [last - accumulate + 1, last], built offline.
-inline Result<PlaceObservation> OfflineObservation(const Dataset& data, const std::string& run, int last,
-                                                   int accumulate, const ObservationConfig& config) {
+inline Result<PlaceObservation> OfflineObservation(const Dataset& data, const std::string& run,
+                                                   int last, int accumulate,
+                                                   const ObservationConfig& config) {
     ObservationBuilder builder(config);
     for (int i = std::max(0, last - accumulate + 1); i <= last; ++i) {
         auto frame = data.Load(run, i, kFrameAll);
         if (!frame.ok()) return frame.status();
-        if (Status s = builder.SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera, SentStamp(*frame)); !s.ok())
+        if (Status s = builder.SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera,
+                                         SentStamp(*frame));
+            !s.ok())
             return s;
-        if (Status s = builder.AddScan(frame->cloud, frame->T_world_lidar, SentStamp(*frame)); !s.ok()) return s;
+        if (Status s = builder.AddScan(frame->cloud, frame->T_world_lidar, SentStamp(*frame));
+            !s.ok())
+            return s;
     }
     return builder.Build();
 }
 
 // The same frames through a client, as robot `robot`.
-inline Status PublishFrames(Client& client, const Dataset& data, const std::string& robot, const std::string& run,
-                            int last, int accumulate) {
+inline Status PublishFrames(Client& client, const Dataset& data, const std::string& robot,
+                            const std::string& run, int last, int accumulate) {
     for (int i = std::max(0, last - accumulate + 1); i <= last; ++i) {
         auto frame = data.Load(run, i, kFrameAll);
         if (!frame.ok()) return frame.status();
-        if (Status s = client.PublishCamera(robot, frame->image, frame->intrinsics, frame->T_lidar_camera, SentStamp(*frame));
+        if (Status s = client.PublishCamera(robot, frame->image, frame->intrinsics,
+                                            frame->T_lidar_camera, SentStamp(*frame));
             !s.ok())
             return s;
-        if (Status s = client.PublishScan(robot, frame->cloud, frame->T_world_lidar, SentStamp(*frame)); !s.ok()) return s;
+        if (Status s =
+                client.PublishScan(robot, frame->cloud, frame->T_world_lidar, SentStamp(*frame));
+            !s.ok())
+            return s;
     }
     return Status::Ok();
 }
@@ -117,8 +126,9 @@ struct ServiceData {
         s->maps_dir = s->dir / "maps";
         fs::create_directories(s->maps_dir);
         s->dataset = s->dir / "data";
-        const std::string sim = BinDir() + "/coral sim --small --out " + s->dataset.string() + " --seed 5 --frames " +
-                                std::to_string(s->frames) + " --conditions overcast,night,snow > " +
+        const std::string sim = BinDir() + "/coral sim --small --out " + s->dataset.string() +
+                                " --seed 5 --frames " + std::to_string(s->frames) +
+                                " --conditions overcast,night,snow > " +
                                 (s->dir / "sim.log").string() + " 2>&1";
         EXPECT_EQ(Shell(sim), 0) << sim;
         auto data = Dataset::Open(s->dataset.string());
@@ -164,7 +174,8 @@ struct ServiceData {
     }
 
     // Top-k of the offline path for the frame (the reference a server reply must equal).
-    Result<std::vector<Match>> OfflineMatches(const std::string& run, int last, int k, const fs::path& map_file) const {
+    Result<std::vector<Match>> OfflineMatches(const std::string& run, int last, int k,
+                                              const fs::path& map_file) const {
         auto obs = OfflineObservation(*data, run, last, accumulate, observation);
         if (!obs.ok()) return obs.status();
         auto d = net->Embed({&obs.value()});
@@ -183,7 +194,7 @@ struct ServiceData {
 
 // coral-server as a child process (optionally inside a network namespace); killed on destruction.
 class ServerProcess {
-public:
+  public:
     ServerProcess(const fs::path& config, const fs::path& log, const std::string& netns = "") {
         pid_ = fork();
         if (pid_ == 0) {
@@ -194,10 +205,11 @@ public:
             }
             const std::string server = BinDir() + "/coral-server";
             if (netns.empty()) {
-                execl(server.c_str(), server.c_str(), "--config", config.c_str(), static_cast<char*>(nullptr));
+                execl(server.c_str(), server.c_str(), "--config", config.c_str(),
+                      static_cast<char*>(nullptr));
             } else {
-                execlp("ip", "ip", "netns", "exec", netns.c_str(), server.c_str(), "--config", config.c_str(),
-                       static_cast<char*>(nullptr));
+                execlp("ip", "ip", "netns", "exec", netns.c_str(), server.c_str(), "--config",
+                       config.c_str(), static_cast<char*>(nullptr));
             }
             _exit(127);
         }
@@ -219,7 +231,7 @@ public:
         return waitpid(pid_, nullptr, WNOHANG) == 0;
     }
 
-private:
+  private:
     pid_t pid_ = -1;
 };
 

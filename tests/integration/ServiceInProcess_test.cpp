@@ -22,37 +22,41 @@ constexpr int kDim = 4;
 
 // Descriptor = scaled position, so the nearest place in descriptor space is the nearest place.
 Descriptor DescriptorAt(const Eigen::Vector3d& p) {
-    return {static_cast<float>(p.x() * 0.01), static_cast<float>(p.y() * 0.01), static_cast<float>(p.z() * 0.01), 1.f};
+    return {static_cast<float>(p.x() * 0.01), static_cast<float>(p.y() * 0.01),
+            static_cast<float>(p.z() * 0.01), 1.f};
 }
 
 class FakeModel : public DescriptorModel {
-public:
+  public:
     explicit FakeModel(std::chrono::milliseconds per_batch) : per_batch_(per_batch) {
         info_.descriptor_dim = kDim;
         info_.fingerprint = "fake-model-1";
     }
     const ModelInfo& info() const override { return info_; }
-    Result<std::vector<Descriptor>> Embed(const std::vector<const PlaceObservation*>& batch) const override {
+    Result<std::vector<Descriptor>> Embed(
+        const std::vector<const PlaceObservation*>& batch) const override {
         std::this_thread::sleep_for(per_batch_);
         std::vector<Descriptor> out;
         for (const auto* obs : batch) out.push_back(DescriptorAt(obs->T_world_lidar.translation()));
         return out;
     }
 
-private:
+  private:
     ModelInfo info_;
     std::chrono::milliseconds per_batch_;
 };
 
 class FakeSource : public server::ObservationSource {
-public:
-    Status AddScan(const LidarCloud&, const Eigen::Isometry3d& T, TimestampNs stamp, const PoseCovariance*) override {
+  public:
+    Status AddScan(const LidarCloud&, const Eigen::Isometry3d& T, TimestampNs stamp,
+                   const PoseCovariance*) override {
         if (stamp <= last_) return Status::BadInput("stamp not after the last");
         last_ = stamp;
         pose_ = T;
         return Status::Ok();
     }
-    Status SetCamera(const cv::Mat&, const CameraIntrinsics&, const Eigen::Isometry3d&, TimestampNs) override {
+    Status SetCamera(const cv::Mat&, const CameraIntrinsics&, const Eigen::Isometry3d&,
+                     TimestampNs) override {
         return Status::Ok();
     }
     Result<PlaceObservation> Build() const override {
@@ -63,7 +67,7 @@ public:
         return obs;
     }
 
-private:
+  private:
     TimestampNs last_ = 0;
     Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
 };
@@ -91,13 +95,15 @@ PlaceMap LineMap(int n, double offset_y, const std::string& fingerprint = "fake-
 }
 
 class ServiceInProcess : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         dir_ = fs::temp_directory_path() / ("coral_inproc_" + std::to_string(::getpid()));
         fs::create_directories(dir_ / "maps");
         ASSERT_TRUE(SavePlaceMap(LineMap(20, 0.0), (dir_ / "maps" / "a.map").string()).ok());
         ASSERT_TRUE(SavePlaceMap(LineMap(20, 1.0), (dir_ / "maps" / "b.map").string()).ok());
-        ASSERT_TRUE(SavePlaceMap(LineMap(5, 0.0, "other-model"), (dir_ / "maps" / "wrong_model.map").string()).ok());
+        ASSERT_TRUE(SavePlaceMap(LineMap(5, 0.0, "other-model"),
+                                 (dir_ / "maps" / "wrong_model.map").string())
+                        .ok());
         std::ofstream(dir_ / "maps" / "corrupt.map") << "this is not a map";
         config_.model_path = "fake";
         config_.domain = kDomain;
@@ -162,7 +168,8 @@ TEST_F(ServiceInProcess, TwoRobotsAtOnceGetTheirOwnAnswers) {
                 const int place = robot == 0 ? i : 19 - i;
                 c.PublishScan(id, Cloud(), At(10.0 * place + 1.0, 0.0), 1000 + i);
                 RecognizeResult r = c.Recognize(id, 1, 5s).get();
-                if (r.status.ok() && !r.matches.empty() && r.matches[0].place_id == place) ++correct;
+                if (r.status.ok() && !r.matches.empty() && r.matches[0].place_id == place)
+                    ++correct;
             }
         });
     }
@@ -174,9 +181,12 @@ TEST_F(ServiceInProcess, BadFieldsGetBadInputAndTheServerKeepsServing) {
     Start();
     ASSERT_TRUE(client_->PublishScan("r1", Cloud(), At(0, 0), 1000).ok());
     EXPECT_EQ(client_->RecognizeRaw("r1", 0, 1000, 5s).get().status.code(), StatusCode::kBadInput);
-    EXPECT_EQ(client_->RecognizeRaw("r1", 1000, 1000, 5s).get().status.code(), StatusCode::kBadInput);
-    EXPECT_EQ(client_->RecognizeRaw("bad robot!", 1, 1000, 5s).get().status.code(), StatusCode::kBadInput);
-    EXPECT_EQ(client_->RecognizeRaw("r1", 1, 3600000, 5s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("r1", 1000, 1000, 5s).get().status.code(),
+              StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("bad robot!", 1, 1000, 5s).get().status.code(),
+              StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("r1", 1, 3600000, 5s).get().status.code(),
+              StatusCode::kBadInput);
     EXPECT_EQ(client_->Recognize("nobody", 1, 5s).get().status.code(), StatusCode::kNotReady);
     EXPECT_TRUE(client_->Recognize("r1", 1, 5s).get().status.ok());
 }
@@ -215,10 +225,12 @@ TEST_F(ServiceInProcess, QueuedRequestsAreEmbeddedInBatches) {
     config_.queue.max_batch = 8;
     Start(100ms);
     for (int i = 0; i < 8; ++i) {
-        ASSERT_TRUE(client_->PublishScan("r" + std::to_string(i), Cloud(), At(10.0 * i, 0), 1000).ok());
+        ASSERT_TRUE(
+            client_->PublishScan("r" + std::to_string(i), Cloud(), At(10.0 * i, 0), 1000).ok());
     }
     std::vector<std::future<RecognizeResult>> futures;
-    for (int i = 0; i < 8; ++i) futures.push_back(client_->Recognize("r" + std::to_string(i), 1, 10s));
+    for (int i = 0; i < 8; ++i)
+        futures.push_back(client_->Recognize("r" + std::to_string(i), 1, 10s));
     int largest = 0;
     for (int i = 0; i < 8; ++i) {
         RecognizeResult r = futures[i].get();
@@ -233,7 +245,8 @@ TEST_F(ServiceInProcess, LoadSwapsWhileQueriesContinueAndRefusalsKeepTheOldMap) 
     Start();
     const auto maps = dir_ / "maps";
     ASSERT_TRUE(client_->PublishScan("r1", Cloud(), At(0, 0), 1000).ok());
-    EXPECT_EQ(client_->LoadMap((maps / "missing.map").string(), 10s).get().status.code(), StatusCode::kNotFound);
+    EXPECT_EQ(client_->LoadMap((maps / "missing.map").string(), 10s).get().status.code(),
+              StatusCode::kNotFound);
     EXPECT_FALSE(client_->LoadMap((maps / "corrupt.map").string(), 10s).get().status.ok());
     MapResult wrong = client_->LoadMap((maps / "wrong_model.map").string(), 10s).get();
     EXPECT_EQ(wrong.status.code(), StatusCode::kBadInput);
@@ -278,7 +291,8 @@ TEST_F(ServiceInProcess, AddCurrentThenSaveAndReload) {
 TEST_F(ServiceInProcess, DeniedOperationsAndStatus) {
     config_.map_operations = {"info"};
     Start();
-    EXPECT_EQ(client_->LoadMap((dir_ / "maps" / "b.map").string(), 10s).get().status.code(), StatusCode::kDenied);
+    EXPECT_EQ(client_->LoadMap((dir_ / "maps" / "b.map").string(), 10s).get().status.code(),
+              StatusCode::kDenied);
     EXPECT_TRUE(client_->MapInfo(5s).get().status.ok());
     auto status = client_->Status(10s);
     ASSERT_TRUE(status.ok()) << status.status().ToString();
@@ -301,7 +315,9 @@ TEST_F(ServiceInProcess, ShutdownAnswersQueuedRequests) {
     for (auto& f : futures) {
         RecognizeResult r = f.get();
         answered += r.replied;
-        if (r.replied) EXPECT_TRUE(r.status.ok() || r.status.code() == StatusCode::kInternal) << r.status.ToString();
+        if (r.replied)
+            EXPECT_TRUE(r.status.ok() || r.status.code() == StatusCode::kInternal)
+                << r.status.ToString();
     }
     EXPECT_EQ(answered, 4);
 }

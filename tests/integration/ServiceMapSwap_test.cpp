@@ -9,16 +9,19 @@ namespace {
 constexpr int kDomain = 63;
 
 class ServiceMapSwap : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() { data_ = ServiceData::Make("svcswap"); }
     static void TearDownTestSuite() { data_.reset(); }
     void SetUp() override {
         ASSERT_TRUE(data_) << "fixture failed";
-        server_ = std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
+        server_ =
+            std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
         client_ = std::make_unique<Client>(LoopbackClient(kDomain));
         ASSERT_TRUE(client_->WaitForServer(30s));
         run_ = data_->data->runs().at(2).name;
-        ASSERT_TRUE(PublishFrames(*client_, *data_->data, robot_, run_, data_->frames - 1, data_->accumulate).ok());
+        ASSERT_TRUE(PublishFrames(*client_, *data_->data, robot_, run_, data_->frames - 1,
+                                  data_->accumulate)
+                        .ok());
     }
     void TearDown() override {
         client_.reset();

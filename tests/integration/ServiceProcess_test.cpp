@@ -10,22 +10,26 @@ namespace {
 constexpr int kDomain = 62;
 
 class ServiceProcess : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() { data_ = ServiceData::Make("svcproc"); }
     static void TearDownTestSuite() { data_.reset(); }
     void SetUp() override {
         ASSERT_TRUE(data_) << "fixture failed";
-        server_ = std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
+        server_ =
+            std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
         client_ = std::make_unique<Client>(LoopbackClient(kDomain));
-        ASSERT_TRUE(client_->WaitForServer(30s)) << "server did not come up; see " << (data_->dir / "server.log");
+        ASSERT_TRUE(client_->WaitForServer(30s))
+            << "server did not come up; see " << (data_->dir / "server.log");
     }
     void TearDown() override {
         client_.reset();
-        if (server_) EXPECT_EQ(server_->Kill(SIGINT), 0) << "coral-server did not exit cleanly on SIGINT";
+        if (server_)
+            EXPECT_EQ(server_->Kill(SIGINT), 0) << "coral-server did not exit cleanly on SIGINT";
     }
 
     // Publishes the frames as `robot`, queries, and compares with the offline reference.
-    void ExpectSameAsOffline(Client& client, const std::string& robot, const std::string& run, int last) {
+    void ExpectSameAsOffline(Client& client, const std::string& robot, const std::string& run,
+                             int last) {
         ASSERT_TRUE(PublishFrames(client, *data_->data, robot, run, last, data_->accumulate).ok());
         RecognizeResult r = client.Recognize(robot, 5, 20s).get();
         ASSERT_TRUE(r.status.ok()) << robot << ": " << r.status.ToString();
@@ -34,7 +38,8 @@ protected:
         ASSERT_EQ(r.matches.size(), offline->size()) << robot;
         for (size_t i = 0; i < offline->size(); ++i) {
             EXPECT_EQ(r.matches[i].place_id, (*offline)[i].place) << robot << " rank " << i;
-            EXPECT_NEAR(r.matches[i].distance, (*offline)[i].distance, 1e-4) << robot << " rank " << i;
+            EXPECT_NEAR(r.matches[i].distance, (*offline)[i].distance, 1e-4)
+                << robot << " rank " << i;
         }
         EXPECT_EQ(r.map_version, 1u);
     }
@@ -54,19 +59,26 @@ TEST_F(ServiceProcess, TwoRobotsAtOnceGetCorrectSeparateAnswers) {
     Client second(LoopbackClient(kDomain));
     ASSERT_TRUE(second.WaitForServer(30s));
     const auto& runs = data_->data->runs();
-    std::thread a([&] { ExpectSameAsOffline(*client_, "robot-a", runs.at(1).name, data_->frames - 1); });
-    std::thread b([&] { ExpectSameAsOffline(second, "robot-b", runs.at(2).name, data_->accumulate + 2); });
+    std::thread a(
+        [&] { ExpectSameAsOffline(*client_, "robot-a", runs.at(1).name, data_->frames - 1); });
+    std::thread b(
+        [&] { ExpectSameAsOffline(second, "robot-b", runs.at(2).name, data_->accumulate + 2); });
     a.join();
     b.join();
 }
 
 TEST_F(ServiceProcess, BadFieldsGetBadInputAndServingContinues) {
     const std::string run = data_->data->runs().at(1).name;
-    ASSERT_TRUE(PublishFrames(*client_, *data_->data, "bad-robot", run, data_->accumulate, data_->accumulate).ok());
-    EXPECT_EQ(client_->RecognizeRaw("bad-robot", 0, 1000, 20s).get().status.code(), StatusCode::kBadInput);
-    EXPECT_EQ(client_->RecognizeRaw("bad-robot", 5000, 1000, 20s).get().status.code(), StatusCode::kBadInput);
+    ASSERT_TRUE(PublishFrames(*client_, *data_->data, "bad-robot", run, data_->accumulate,
+                              data_->accumulate)
+                    .ok());
+    EXPECT_EQ(client_->RecognizeRaw("bad-robot", 0, 1000, 20s).get().status.code(),
+              StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("bad-robot", 5000, 1000, 20s).get().status.code(),
+              StatusCode::kBadInput);
     EXPECT_EQ(client_->RecognizeRaw("", 1, 1000, 20s).get().status.code(), StatusCode::kBadInput);
-    EXPECT_EQ(client_->RecognizeRaw("bad robot", 1, 1000, 20s).get().status.code(), StatusCode::kBadInput);
+    EXPECT_EQ(client_->RecognizeRaw("bad robot", 1, 1000, 20s).get().status.code(),
+              StatusCode::kBadInput);
     EXPECT_EQ(client_->LoadMap("", 20s).get().status.code(), StatusCode::kBadInput);
     EXPECT_EQ(client_->Recognize("never-seen", 1, 20s).get().status.code(), StatusCode::kNotReady);
     RecognizeResult ok = client_->Recognize("bad-robot", 3, 20s).get();

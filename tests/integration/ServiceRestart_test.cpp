@@ -15,7 +15,8 @@ TEST(ServiceRestart, RunningClientFindsTheRestartedServer) {
     auto server = std::make_unique<ServerProcess>(config, data->dir / "server.log");
     Client client(LoopbackClient(kDomain));
     ASSERT_TRUE(client.WaitForServer(30s));
-    ASSERT_TRUE(PublishFrames(client, *data->data, "restart-robot", run, last, data->accumulate).ok());
+    ASSERT_TRUE(
+        PublishFrames(client, *data->data, "restart-robot", run, last, data->accumulate).ok());
     RecognizeResult before = client.Recognize("restart-robot", 3, 20s).get();
     ASSERT_TRUE(before.status.ok()) << before.status.ToString();
 
@@ -35,11 +36,13 @@ TEST(ServiceRestart, RunningClientFindsTheRestartedServer) {
     ASSERT_TRUE(probe.replied) << "the restarted server was not found";
     EXPECT_EQ(probe.status.code(), StatusCode::kNotReady) << probe.status.ToString();
     // The robot keeps streaming; the same frames give the same answer as before the restart.
-    ASSERT_TRUE(PublishFrames(client, *data->data, "restart-robot", run, last, data->accumulate).ok());
+    ASSERT_TRUE(
+        PublishFrames(client, *data->data, "restart-robot", run, last, data->accumulate).ok());
     RecognizeResult after = client.Recognize("restart-robot", 3, 20s).get();
     ASSERT_TRUE(after.status.ok()) << after.status.ToString();
     ASSERT_EQ(after.matches.size(), before.matches.size());
-    for (size_t i = 0; i < before.matches.size(); ++i) EXPECT_EQ(after.matches[i].place_id, before.matches[i].place_id);
+    for (size_t i = 0; i < before.matches.size(); ++i)
+        EXPECT_EQ(after.matches[i].place_id, before.matches[i].place_id);
     EXPECT_EQ(server->Kill(SIGTERM), 0);
 }
 

@@ -28,7 +28,8 @@ struct Netns {
 
     // Builds namespace i with veth <tag>v<i> on the bridge; false (and a reason) on failure.
     bool Add(int i, std::string& why) {
-        const std::string ns = Name(i), veth = tag + "v" + std::to_string(i), peer = tag + "p" + std::to_string(i);
+        const std::string ns = Name(i), veth = tag + "v" + std::to_string(i),
+                          peer = tag + "p" + std::to_string(i);
         const std::string cmds[] = {
             "ip netns add " + ns,
             "ip link add " + veth + " type veth peer name " + peer,
@@ -66,19 +67,22 @@ struct Netns {
     ~Netns() {
         for (const auto& ns : names) Shell("ip netns delete " + ns + " > /dev/null 2>&1");
         if (bridge) Shell("ip link delete " + tag + "br > /dev/null 2>&1");
-        for (size_t i = 0; i < names.size(); ++i) Shell("ip link delete " + tag + "v" + std::to_string(i) + " > /dev/null 2>&1");
+        for (size_t i = 0; i < names.size(); ++i)
+            Shell("ip link delete " + tag + "v" + std::to_string(i) + " > /dev/null 2>&1");
     }
 };
 
 TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
-    if (Shell("command -v ip > /dev/null 2>&1") != 0) GTEST_SKIP() << "iproute2 (ip) is not installed";
+    if (Shell("command -v ip > /dev/null 2>&1") != 0)
+        GTEST_SKIP() << "iproute2 (ip) is not installed";
     Netns net;
     std::string why;
     {
         // Probe first so that a machine without the permission skips instead of failing.
         if (Shell("ip netns add " + net.tag + "probe > /dev/null 2>&1") != 0) {
-            GTEST_SKIP() << "network namespaces are not permitted here (ip netns add failed: needs root or "
-                            "CAP_SYS_ADMIN + CAP_NET_ADMIN)";
+            GTEST_SKIP()
+                << "network namespaces are not permitted here (ip netns add failed: needs root or "
+                   "CAP_SYS_ADMIN + CAP_NET_ADMIN)";
         }
         Shell("ip netns delete " + net.tag + "probe > /dev/null 2>&1");
     }
@@ -89,8 +93,9 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
     const std::string server_ip = net.Address(0);
     const fs::path config = data->dir / "server_udp.yaml";
     std::ofstream(config) << "server_id: multihost-server\n"
-                          << "dds: {domain: " << kDomain << ", transport: udp, udp_interfaces: [" << server_ip
-                          << ", 127.0.0.1], initial_peers: [" << net.Address(1) << ", " << net.Address(2) << "]}\n"
+                          << "dds: {domain: " << kDomain << ", transport: udp, udp_interfaces: ["
+                          << server_ip << ", 127.0.0.1], initial_peers: [" << net.Address(1) << ", "
+                          << net.Address(2) << "]}\n"
                           << "model: " << data->model.string() << "\n"
                           << "map: " << data->map_a.string() << "\n"
                           << "allowed_map_dirs: [" << data->maps_dir.string() << "]\n"
@@ -105,14 +110,15 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
     for (int i = 0; i < 2; ++i) {
         robots.emplace_back([&, i] {
             const fs::path out = data->dir / ("robot" + std::to_string(i) + ".json");
-            const std::string cmd = "ip netns exec " + net.Name(i + 1) + " " + BinDir() + "/coral-client query --json" +
-                                    " --domain " + std::to_string(kDomain) + " --transport udp --interface " +
-                                    net.Address(i + 1) + " --interface 127.0.0.1 --peer " + server_ip +
-                                    " --discovery-ms 30000 --timeout-ms 20000 --ground-truth-poses --robot ns-robot" + std::to_string(i) +
-                                    " --dataset " + data->dataset.string() + " --run " + runs.at(i + 1).name +
-                                    " --frame " + std::to_string(data->frames - 1) + " --accumulate " +
-                                    std::to_string(data->accumulate) + " > " + out.string() + " 2> " + out.string() +
-                                    ".err";
+            const std::string cmd =
+                "ip netns exec " + net.Name(i + 1) + " " + BinDir() + "/coral-client query --json" +
+                " --domain " + std::to_string(kDomain) + " --transport udp --interface " +
+                net.Address(i + 1) + " --interface 127.0.0.1 --peer " + server_ip +
+                " --discovery-ms 30000 --timeout-ms 20000 --ground-truth-poses --robot ns-robot" +
+                std::to_string(i) + " --dataset " + data->dataset.string() + " --run " +
+                runs.at(i + 1).name + " --frame " + std::to_string(data->frames - 1) +
+                " --accumulate " + std::to_string(data->accumulate) + " > " + out.string() +
+                " 2> " + out.string() + ".err";
             codes[i] = Shell(cmd);
             std::ifstream in(out);
             outputs[i].assign(std::istreambuf_iterator<char>(in), {});

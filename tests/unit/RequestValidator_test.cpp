@@ -23,7 +23,9 @@ coral::msg::RecognizeRequest GoodRequest() {
     return r;
 }
 
-TEST(RequestValidator, AcceptsAGoodRequest) { EXPECT_TRUE(ValidateRecognizeRequest(GoodRequest(), 60000).ok()); }
+TEST(RequestValidator, AcceptsAGoodRequest) {
+    EXPECT_TRUE(ValidateRecognizeRequest(GoodRequest(), 60000).ok());
+}
 
 TEST(RequestValidator, RefusesBadFields) {
     auto r = GoodRequest();
@@ -74,7 +76,7 @@ TEST(RequestValidator, Covariance) {
 }
 
 class MapPathPolicyTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         root_ = fs::temp_directory_path() / ("coral_paths_" + std::to_string(::getpid()));
         fs::create_directories(root_ / "maps");
@@ -90,24 +92,30 @@ protected:
 TEST_F(MapPathPolicyTest, AllowsOnlyInsideTheFolders) {
     MapPathPolicy policy({(root_ / "maps").string()});
     EXPECT_TRUE(policy.Resolve((root_ / "maps" / "a.map").string(), true).ok());
-    EXPECT_EQ(policy.Resolve((root_ / "other" / "b.map").string(), true).status().code(), StatusCode::kDenied);
-    EXPECT_EQ(policy.Resolve((root_ / "maps" / ".." / "other" / "b.map").string(), true).status().code(),
+    EXPECT_EQ(policy.Resolve((root_ / "other" / "b.map").string(), true).status().code(),
               StatusCode::kDenied);
-    EXPECT_EQ(policy.Resolve((root_ / "maps" / "link.map").string(), true).status().code(), StatusCode::kDenied);
+    EXPECT_EQ(
+        policy.Resolve((root_ / "maps" / ".." / "other" / "b.map").string(), true).status().code(),
+        StatusCode::kDenied);
+    EXPECT_EQ(policy.Resolve((root_ / "maps" / "link.map").string(), true).status().code(),
+              StatusCode::kDenied);
     EXPECT_EQ(policy.Resolve((root_ / "maps" / "missing.map").string(), true).status().code(),
               StatusCode::kNotFound);
     EXPECT_TRUE(policy.Resolve((root_ / "maps" / "new.map").string(), false).ok());
-    EXPECT_EQ(policy.Resolve((root_ / "maps" / "nodir" / "new.map").string(), false).status().code(),
-              StatusCode::kNotFound);
+    EXPECT_EQ(
+        policy.Resolve((root_ / "maps" / "nodir" / "new.map").string(), false).status().code(),
+        StatusCode::kNotFound);
     // A folder whose name merely starts like the allowed one is outside.
     fs::create_directories(root_ / "maps2");
     std::ofstream(root_ / "maps2" / "c.map") << "x";
-    EXPECT_EQ(policy.Resolve((root_ / "maps2" / "c.map").string(), true).status().code(), StatusCode::kDenied);
+    EXPECT_EQ(policy.Resolve((root_ / "maps2" / "c.map").string(), true).status().code(),
+              StatusCode::kDenied);
 }
 
 TEST_F(MapPathPolicyTest, NoFoldersDeniesEverything) {
     MapPathPolicy policy({});
-    EXPECT_EQ(policy.Resolve((root_ / "maps" / "a.map").string(), true).status().code(), StatusCode::kDenied);
+    EXPECT_EQ(policy.Resolve((root_ / "maps" / "a.map").string(), true).status().code(),
+              StatusCode::kDenied);
 }
 
 }  // namespace

@@ -11,8 +11,9 @@ namespace {
 
 std::string Write(const std::string& text) {
     static int n = 0;
-    const auto path = std::filesystem::temp_directory_path() /
-                      ("coral_server_cfg_" + std::to_string(::getpid()) + "_" + std::to_string(n++) + ".yaml");
+    const auto path =
+        std::filesystem::temp_directory_path() /
+        ("coral_server_cfg_" + std::to_string(::getpid()) + "_" + std::to_string(n++) + ".yaml");
     std::ofstream(path) << text;
     return path.string();
 }

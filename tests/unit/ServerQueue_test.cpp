@@ -54,10 +54,13 @@ TEST(IngestPool, KeepsOrderPerRobot) {
         IngestPool pool(2, 1000);
         for (int i = 0; i < 200; ++i) {
             for (const char* robot : {"r1", "r2", "r3"}) {
-                pool.Post(robot, [&, i, robot] {
-                    std::lock_guard<std::mutex> lock(m);
-                    seen[robot].push_back(i);
-                }, [] {});
+                pool.Post(
+                    robot,
+                    [&, i, robot] {
+                        std::lock_guard<std::mutex> lock(m);
+                        seen[robot].push_back(i);
+                    },
+                    [] {});
             }
         }
         pool.Stop();
@@ -75,14 +78,21 @@ TEST(IngestPool, DropsTheOldestAndRunsItsDropHandler) {
     bool release = false;
     std::atomic<int> ran{0}, dropped{0};
     // Block the lane so that later posts pile up.
-    pool.Post("r", [&] {
-        std::unique_lock<std::mutex> lock(m);
-        cv.wait(lock, [&] { return release; });
-    }, [&] { ++dropped; });
+    pool.Post(
+        "r",
+        [&] {
+            std::unique_lock<std::mutex> lock(m);
+            cv.wait(lock, [&] { return release; });
+        },
+        [&] { ++dropped; });
     // Wait until the blocker runs (the lane is empty again).
     while (pool.pending() != 0) std::this_thread::yield();
     int kept = 0;
-    for (int i = 0; i < 5; ++i) kept += pool.Post("r", [&] { ++ran; }, [&] { ++dropped; }) ? 1 : 0;
+    for (int i = 0; i < 5; ++i)
+        kept += pool.Post(
+                    "r", [&] { ++ran; }, [&] { ++dropped; })
+                    ? 1
+                    : 0;
     EXPECT_EQ(kept, 2);
     EXPECT_EQ(dropped.load(), 3);
     EXPECT_EQ(pool.dropped(), 3);

@@ -11,16 +11,17 @@ namespace {
 
 // Accepts scans with increasing stamps; Build gives the last pose once a scan is there.
 class FakeSource : public ObservationSource {
-public:
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
-                   const PoseCovariance*) override {
+  public:
+    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+                   TimestampNs stamp, const PoseCovariance*) override {
         if (stamp <= last_) return Status::BadInput("stamp not increasing");
         if (cloud.empty()) return Status::BadInput("empty");
         last_ = stamp;
         pose_ = T_world_lidar;
         return Status::Ok();
     }
-    Status SetCamera(const cv::Mat&, const CameraIntrinsics&, const Eigen::Isometry3d&, TimestampNs) override {
+    Status SetCamera(const cv::Mat&, const CameraIntrinsics&, const Eigen::Isometry3d&,
+                     TimestampNs) override {
         return Status::Ok();
     }
     Result<PlaceObservation> Build() const override {
@@ -31,7 +32,7 @@ public:
         return obs;
     }
 
-private:
+  private:
     TimestampNs last_ = 0;
     Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
 };
@@ -60,7 +61,8 @@ TEST(Session, BuildsAfterAScanAndCountsRefusals) {
 
 TEST(Session, WaitForReturnsOnceTheStampArrives) {
     Session s("r1", std::make_unique<FakeSource>());
-    std::thread producer([&] { s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 200, nullptr); });
+    std::thread producer(
+        [&] { s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 200, nullptr); });
     EXPECT_TRUE(s.WaitFor(200, 0, SteadyClock::now() + std::chrono::seconds(10)));
     producer.join();
     // A stamp that never comes: false at the deadline.
