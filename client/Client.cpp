@@ -209,6 +209,42 @@ struct Client::Impl {
         }
     }
 
+    // Registers the request under a fresh id, writes it, and keeps its sample identity for
+    // matching the reply. `prepare` runs under the lock (read-your-writes stamps).
+    template <typename Result, typename Request, typename WriterT, typename Prepare>
+    std::future<Result> Send(std::map<uint64_t, Pending<Result>>& pending_map, WriterT& writer,
+                             Request& request, std::chrono::milliseconds timeout, Prepare prepare) {
+        std::future<Result> future;
+        uint64_t id;
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            id = next_request_id++;
+            prepare(request);
+            auto& pending = pending_map[id];
+            pending.sent = SteadyClock::now();
+            pending.deadline = pending.sent + timeout;
+            future = pending.promise.get_future();
+        }
+        request.request_id(id);
+        changed.notify_all();
+        SampleIdentity identity;
+        const bool written = writer.Write(request, &identity);
+        std::unique_lock<std::mutex> lock(mutex);
+        auto it = pending_map.find(id);
+        if (it == pending_map.end()) return future;  // already answered
+        if (written) {
+            it->second.identity = identity;
+            return future;
+        }
+        Result r;
+        r.status = coral::Status::Internal("DDS write of the request failed");
+        auto promise = std::move(it->second.promise);
+        pending_map.erase(it);
+        lock.unlock();
+        promise.set_value(std::move(r));
+        return future;
+    }
+
     std::future<RecognizeResult> SendRecognize(const std::string& robot, uint32_t k,
                                                uint32_t deadline_ms,
                                                std::chrono::milliseconds timeout) {
@@ -217,41 +253,13 @@ struct Client::Impl {
         request.robot_id(robot);
         request.k(k);
         request.deadline_ms(deadline_ms);
-        std::future<RecognizeResult> future;
-        uint64_t id;
-        {
-            std::lock_guard<std::mutex> lock(mutex);
-            id = next_request_id++;
-            auto pub = published.find(robot);
-            if (pub != published.end()) {
-                request.min_scan_stamp(msgconv::TimeToMsg(pub->second.scan));
-                request.min_camera_stamp(msgconv::TimeToMsg(pub->second.camera));
-            }
-            auto& pending = recognize_pending[id];
-            pending.sent = SteadyClock::now();
-            pending.deadline = pending.sent + timeout;
-            future = pending.promise.get_future();
-        }
-        request.request_id(id);
-        changed.notify_all();
-        SampleIdentity identity;
-        bool written;
-        written = recognize_writer->Write(request, &identity);
-        std::unique_lock<std::mutex> lock(mutex);
-        auto it = recognize_pending.find(id);
-        if (it == recognize_pending.end()) return future;  // already answered
-        if (!written) {
-            RecognizeResult r;
-            r.request_id = id;
-            r.status = coral::Status::Internal("DDS write of the request failed");
-            auto promise = std::move(it->second.promise);
-            recognize_pending.erase(it);
-            lock.unlock();
-            promise.set_value(std::move(r));
-            return future;
-        }
-        it->second.identity = identity;
-        return future;
+        return Send(recognize_pending, *recognize_writer, request, timeout,
+                    [&](msg::RecognizeRequest& r) {
+                        auto pub = published.find(robot);
+                        if (pub == published.end()) return;
+                        r.min_scan_stamp(msgconv::TimeToMsg(pub->second.scan));
+                        r.min_camera_stamp(msgconv::TimeToMsg(pub->second.camera));
+                    });
     }
 
     std::future<MapResult> SendMap(msg::MapOperation op, const std::string& path,
@@ -261,35 +269,7 @@ struct Client::Impl {
         request.op(op);
         request.path(path);
         request.robot_id(robot);
-        std::future<MapResult> future;
-        uint64_t id;
-        {
-            std::lock_guard<std::mutex> lock(mutex);
-            id = next_request_id++;
-            auto& pending = map_pending[id];
-            pending.sent = SteadyClock::now();
-            pending.deadline = pending.sent + timeout;
-            future = pending.promise.get_future();
-        }
-        request.request_id(id);
-        changed.notify_all();
-        SampleIdentity identity;
-        bool written;
-        written = map_writer->Write(request, &identity);
-        std::unique_lock<std::mutex> lock(mutex);
-        auto it = map_pending.find(id);
-        if (it == map_pending.end()) return future;
-        if (!written) {
-            MapResult r;
-            r.status = coral::Status::Internal("DDS write of the map request failed");
-            auto promise = std::move(it->second.promise);
-            map_pending.erase(it);
-            lock.unlock();
-            promise.set_value(std::move(r));
-            return future;
-        }
-        it->second.identity = identity;
-        return future;
+        return Send(map_pending, *map_writer, request, timeout, [](msg::MapRequest&) {});
     }
 };
 

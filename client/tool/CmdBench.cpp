@@ -124,26 +124,13 @@ Registration reg{
             ->check(CLI::Range(0.1, 3600.0))
             ->capture_default_str();
         sub->add_option("--json", o->out, "Write the results to this JSON file");
-        sub->add_option("--query-every", o->stream.query_every, "Query after every N-th frame")
-            ->check(CLI::Range(1, 100000))
-            ->capture_default_str();
-        sub->add_option("--k", o->stream.k, "Matches per query")
-            ->check(CLI::Range(1, 100))
-            ->capture_default_str();
-        sub->add_option("--timeout-ms", o->stream.timeout_ms,
-                        "A query with no reply by then counts as lost [ms]")
-            ->check(CLI::Range(1, 600000))
-            ->capture_default_str();
         sub->add_option("--max-frames", o->max_frames, "Frames preloaded from the run")
             ->check(CLI::Range(1, 100000))
             ->capture_default_str();
         sub->add_option("--map", o->map,
                         "Map file the server uses, to skip queries with no true place for recall")
             ->check(CLI::ExistingFile);
-        sub->add_option("--positive-m", o->stream.positive_m,
-                        "Top-1 within this distance of the truth is a hit [m]")
-            ->check(CLI::PositiveNumber)
-            ->capture_default_str();
+        AddStreamOptions(sub, o->stream);
         AddDdsOptions(sub, o->dds, /*json_flag=*/false);
         sub->callback([o, &exit_code] { exit_code = RunBench(*o); });
     }};

@@ -100,16 +100,6 @@ Registration reg{
         sub->add_option("--rate", o->stream.rate_hz, "Frames per second (0 = as fast as possible)")
             ->check(CLI::Range(0.0, 1000.0))
             ->capture_default_str();
-        sub->add_option("--query-every", o->stream.query_every, "Query after every N-th frame")
-            ->check(CLI::Range(1, 100000))
-            ->capture_default_str();
-        sub->add_option("--k", o->stream.k, "Matches per query")
-            ->check(CLI::Range(1, 100))
-            ->capture_default_str();
-        sub->add_option("--timeout-ms", o->stream.timeout_ms,
-                        "A query with no reply by then counts as lost [ms]")
-            ->check(CLI::Range(1, 600000))
-            ->capture_default_str();
         sub->add_option("--first", o->first, "First frame")
             ->check(CLI::NonNegativeNumber)
             ->capture_default_str();
@@ -122,10 +112,7 @@ Registration reg{
                "--map", o->map,
                "Map file the server uses, to skip queries with no true place in it for recall")
             ->check(CLI::ExistingFile);
-        sub->add_option("--positive-m", o->stream.positive_m,
-                        "Top-1 within this distance of the truth is a hit [m]")
-            ->check(CLI::PositiveNumber)
-            ->capture_default_str();
+        AddStreamOptions(sub, o->stream);
         AddDdsOptions(sub, o->dds);
         sub->callback([o, &exit_code] { exit_code = RunReplay(*o); });
     }};

@@ -28,6 +28,23 @@ double Mean(const std::vector<double>& v) {
 
 }  // namespace
 
+void AddStreamOptions(CLI::App* sub, StreamOptions& o) {
+    sub->add_option("--query-every", o.query_every, "Query after every N-th frame")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    sub->add_option("--k", o.k, "Matches per query")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
+    sub->add_option("--timeout-ms", o.timeout_ms,
+                    "A query with no reply by then counts as lost [ms]")
+        ->check(CLI::Range(1, 600000))
+        ->capture_default_str();
+    sub->add_option("--positive-m", o.positive_m,
+                    "Top-1 within this distance of the truth is a hit [m]")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+}
+
 Result<std::shared_ptr<FrameSource>> FrameSource::Open(const std::string& dataset_dir,
                                                        const std::string& run, bool preload,
                                                        int max_frames) {

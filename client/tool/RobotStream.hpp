@@ -2,6 +2,7 @@
 // A simulated robot for replay and bench: streams a dataset run's camera frames and scans (with
 // odometry poses where the run has them) at a fixed rate through a Client, querying every n-th
 // frame, and scores the answers against the dataset's ground truth.
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -21,6 +22,9 @@ struct StreamOptions {
     bool odometry = true;      // send the drifting odometry poses when the run has them
     double positive_m = 25.0;  // a top-1 place this close to the true position is a hit
 };
+
+// --query-every, --k, --timeout-ms, --positive-m (replay and bench).
+void AddStreamOptions(CLI::App* sub, StreamOptions& options);
 
 // Frames of one run, read lazily from disk or all preloaded (bench: disk reads must not
 // disturb the timing).

@@ -11,6 +11,7 @@
 #include "client/Client.hpp"
 #include "common/map/PlaceMap.hpp"
 #include "server/Server.hpp"
+#include "tests/unit/ServerDoubles.hpp"
 
 namespace coral {
 namespace {
@@ -46,31 +47,7 @@ class FakeModel : public DescriptorModel {
     std::chrono::milliseconds per_batch_;
 };
 
-class FakeSource : public server::ObservationSource {
-  public:
-    Status AddScan(const LidarCloud&, const Eigen::Isometry3d& T, TimestampNs stamp,
-                   const PoseCovariance*) override {
-        if (stamp <= last_) return Status::BadInput("stamp not after the last");
-        last_ = stamp;
-        pose_ = T;
-        return Status::Ok();
-    }
-    Status SetCamera(const cv::Mat&, const CameraIntrinsics&, const Eigen::Isometry3d&,
-                     TimestampNs) override {
-        return Status::Ok();
-    }
-    Result<PlaceObservation> Build() const override {
-        if (last_ == 0) return Status::NotReady("no scans yet");
-        PlaceObservation obs;
-        obs.T_world_lidar = pose_;
-        obs.stamp = last_;
-        return obs;
-    }
-
-  private:
-    TimestampNs last_ = 0;
-    Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
-};
+using FakeSource = testing::PoseOnlySource;
 
 Eigen::Isometry3d At(double x, double y) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

@@ -5,37 +5,12 @@
 #include <thread>
 
 #include "server/SessionTable.hpp"
+#include "tests/unit/ServerDoubles.hpp"
 
 namespace coral::server {
 namespace {
 
-// Accepts scans with increasing stamps; Build gives the last pose once a scan is there.
-class FakeSource : public ObservationSource {
-  public:
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                   TimestampNs stamp, const PoseCovariance*) override {
-        if (stamp <= last_) return Status::BadInput("stamp not increasing");
-        if (cloud.empty()) return Status::BadInput("empty");
-        last_ = stamp;
-        pose_ = T_world_lidar;
-        return Status::Ok();
-    }
-    Status SetCamera(const cv::Mat&, const CameraIntrinsics&, const Eigen::Isometry3d&,
-                     TimestampNs) override {
-        return Status::Ok();
-    }
-    Result<PlaceObservation> Build() const override {
-        if (last_ == 0) return Status::NotReady("no scans");
-        PlaceObservation obs;
-        obs.T_world_lidar = pose_;
-        obs.stamp = last_;
-        return obs;
-    }
-
-  private:
-    TimestampNs last_ = 0;
-    Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
-};
+using FakeSource = coral::testing::PoseOnlySource;
 
 ObservationSourceFactory Fakes() {
     return [] { return std::make_unique<FakeSource>(); };
