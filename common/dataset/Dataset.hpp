@@ -18,6 +18,8 @@ struct RunInfo {
     std::string condition = "unknown";  // overcast, night, snow, dawn, sun, ...
     std::string direction = "forward";  // forward | reverse (simulated); forward for KITTI
     int num_frames = 0;
+    std::string season = "unknown";  // summer | autumn | winter (simulated)
+    bool has_odometry = false;       // poses/<run>_odom.txt present
 };
 
 // What to read for a frame; poses and calibration are always there.
@@ -46,6 +48,13 @@ class Dataset {
     virtual Result<RunInfo> Run(const std::string& name) const = 0;
     // Ground-truth LiDAR poses of every frame of a run, in the dataset's world frame.
     virtual const std::vector<Eigen::Isometry3d>& PosesWorldLidar(const std::string& run) const = 0;
+    // Drifting odometry estimate of every frame (empty when the run has no <run>_odom.txt).
+    virtual const std::vector<Eigen::Isometry3d>& PosesWorldLidarOdom(
+        const std::string& run) const = 0;
+    // Frame timestamps of a run (from times.txt; empty for an unknown run).
+    virtual const std::vector<TimestampNs>& Stamps(const std::string& run) const = 0;
+    // True when DIR/dataset.json was found (a CORAL simulated dataset).
+    virtual bool simulated() const = 0;
     virtual Result<Frame> Load(const std::string& run, int index,
                                unsigned parts = kFrameAll) const = 0;
 };
