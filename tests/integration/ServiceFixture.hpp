@@ -20,7 +20,7 @@
 
 #include "client/Client.hpp"
 #include "common/dataset/Dataset.hpp"
-#include "common/elevation/ObservationBuilder.hpp"
+#include "common/eval/RunDescriptors.hpp"
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/PlaceMap.hpp"
 #include "common/net/DescriptorModel.hpp"
@@ -41,40 +41,14 @@ inline int Shell(const std::string& command) {
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-inline ObservationConfig ObservationFor(const ModelInfo& model) {
-    ObservationConfig c;  // the server's defaults (configs/server.yaml changes none that matter)
-    c.image.rows = model.elevation_rows;
-    c.image.cols = model.elevation_cols;
-    return c;
-}
-
-// What a robot sends for a frame: the stamp shifted by 1 s (as coral-client replay does) and
-// the ground-truth pose.
+// What a robot sends for a frame: the run's stamp shifted by 1 s (as coral-client replay does,
+// so that none is 0; the elevation map only uses stamp differences) and the ground-truth pose.
 inline TimestampNs SentStamp(const Frame& f) { return f.stamp + 1000000000LL; }
 
-// The observation after frames [last - accumulate + 1, last], built offline.
-inline Result<PlaceObservation> OfflineObservation(const Dataset& data, const std::string& run,
-                                                   int last, int accumulate,
-                                                   const ObservationConfig& config) {
-    ObservationBuilder builder(config);
-    for (int i = std::max(0, last - accumulate + 1); i <= last; ++i) {
-        auto frame = data.Load(run, i, kFrameAll);
-        if (!frame.ok()) return frame.status();
-        if (Status s = builder.SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera,
-                                         SentStamp(*frame));
-            !s.ok())
-            return s;
-        if (Status s = builder.AddScan(frame->cloud, frame->T_world_lidar, SentStamp(*frame));
-            !s.ok())
-            return s;
-    }
-    return builder.Build();
-}
-
-// The same frames through a client, as robot `robot`.
+// Frames 0..last of a run through a client as robot `robot`: what DescribeRun fuses offline.
 inline Status PublishFrames(Client& client, const Dataset& data, const std::string& robot,
-                            const std::string& run, int last, int accumulate) {
-    for (int i = std::max(0, last - accumulate + 1); i <= last; ++i) {
+                            const std::string& run, int last) {
+    for (int i = 0; i <= last; ++i) {
         auto frame = data.Load(run, i, kFrameAll);
         if (!frame.ok()) return frame.status();
         if (Status s = client.PublishCamera(robot, frame->image, frame->intrinsics,
@@ -95,25 +69,34 @@ struct ServiceData {
     fs::path dataset, model, map_a, map_b, maps_dir;
     std::shared_ptr<Dataset> data;
     std::shared_ptr<DescriptorModel> net;
-    ObservationConfig observation;
-    int accumulate = 5;
     int frames = 16;
 
-    // Builds a map from every `every`-th frame of a run, each observation from `accumulate` scans.
-    Status BuildMap(const std::string& run, int every, const fs::path& out) {
+    const RunInfo& RunAt(size_t i) const { return data->runs().at(i); }
+
+    // The descriptors `coral build-map` / `coral eval` compute (common/eval RunDescriptors).
+    Result<std::vector<DescribedFrame>> Describe(const RunInfo& run,
+                                                 const FrameSelection& sel) const {
+        DescribeOptions options;
+        options.selection = sel;
+        return DescribeRun(*data, run, *net, options, nullptr);
+    }
+
+    Status BuildMap(const RunInfo& run, double every_m, const fs::path& out) const {
+        FrameSelection sel;
+        sel.every_m = every_m;
+        auto described = Describe(run, sel);
+        if (!described.ok()) return described.status();
         PlaceMap map;
         map.descriptor_dim = net->info().descriptor_dim;
         map.model_fingerprint = net->info().fingerprint;
-        for (int f = accumulate - 1; f < frames; f += every) {
-            auto obs = OfflineObservation(*data, run, f, accumulate, observation);
-            if (!obs.ok()) return obs.status();
-            auto d = net->Embed({&obs.value()});
-            if (!d.ok()) return d.status();
+        for (auto& d : *described) {
             Place p;
-            p.descriptor = d->front();
-            p.T_world_lidar = data->PosesWorldLidar(run).at(f);
-            p.run = run;
-            p.frame = f;
+            p.descriptor = d.descriptor;
+            p.T_world_lidar = d.T_world_lidar;
+            p.run = run.name;
+            p.frame = d.frame;
+            p.stamp = d.stamp;
+            p.condition = run.condition;
             map.places.push_back(std::move(p));
         }
         return SavePlaceMap(map, out.string());
@@ -135,6 +118,8 @@ struct ServiceData {
         EXPECT_TRUE(data.ok()) << data.status().ToString();
         if (!data.ok()) return nullptr;
         s->data = *data;
+        EXPECT_GE(s->data->runs().size(), 3u);
+        if (s->data->runs().size() < 3) return nullptr;
         auto net = DescriptorModel::CreateUntrained("lite", 3);
         EXPECT_TRUE(net.ok()) << net.status().ToString();
         if (!net.ok()) return nullptr;
@@ -144,13 +129,10 @@ struct ServiceData {
         EXPECT_TRUE(loaded.ok()) << loaded.status().ToString();
         if (!loaded.ok()) return nullptr;
         s->net = *loaded;
-        s->observation = ObservationFor(s->net->info());
         s->map_a = s->maps_dir / "a.map";
         s->map_b = s->maps_dir / "b.map";
-        const auto& runs = s->data->runs();
-        EXPECT_GE(runs.size(), 3u);
-        EXPECT_TRUE(s->BuildMap(runs.at(0).name, 2, s->map_a).ok());
-        EXPECT_TRUE(s->BuildMap(runs.at(1).name, 3, s->map_b).ok());
+        EXPECT_TRUE(s->BuildMap(s->RunAt(0), 1.0, s->map_a).ok());
+        EXPECT_TRUE(s->BuildMap(s->RunAt(1), 3.0, s->map_b).ok());
         return s;
     }
 
@@ -173,13 +155,18 @@ struct ServiceData {
         return path;
     }
 
-    // Top-k of the offline path for the frame (the reference a server reply must equal).
-    Result<std::vector<Match>> OfflineMatches(const std::string& run, int last, int k,
+    // Top-k of the offline path for frame `last` of a run (every scan 0..last fused, the
+    // camera frame of `last`): the reference a server reply must equal.
+    Result<std::vector<Match>> OfflineMatches(const RunInfo& run, int last, int k,
                                               const fs::path& map_file) const {
-        auto obs = OfflineObservation(*data, run, last, accumulate, observation);
-        if (!obs.ok()) return obs.status();
-        auto d = net->Embed({&obs.value()});
-        if (!d.ok()) return d.status();
+        FrameSelection sel;
+        sel.first_frame = last;
+        sel.every_m = 1e9;  // keeps exactly `last`
+        auto described = Describe(run, sel);
+        if (!described.ok()) return described.status();
+        if (described->size() != 1 || described->front().frame != last) {
+            return Status::Internal("offline path did not describe frame " + std::to_string(last));
+        }
         auto map = LoadPlaceMap(map_file.string());
         if (!map.ok()) return map.status();
         IndexConfig ic;
@@ -188,7 +175,7 @@ struct ServiceData {
         std::vector<Descriptor> descriptors;
         for (const auto& p : map->places) descriptors.push_back(p.descriptor);
         if (Status s = index.Build(descriptors, map->descriptor_dim); !s.ok()) return s;
-        return index.Query(d->front(), k);
+        return index.Query(described->front().descriptor, k);
     }
 };
 

@@ -18,10 +18,8 @@ class ServiceMapSwap : public ::testing::Test {
             std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
         client_ = std::make_unique<Client>(LoopbackClient(kDomain));
         ASSERT_TRUE(client_->WaitForServer(30s));
-        run_ = data_->data->runs().at(2).name;
-        ASSERT_TRUE(PublishFrames(*client_, *data_->data, robot_, run_, data_->frames - 1,
-                                  data_->accumulate)
-                        .ok());
+        run_ = data_->RunAt(2).name;
+        ASSERT_TRUE(PublishFrames(*client_, *data_->data, robot_, run_, data_->frames - 1).ok());
     }
     void TearDown() override {
         client_.reset();

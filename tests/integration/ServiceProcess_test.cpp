@@ -28,9 +28,9 @@ class ServiceProcess : public ::testing::Test {
     }
 
     // Publishes the frames as `robot`, queries, and compares with the offline reference.
-    void ExpectSameAsOffline(Client& client, const std::string& robot, const std::string& run,
+    void ExpectSameAsOffline(Client& client, const std::string& robot, const RunInfo& run,
                              int last) {
-        ASSERT_TRUE(PublishFrames(client, *data_->data, robot, run, last, data_->accumulate).ok());
+        ASSERT_TRUE(PublishFrames(client, *data_->data, robot, run.name, last).ok());
         RecognizeResult r = client.Recognize(robot, 5, 20s).get();
         ASSERT_TRUE(r.status.ok()) << robot << ": " << r.status.ToString();
         auto offline = data_->OfflineMatches(run, last, 5, data_->map_a);
@@ -51,27 +51,22 @@ class ServiceProcess : public ::testing::Test {
 std::unique_ptr<ServiceData> ServiceProcess::data_;
 
 TEST_F(ServiceProcess, MatchesEqualTheOfflinePath) {
-    const std::string run = data_->data->runs().at(1).name;
-    ExpectSameAsOffline(*client_, "eq-robot", run, data_->frames - 1);
+    ExpectSameAsOffline(*client_, "eq-robot", data_->RunAt(1), data_->frames - 1);
 }
 
 TEST_F(ServiceProcess, TwoRobotsAtOnceGetCorrectSeparateAnswers) {
     Client second(LoopbackClient(kDomain));
     ASSERT_TRUE(second.WaitForServer(30s));
-    const auto& runs = data_->data->runs();
     std::thread a(
-        [&] { ExpectSameAsOffline(*client_, "robot-a", runs.at(1).name, data_->frames - 1); });
+        [&] { ExpectSameAsOffline(*client_, "robot-a", data_->RunAt(1), data_->frames - 1); });
     std::thread b(
-        [&] { ExpectSameAsOffline(second, "robot-b", runs.at(2).name, data_->accumulate + 2); });
+        [&] { ExpectSameAsOffline(second, "robot-b", data_->RunAt(2), data_->frames / 2); });
     a.join();
     b.join();
 }
 
 TEST_F(ServiceProcess, BadFieldsGetBadInputAndServingContinues) {
-    const std::string run = data_->data->runs().at(1).name;
-    ASSERT_TRUE(PublishFrames(*client_, *data_->data, "bad-robot", run, data_->accumulate,
-                              data_->accumulate)
-                    .ok());
+    ASSERT_TRUE(PublishFrames(*client_, *data_->data, "bad-robot", data_->RunAt(1).name, 3).ok());
     EXPECT_EQ(client_->RecognizeRaw("bad-robot", 0, 1000, 20s).get().status.code(),
               StatusCode::kBadInput);
     EXPECT_EQ(client_->RecognizeRaw("bad-robot", 5000, 1000, 20s).get().status.code(),

@@ -10,13 +10,12 @@ TEST(ServiceRestart, RunningClientFindsTheRestartedServer) {
     auto data = ServiceData::Make("svcrestart");
     ASSERT_TRUE(data);
     const fs::path config = data->WriteConfig(kDomain);
-    const std::string run = data->data->runs().at(1).name;
+    const std::string run = data->RunAt(1).name;
     const int last = data->frames - 1;
     auto server = std::make_unique<ServerProcess>(config, data->dir / "server.log");
     Client client(LoopbackClient(kDomain));
     ASSERT_TRUE(client.WaitForServer(30s));
-    ASSERT_TRUE(
-        PublishFrames(client, *data->data, "restart-robot", run, last, data->accumulate).ok());
+    ASSERT_TRUE(PublishFrames(client, *data->data, "restart-robot", run, last).ok());
     RecognizeResult before = client.Recognize("restart-robot", 3, 20s).get();
     ASSERT_TRUE(before.status.ok()) << before.status.ToString();
 
@@ -36,8 +35,7 @@ TEST(ServiceRestart, RunningClientFindsTheRestartedServer) {
     ASSERT_TRUE(probe.replied) << "the restarted server was not found";
     EXPECT_EQ(probe.status.code(), StatusCode::kNotReady) << probe.status.ToString();
     // The robot keeps streaming; the same frames give the same answer as before the restart.
-    ASSERT_TRUE(
-        PublishFrames(client, *data->data, "restart-robot", run, last, data->accumulate).ok());
+    ASSERT_TRUE(PublishFrames(client, *data->data, "restart-robot", run, last).ok());
     RecognizeResult after = client.Recognize("restart-robot", 3, 20s).get();
     ASSERT_TRUE(after.status.ok()) << after.status.ToString();
     ASSERT_EQ(after.matches.size(), before.matches.size());

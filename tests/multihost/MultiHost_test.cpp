@@ -103,7 +103,6 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
     ServerProcess server(config, data->dir / "server.log", net.Name(0));
 
     // Each robot: coral-client query inside its namespace, publishing frames first.
-    const auto& runs = data->data->runs();
     std::vector<std::thread> robots;
     std::vector<std::string> outputs(2);
     std::vector<int> codes(2, -1);
@@ -116,9 +115,9 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
                 net.Address(i + 1) + " --interface 127.0.0.1 --peer " + server_ip +
                 " --discovery-ms 30000 --timeout-ms 20000 --ground-truth-poses --robot ns-robot" +
                 std::to_string(i) + " --dataset " + data->dataset.string() + " --run " +
-                runs.at(i + 1).name + " --frame " + std::to_string(data->frames - 1) +
-                " --accumulate " + std::to_string(data->accumulate) + " > " + out.string() +
-                " 2> " + out.string() + ".err";
+                data->RunAt(i + 1).name + " --frame " + std::to_string(data->frames - 1) +
+                " --accumulate " + std::to_string(data->frames) + " > " + out.string() + " 2> " +
+                out.string() + ".err";
             codes[i] = Shell(cmd);
             std::ifstream in(out);
             outputs[i].assign(std::istreambuf_iterator<char>(in), {});
@@ -133,7 +132,7 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
         EXPECT_TRUE(j.value("replied", false));
         EXPECT_EQ(j["matches"].size(), 5u);
         // The answer equals the offline path's for that robot's frames.
-        auto offline = data->OfflineMatches(runs.at(i + 1).name, data->frames - 1, 5, data->map_a);
+        auto offline = data->OfflineMatches(data->RunAt(i + 1), data->frames - 1, 5, data->map_a);
         ASSERT_TRUE(offline.ok());
         ASSERT_EQ(j["matches"].size(), offline->size());
         for (size_t k = 0; k < offline->size(); ++k) {
