@@ -41,6 +41,8 @@ inline int Shell(const std::string& command) {
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
+inline std::string TestPrefix();
+
 // What a robot sends for a frame: the run's stamp shifted by 1 s (as coral-client replay does,
 // so that none is 0; the elevation map only uses stamp differences) and the ground-truth pose.
 inline TimestampNs SentStamp(const Frame& f) { return f.stamp + 1000000000LL; }
@@ -144,7 +146,8 @@ struct ServiceData {
     fs::path WriteConfig(int domain, const std::string& extra = "") const {
         const fs::path path = dir / ("server_" + std::to_string(domain) + ".yaml");
         std::ofstream(path) << "server_id: test-server\n"
-                            << "dds: {domain: " << domain << ", udp_interfaces: [127.0.0.1]}\n"
+                            << "dds: {domain: " << domain << ", topic_prefix: " << TestPrefix()
+                            << ", udp_interfaces: [127.0.0.1]}\n"
                             << "model: " << model.string() << "\n"
                             << "map: " << map_a.string() << "\n"
                             << "allowed_map_dirs: [" << maps_dir.string() << "]\n"
@@ -222,9 +225,14 @@ class ServerProcess {
     pid_t pid_ = -1;
 };
 
+// Topic prefix unique to this test process: ctest runs each test case as its own process, in
+// parallel with -j, so a domain per test file alone would let two servers see each other.
+inline std::string TestPrefix() { return "coral_test_" + std::to_string(::getpid()); }
+
 inline ClientConfig LoopbackClient(int domain) {
     ClientConfig c;
     c.domain = domain;
+    c.topic_prefix = TestPrefix();
     c.transport.udp_interfaces = {"127.0.0.1"};
     return c;
 }

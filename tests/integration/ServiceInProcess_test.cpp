@@ -85,6 +85,8 @@ class ServiceInProcess : public ::testing::Test {
         config_.model_path = "fake";
         config_.domain = kDomain;
         config_.server_id = "inproc";
+        // Unique per process: ctest may run this file's cases in parallel on the same domain.
+        config_.topic_prefix = "coral_inproc_" + std::to_string(::getpid());
         config_.map_path = (dir_ / "maps" / "a.map").string();
         config_.allowed_map_dirs = {(dir_ / "maps").string()};
         config_.transport.udp_interfaces = {"127.0.0.1"};
@@ -100,6 +102,7 @@ class ServiceInProcess : public ::testing::Test {
                                                    [] { return std::make_unique<FakeSource>(); });
         ClientConfig cc;
         cc.domain = kDomain;
+        cc.topic_prefix = config_.topic_prefix;
         cc.transport.udp_interfaces = {"127.0.0.1"};
         client_ = std::make_unique<Client>(cc);
         ASSERT_TRUE(client_->WaitForServer(10s));
@@ -132,6 +135,7 @@ TEST_F(ServiceInProcess, TwoRobotsAtOnceGetTheirOwnAnswers) {
     Start();
     ClientConfig cc;
     cc.domain = kDomain;
+    cc.topic_prefix = config_.topic_prefix;
     cc.transport.udp_interfaces = {"127.0.0.1"};
     Client other(cc);
     ASSERT_TRUE(other.WaitForServer(10s));

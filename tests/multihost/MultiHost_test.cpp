@@ -93,8 +93,9 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
     const std::string server_ip = net.Address(0);
     const fs::path config = data->dir / "server_udp.yaml";
     std::ofstream(config) << "server_id: multihost-server\n"
-                          << "dds: {domain: " << kDomain << ", transport: udp, udp_interfaces: ["
-                          << server_ip << ", 127.0.0.1], initial_peers: [" << net.Address(1) << ", "
+                          << "dds: {domain: " << kDomain << ", topic_prefix: " << TestPrefix()
+                          << ", transport: udp, udp_interfaces: [" << server_ip
+                          << ", 127.0.0.1], initial_peers: [" << net.Address(1) << ", "
                           << net.Address(2) << "]}\n"
                           << "model: " << data->model.string() << "\n"
                           << "map: " << data->map_a.string() << "\n"
@@ -111,8 +112,9 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
             const fs::path out = data->dir / ("robot" + std::to_string(i) + ".json");
             const std::string cmd =
                 "ip netns exec " + net.Name(i + 1) + " " + BinDir() + "/coral-client query --json" +
-                " --domain " + std::to_string(kDomain) + " --transport udp --interface " +
-                net.Address(i + 1) + " --interface 127.0.0.1 --peer " + server_ip +
+                " --domain " + std::to_string(kDomain) + " --prefix " + TestPrefix() +
+                " --transport udp --interface " + net.Address(i + 1) +
+                " --interface 127.0.0.1 --peer " + server_ip +
                 " --discovery-ms 30000 --timeout-ms 20000 --ground-truth-poses --robot ns-robot" +
                 std::to_string(i) + " --dataset " + data->dataset.string() + " --run " +
                 data->RunAt(i + 1).name + " --frame " + std::to_string(data->frames - 1) +
