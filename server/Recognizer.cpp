@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/eval/OpenSet.hpp"
+
 namespace coral::server {
 
 namespace {
@@ -17,9 +19,7 @@ float MsSince(SteadyClock::time_point start, SteadyClock::time_point end = Stead
 
 std::pair<float, bool> Calibrate(const ModelInfo& info, float distance) {
     if (info.accept_distance <= 0.0) return {0.f, false};
-    const double scale =
-        info.confidence_scale > 0.0 ? info.confidence_scale : 10.0 / info.accept_distance;
-    const double confidence = 1.0 / (1.0 + std::exp(scale * (distance - info.accept_distance)));
+    const double confidence = MatchConfidence(distance, info.accept_distance, info.confidence_scale);
     return {static_cast<float>(confidence), distance <= info.accept_distance};
 }
 

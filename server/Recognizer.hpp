@@ -53,8 +53,8 @@ class Recognizer {
     std::atomic<bool> stopped_{false};
 };
 
-// Maps a descriptor distance to (confidence 0..1, accepted) with the model's calibration:
-// a logistic around accept_distance; uncalibrated models give confidence 0, never accepted.
+// (confidence 0..1, accepted) of a match with the model's calibration (common/eval OpenSet:
+// a logistic centred on accept_distance); uncalibrated models give confidence 0, never accepted.
 std::pair<float, bool> Calibrate(const ModelInfo& info, float distance);
 
 }  // namespace coral::server
