@@ -32,7 +32,8 @@ struct ServerConfig {
     std::string topic_prefix = "coral";
     dds::TransportConfig transport;  // also names the optional XML profile
     std::string model_path;
-    std::string map_path;  // loaded at start-up (not subject to allowed_map_dirs)
+    int model_threads = 0;  // libtorch intra-op threads (0 = libtorch's default)
+    std::string map_path;   // loaded at start-up (not subject to allowed_map_dirs)
     std::vector<std::string> allowed_map_dirs;  // LOAD/SAVE paths must lie inside one of these
     // Map operations remote clients may request; the authorisation hook enforces this list.
     std::vector<std::string> map_operations = {"load", "save", "add_current", "info"};

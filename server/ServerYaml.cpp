@@ -132,6 +132,8 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (!levels.count(c.log_level))
         return bad("log_level must be one of trace, debug, info, warn, error");
     if (c.model_path.empty()) return bad("no model given (model: or --model)");
+    if (c.model_threads < 0 || c.model_threads > 256)
+        return bad("model_threads must lie in 0..256");
     if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
         return bad("dds.profiles_xml needs dds.participant_profile");
@@ -144,11 +146,13 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
     try {
         const YAML::Node root = YAML::LoadFile(path);
         CheckKeys(root, "",
-                  {"server_id", "dds", "model", "map", "allowed_map_dirs", "map_operations",
-                   "index", "elevation", "queue", "sessions", "status_period_s", "log_level"});
+                  {"server_id", "dds", "model", "model_threads", "map", "allowed_map_dirs",
+                   "map_operations", "index", "elevation", "queue", "sessions", "status_period_s",
+                   "log_level"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
+        Read(root, "model_threads", "", c.model_threads);
         Read(root, "map", "", c.map_path);
         Read(root, "allowed_map_dirs", "", c.allowed_map_dirs);
         Read(root, "map_operations", "", c.map_operations);

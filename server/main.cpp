@@ -52,7 +52,9 @@ int main(int argc, char** argv) {
         coral::ThrowIfError(coral::server::ValidateServerConfig(config));
         spdlog::set_level(spdlog::level::from_str(config.log_level));
 
-        auto loaded = coral::DescriptorModel::Load(config.model_path);
+        coral::ModelLoadOptions load_options;
+        load_options.threads = config.model_threads;
+        auto loaded = coral::DescriptorModel::Load(config.model_path, load_options);
         if (!loaded.ok())
             throw std::runtime_error("model " + config.model_path + ": " +
                                      loaded.status().ToString());
