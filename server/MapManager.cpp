@@ -41,16 +41,21 @@ Result<std::shared_ptr<ServedMap>> MapManager::Prepare(PlaceMap map,
                                 std::to_string(descriptor_dim_));
     }
     auto next = std::make_shared<ServedMap>(index_config_);
-    next->map = std::move(map);
     next->path = path;
-    std::vector<Descriptor> descriptors;
-    descriptors.reserve(next->map.places.size());
-    for (const auto& place : next->map.places) descriptors.push_back(place.descriptor);
-    if (!descriptors.empty()) {
-        Status built = next->index.Build(descriptors, descriptor_dim_);
-        if (!built.ok())
-            return Status::Internal("cannot index map " + path + ": " + built.message());
+    if (!map.places.empty()) {
+        // A FLANN index saved beside the map file (by build-map or SAVE) is reused when it
+        // matches; otherwise it is built here, off the serving path.
+        Result<PlaceIndex> index = path.empty() ? Result<PlaceIndex>(PlaceIndex(index_config_))
+                                                : LoadOrBuildIndex(map, path, index_config_, false);
+        if (!index.ok())
+            return Status::Internal("cannot index map " + path + ": " + index.status().message());
+        next->index = std::move(index).value();
+        if (path.empty()) {
+            Status built = next->index.Build(map);
+            if (!built.ok()) return Status::Internal("cannot index the map: " + built.message());
+        }
     }
+    next->map = std::move(map);
     return next;
 }
 
@@ -102,7 +107,9 @@ bool MapManager::loading() const {
 Status MapManager::Save(const std::string& path) const {
     auto map = Current();
     if (!map) return Status::NoMap("no map is loaded, nothing to save");
-    return SavePlaceMap(map->map, path);
+    if (Status s = SavePlaceMap(map->map, path); !s.ok()) return s;
+    // The index beside it lets the next LOAD skip the build (no-op for exact search).
+    return map->index.Save(IndexPathFor(path));
 }
 
 Result<int> MapManager::AddPlace(Place place) {
@@ -124,8 +131,9 @@ Result<int> MapManager::AddPlace(Place place) {
     }
     map.places.push_back(std::move(place));
     const int id = static_cast<int>(map.places.size()) - 1;
-    auto prepared = Prepare(std::move(map), old ? old->path : std::string());
+    auto prepared = Prepare(std::move(map), "");  // index built in memory
     if (!prepared.ok()) return prepared.status();
+    (*prepared)->path = old ? old->path : std::string();
     Swap(std::move(prepared).value());
     return id;
 }

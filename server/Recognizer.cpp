@@ -124,8 +124,9 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                 continue;
             }
         }
-        if (!map) {
-            fail(Status::NoMap("no reference map is loaded"));
+        if (!map || map->map.places.empty()) {
+            fail(
+                Status::NoMap(map ? "the loaded map has no places" : "no reference map is loaded"));
             continue;
         }
         const auto build_start = SteadyClock::now();
