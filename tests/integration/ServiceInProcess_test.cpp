@@ -34,6 +34,8 @@ class FakeModel : public DescriptorModel {
         info_.fingerprint = "fake-model-1";
     }
     const ModelInfo& info() const override { return info_; }
+    // (Overrides DescriptorModel::Save where the interface has it.)
+    Status Save(const std::string&) const { return Status::Internal("a test double is not saved"); }
     Result<std::vector<Descriptor>> Embed(
         const std::vector<const PlaceObservation*>& batch) const override {
         std::this_thread::sleep_for(per_batch_);
