@@ -106,23 +106,25 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                                  " ms in the queue, before work started"));
             continue;
         }
-        auto session = sessions_.Find(job.robot_id);
+        // Read-your-writes: the robot's own scan (even its first, creating the session) may
+        // still be in flight on the scan topic; wait for it at most sync_wait_ms.
+        const bool sync = job.min_scan_stamp > 0 || job.min_camera_stamp > 0;
+        const auto until = std::min(
+            job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
+        auto session =
+            sync ? sessions_.WaitFind(job.robot_id, until) : sessions_.Find(job.robot_id);
         if (!session) {
             fail(Status::NotReady("no scans from robot '" + job.robot_id + "' yet"));
             continue;
         }
-        if (job.min_scan_stamp > 0 || job.min_camera_stamp > 0) {
-            const auto until = std::min(
-                job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
-            if (!session->WaitFor(job.min_scan_stamp, job.min_camera_stamp, until)) {
-                const SessionStats stats = session->stats();
-                fail(Status::NotReady(
-                    "robot '" + job.robot_id + "': scan " + std::to_string(job.min_scan_stamp) +
-                    " / camera " + std::to_string(job.min_camera_stamp) +
-                    " ns not received in time (latest " + std::to_string(stats.last_scan_stamp) +
-                    " / " + std::to_string(stats.last_camera_stamp) + ")"));
-                continue;
-            }
+        if (sync && !session->WaitFor(job.min_scan_stamp, job.min_camera_stamp, until)) {
+            const SessionStats stats = session->stats();
+            fail(Status::NotReady(
+                "robot '" + job.robot_id + "': scan " + std::to_string(job.min_scan_stamp) +
+                " / camera " + std::to_string(job.min_camera_stamp) +
+                " ns not received in time (latest " + std::to_string(stats.last_scan_stamp) +
+                " / " + std::to_string(stats.last_camera_stamp) + ")"));
+            continue;
         }
         if (!map || map->map.places.empty()) {
             fail(

@@ -12,6 +12,7 @@ std::shared_ptr<Session> SessionTable::GetOrCreate(const std::string& robot_id) 
     if (static_cast<int>(sessions_.size()) >= max_robots_) return nullptr;
     auto session = std::make_shared<Session>(robot_id, factory_());
     sessions_.emplace(robot_id, session);
+    created_.notify_all();
     return session;
 }
 
@@ -19,6 +20,18 @@ std::shared_ptr<Session> SessionTable::Find(const std::string& robot_id) const {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = sessions_.find(robot_id);
     return it == sessions_.end() ? nullptr : it->second;
+}
+
+std::shared_ptr<Session> SessionTable::WaitFind(const std::string& robot_id,
+                                                SteadyClock::time_point until) const {
+    std::unique_lock<std::mutex> lock(mutex_);
+    std::shared_ptr<Session> found;
+    created_.wait_until(lock, until, [&] {
+        auto it = sessions_.find(robot_id);
+        if (it != sessions_.end()) found = it->second;
+        return found != nullptr;
+    });
+    return found;
 }
 
 std::vector<std::string> SessionTable::ExpireIdle(SteadyClock::time_point before) {
