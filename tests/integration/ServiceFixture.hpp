@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
@@ -224,6 +225,29 @@ class ServerProcess {
   private:
     pid_t pid_ = -1;
 };
+
+// Checks a server reply against the offline path's distances to every place (all_offline, as
+// OfflineMatches with k = map size). The descriptors match up to float rounding (poses travel as
+// quaternions, stamps are shifted, batches differ), and an untrained model puts places within
+// ~1e-3 of each other, so ranks may swap only between places whose offline distances are tied
+// within `tol`; every returned distance must equal the offline one within `tol`.
+inline void ExpectSameRanking(const RecognizeResult& r, const std::vector<Match>& all_offline,
+                              size_t k, const std::string& who, float tol = 1e-4f) {
+    ASSERT_EQ(r.matches.size(), std::min(k, all_offline.size())) << who;
+    std::map<int, float> offline;
+    for (const Match& m : all_offline) offline[m.place] = m.distance;
+    const float kth = all_offline.at(r.matches.size() - 1).distance;
+    for (size_t i = 0; i < r.matches.size(); ++i) {
+        const auto& m = r.matches[i];
+        ASSERT_TRUE(offline.count(m.place_id)) << who << ": unknown place " << m.place_id;
+        EXPECT_NEAR(m.distance, offline[m.place_id], tol) << who << " rank " << i;
+        // In the offline top-k, or tied with its last entry.
+        EXPECT_LE(offline[m.place_id], kth + tol)
+            << who << " rank " << i << " place " << m.place_id;
+        // Rank i of the offline path is this place, or one tied with it.
+        EXPECT_NEAR(offline[m.place_id], all_offline[i].distance, tol) << who << " rank " << i;
+    }
+}
 
 // Topic prefix unique to this test process: ctest runs each test case as its own process, in
 // parallel with -j, so a domain per test file alone would let two servers see each other.

@@ -33,14 +33,9 @@ class ServiceProcess : public ::testing::Test {
         ASSERT_TRUE(PublishFrames(client, *data_->data, robot, run.name, last).ok());
         RecognizeResult r = client.Recognize(robot, 5, 20s).get();
         ASSERT_TRUE(r.status.ok()) << robot << ": " << r.status.ToString();
-        auto offline = data_->OfflineMatches(run, last, 5, data_->map_a);
+        auto offline = data_->OfflineMatches(run, last, 1000, data_->map_a);
         ASSERT_TRUE(offline.ok()) << offline.status().ToString();
-        ASSERT_EQ(r.matches.size(), offline->size()) << robot;
-        for (size_t i = 0; i < offline->size(); ++i) {
-            EXPECT_EQ(r.matches[i].place_id, (*offline)[i].place) << robot << " rank " << i;
-            EXPECT_NEAR(r.matches[i].distance, (*offline)[i].distance, 1e-4)
-                << robot << " rank " << i;
-        }
+        ExpectSameRanking(r, *offline, 5, robot);
         EXPECT_EQ(r.map_version, 1u);
     }
 

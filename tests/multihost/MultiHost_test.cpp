@@ -134,12 +134,18 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
         EXPECT_TRUE(j.value("replied", false));
         EXPECT_EQ(j["matches"].size(), 5u);
         // The answer equals the offline path's for that robot's frames.
-        auto offline = data->OfflineMatches(data->RunAt(i + 1), data->frames - 1, 5, data->map_a);
+        auto offline =
+            data->OfflineMatches(data->RunAt(i + 1), data->frames - 1, 1000, data->map_a);
         ASSERT_TRUE(offline.ok());
-        ASSERT_EQ(j["matches"].size(), offline->size());
-        for (size_t k = 0; k < offline->size(); ++k) {
-            EXPECT_EQ(j["matches"][k]["place_id"].get<int>(), (*offline)[k].place);
+        RecognizeResult r;
+        r.status = Status::Ok();
+        for (const auto& m : j["matches"]) {
+            PlaceMatchResult p;
+            p.place_id = m["place_id"].get<int>();
+            p.distance = m["distance"].get<float>();
+            r.matches.push_back(p);
         }
+        ExpectSameRanking(r, *offline, 5, "robot " + std::to_string(i));
     }
     EXPECT_EQ(server.Kill(SIGINT), 0);
 }
