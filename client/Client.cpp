@@ -281,9 +281,9 @@ Client::Client(const ClientConfig& config) : impl_(std::make_unique<Impl>()) {
                                                        config.transport);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
     s.scan_writer = s.participant->CreateWriter<msg::ScanWithPosePubSubType>(
-        topics.scan, dds::ReliableWriterQos(4));
+        topics.scan, dds::ReliableWriterQos(8));
     s.camera_writer = s.participant->CreateWriter<msg::CameraFramePubSubType>(
-        topics.camera, dds::ReliableWriterQos(4));
+        topics.camera, dds::ReliableWriterQos(8));
     s.recognize_writer = s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(
         topics.recognize_request, dds::ReliableWriterQos(256));
     s.map_writer = s.participant->CreateWriter<msg::MapRequestPubSubType>(

@@ -35,6 +35,6 @@ sessions:
   max_robots: 16
   timeout_s: 60
   ingest_threads: 1
-  ingest_queue_per_thread: 16
+  ingest_queue_per_thread: 64
 status_period_s: 1.0
 log_level: info

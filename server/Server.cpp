@@ -59,7 +59,7 @@ struct Server::Impl {
     MapManager maps;
     LatencyWindow latency{60.0};
     std::atomic<uint64_t> requests_total{0}, rejected_total{0}, scans_total{0}, scans_refused{0};
-    std::atomic<uint64_t> log_refused{0}, log_full{0};
+    std::atomic<uint64_t> log_refused{0}, log_full{0}, log_dropped{0};
 
     std::unique_ptr<dds::Participant> participant;
     std::unique_ptr<dds::Writer<msg::RecognizeReplyPubSubType>> recognize_reply;
@@ -191,6 +191,12 @@ struct Server::Impl {
                     OnCamera(*shared);
             },
             [this, robot, stamp, is_scan] {
+                if (ShouldLog(log_dropped)) {
+                    spdlog::warn(
+                        "{} from '{}' dropped: the ingest queue is full (robots publish faster "
+                        "than scans are integrated; raise sessions.ingest_threads)",
+                        is_scan ? "scan" : "camera frame", robot);
+                }
                 if (auto session = sessions.Find(robot))
                     session->MarkDropped(is_scan, stamp, "server ingest queue full");
             });

@@ -23,7 +23,7 @@ struct SessionConfig {
     int max_robots = 16;               // sessions beyond this are refused (scans dropped, logged)
     double timeout_s = 60.0;           // a session with no scan or camera for this long expires
     int ingest_threads = 1;            // threads integrating scans (robots hashed to threads)
-    int ingest_queue_per_thread = 16;  // pending scans/frames per ingest thread; oldest dropped
+    int ingest_queue_per_thread = 64;  // pending scans/frames per ingest thread; oldest dropped
 };
 
 struct ServerConfig {
