@@ -369,6 +369,22 @@ msg::ScanWithPose ScanMessage(const std::string& robot, const Eigen::Isometry3d&
 
 }  // namespace
 
+namespace {
+
+// Writes a filled scan message and records its stamp for read-your-writes.
+template <typename Impl>
+coral::Status WriteScan(Impl& impl, const std::string& robot, msg::ScanWithPose& m,
+                        TimestampNs stamp) {
+    m.cloud().header(m.header());
+    if (!impl.scan_writer->Write(m)) return coral::Status::Internal("DDS write of the scan failed");
+    std::lock_guard<std::mutex> lock(impl.mutex);
+    auto& pub = impl.published[robot];
+    pub.scan = std::max(pub.scan, stamp);
+    return coral::Status::Ok();
+}
+
+}  // namespace
+
 coral::Status Client::PublishScan(const std::string& robot,
                                   const pcl::PointCloud<pcl::PointXYZI>& cloud,
                                   const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
@@ -376,13 +392,7 @@ coral::Status Client::PublishScan(const std::string& robot,
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
     msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
     client::PackCloud(cloud, m.cloud());
-    m.cloud().header(m.header());
-    if (!impl_->scan_writer->Write(m))
-        return coral::Status::Internal("DDS write of the scan failed");
-    std::lock_guard<std::mutex> lock(impl_->mutex);
-    auto& pub = impl_->published[robot];
-    pub.scan = std::max(pub.scan, stamp);
-    return coral::Status::Ok();
+    return WriteScan(*impl_, robot, m, stamp);
 }
 
 coral::Status Client::PublishScan(const std::string& robot, const LidarCloud& cloud,
@@ -391,13 +401,7 @@ coral::Status Client::PublishScan(const std::string& robot, const LidarCloud& cl
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
     msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
     msgconv::CloudToMsg(cloud, m.cloud());
-    m.cloud().header(m.header());
-    if (!impl_->scan_writer->Write(m))
-        return coral::Status::Internal("DDS write of the scan failed");
-    std::lock_guard<std::mutex> lock(impl_->mutex);
-    auto& pub = impl_->published[robot];
-    pub.scan = std::max(pub.scan, stamp);
-    return coral::Status::Ok();
+    return WriteScan(*impl_, robot, m, stamp);
 }
 
 coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& image,
