@@ -15,7 +15,7 @@ training:
   groups_per_batch: 8     # anchors per batch; every far frame of the batch is a negative
   hard_negatives_per_group: 3
   hard_pool: 10
-  learning_rate: 0.001
+  learning_rate: 0.0001
   lr_decay: 0.93
   weight_decay: 0.0001
   frame_step: 1

@@ -69,7 +69,36 @@ torch::Tensor Trainer::EmbedAll(const SampleSet& set, int batch) {
     return Embed(set, all, batch);
 }
 
+void Trainer::RecalibrateBatchNorm(int max_samples) {
+    // Eval-mode batch norm uses running statistics; after a few hundred steps those still mix in
+    // their initial values, so re-estimate them as exact averages over training samples.
+    std::vector<torch::nn::BatchNorm2dImpl*> bns;
+    for (auto& m : net_->modules(false))
+        if (auto* bn = m->as<torch::nn::BatchNorm2dImpl>()) bns.push_back(bn);
+    for (auto* bn : bns) {
+        bn->reset_running_stats();
+        bn->options.momentum(c10::nullopt);  // cumulative average
+    }
+    net_->train();
+    {
+        torch::NoGradGuard no_grad;
+        const size_t n = std::min<size_t>(train_.size(), static_cast<size_t>(max_samples));
+        const size_t step = std::max<size_t>(1, train_.size() / std::max<size_t>(1, n));
+        std::vector<const PreparedSample*> ptrs;
+        for (size_t i = 0; i < train_.size() && ptrs.size() < n; i += step) {
+            ptrs.push_back(&train_.samples[i]);
+            if (ptrs.size() % 32 == 0) {
+                net_->forward(net::ToTensors(ptrs, config_.model));
+                ptrs.clear();
+            }
+        }
+        if (ptrs.size() > 1) net_->forward(net::ToTensors(ptrs, config_.model));
+    }
+    for (auto* bn : bns) bn->options.momentum(0.1);
+}
+
 RecallResult Trainer::Refresh(int next_epoch) {
+    if (next_epoch > 0) RecalibrateBatchNorm(256);
     torch::Tensor train_desc = EmbedAll(train_);
     if (next_epoch >= config_.stage1_epochs && config_.hard_pool > 0)
         sampler_.SetHardNegatives(MineHardNegatives(train_desc, *graph_, config_.hard_pool));

@@ -49,6 +49,7 @@ class Trainer {
   private:
     torch::Tensor Forward(const Batch& batch, std::mt19937_64& rng, bool augment);
     void InitNetVlad();
+    void RecalibrateBatchNorm(int max_samples);
     TrainConfig config_;
     SampleSet train_, val_;
     bool val_with_train_;
