@@ -33,7 +33,7 @@ struct Variant {
     coral::IndexConfig config;
 };
 
-std::vector<Variant> Variants(bool sweep) {
+std::vector<Variant> Variants(bool sweep, const std::string& kmeans_list) {
     std::vector<Variant> v;
     auto add = [&v](std::string label, std::string kind, int branching, int iterations, int trees,
                     int checks) {
@@ -53,6 +53,15 @@ std::vector<Variant> Variants(bool sweep) {
             std::to_string(defaults.kmeans_iterations) + " c" + std::to_string(defaults.checks),
         "kmeans", defaults.kmeans_branching, defaults.kmeans_iterations, 8, defaults.checks);
     add("kmeans b64 i3 c512", "kmeans", 64, 3, 8, 512);
+    // --kmeans b:i:c,b:i:c,...: only these k-means variants (after the default ones).
+    std::stringstream list(kmeans_list);
+    for (std::string item; std::getline(list, item, ',');) {
+        int b = 0, it = 0, c = 0;
+        if (std::sscanf(item.c_str(), "%d:%d:%d", &b, &it, &c) == 3)
+            add("kmeans b" + std::to_string(b) + " i" + std::to_string(it) + " c" +
+                    std::to_string(c),
+                "kmeans", b, it, 8, c);
+    }
     if (sweep) {
         for (int b : {16, 32, 64})
             for (int it : {1, 5})
@@ -70,6 +79,7 @@ int main(int argc, char** argv) {
     std::vector<size_t> sizes = {10000, 100000};
     size_t num_queries = 1000;
     bool sweep = false;
+    std::string kmeans_list;
     coral::SyntheticRouteConfig route;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -85,13 +95,15 @@ int main(int argc, char** argv) {
             route.step_per_dim = std::atof(argv[++i]);
         } else if (a == "--noise" && has_value) {
             route.query_noise_per_dim = std::atof(argv[++i]);
+        } else if (a == "--kmeans" && has_value) {
+            kmeans_list = argv[++i];
         } else if (a == "--sweep") {
             sweep = true;
         } else {
-            std::fprintf(
-                stderr,
-                "usage: %s [--sizes N,N,...] [--queries Q] [--sweep] [--step S] [--noise S]\n",
-                argv[0]);
+            std::fprintf(stderr,
+                         "usage: %s [--sizes N,N,...] [--queries Q] [--sweep] [--kmeans b:i:c,...] "
+                         "[--step S] [--noise S]\n",
+                         argv[0]);
             return 2;
         }
     }
@@ -116,7 +128,7 @@ int main(int argc, char** argv) {
         std::printf("%-9zu %-32s %10.2f %12.3f %10.4f %10s %10s\n", n, "linear (exact)", lin_build,
                     lin_query, 1.0, "-", "-");
         std::fflush(stdout);
-        for (const Variant& v : Variants(sweep)) {
+        for (const Variant& v : Variants(sweep, kmeans_list)) {
             coral::PlaceIndex index(v.config);
             t0 = Clock::now();
             const coral::Status s = index.Build(places, route.dim);

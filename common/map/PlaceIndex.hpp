@@ -15,8 +15,8 @@ namespace coral {
 struct IndexConfig {
     std::string kind = "auto";          // auto | linear | kmeans | kdtree
     int auto_flann_min_places = 20000;  // auto: FLANN k-means from this many places on
-    int kmeans_branching = 64;
-    int kmeans_iterations = 1;
+    int kmeans_branching = 32;
+    int kmeans_iterations = 3;
     float kmeans_cb_index = 0.2f;  // cluster-boundary weight used while searching
     int kdtree_trees = 8;
     int checks = 512;   // FLANN leaves checked per query

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -124,6 +125,8 @@ TEST(PlaceIndex, FlannAgreesWithExactOn100kRouteMap) {
         const auto m = flann.Query(queries[q], 1);
         agree += !m.empty() && m[0].place == truth[q][0].place;
     }
+    std::printf("FLANN %s top-1 agrees with exact search on %d of 1000 queries\n",
+                flann.kind().c_str(), agree);
     EXPECT_GE(agree, 990) << agree << " of 1000 agree";
 }
 
