@@ -26,7 +26,8 @@ nlohmann::json ProtocolJson(const ProtocolResult& result, const std::vector<Eval
         pj["query_run"] = runs[p.query_run].name;
         pj["db_condition"] = runs[p.db_run].condition;
         pj["query_condition"] = runs[p.query_run].condition;
-        pj["direction"] = runs[p.db_run].direction == runs[p.query_run].direction ? "same" : "reverse";
+        pj["direction"] =
+            runs[p.db_run].direction == runs[p.query_run].direction ? "same" : "reverse";
         j["pairs"].push_back(pj);
     }
     return j;
@@ -35,7 +36,8 @@ nlohmann::json ProtocolJson(const ProtocolResult& result, const std::vector<Eval
 nlohmann::json OpenSetJson(const OpenSetResult& o, size_t max_curve_points) {
     nlohmann::json curve = nlohmann::json::array();
     for (const PrPoint& p : Decimate(o.curve, max_curve_points))
-        curve.push_back({{"threshold", p.threshold}, {"precision", p.precision}, {"recall", p.recall}});
+        curve.push_back(
+            {{"threshold", p.threshold}, {"precision", p.precision}, {"recall", p.recall}});
     nlohmann::json j = {{"num_queries", o.num_queries},
                         {"num_with_true_place", o.num_with_positive},
                         {"max_f1", o.max_f1},
@@ -46,18 +48,20 @@ nlohmann::json OpenSetJson(const OpenSetResult& o, size_t max_curve_points) {
     // null when no threshold reaches the target precision.
     j["distance_at_target_precision"] =
         o.reaches_target ? nlohmann::json(o.distance_at_target) : nlohmann::json(nullptr);
-    j["recall_at_target_precision"] = o.reaches_target ? nlohmann::json(o.recall_at_target) : nlohmann::json(nullptr);
+    j["recall_at_target_precision"] =
+        o.reaches_target ? nlohmann::json(o.recall_at_target) : nlohmann::json(nullptr);
     return j;
 }
 
 nlohmann::json CalibrationJson(const Calibration& c) {
-    return {{"valid", c.valid},
-            {"reached_target_precision", c.reached_target},
-            {"accept_distance", c.accept_distance},
-            {"confidence_scale", c.confidence_scale},
-            {"precision_at_accept", c.precision_at_accept},
-            {"recall_at_accept", c.recall_at_accept},
-            {"confidence_formula", "1 / (1 + exp(-confidence_scale * (accept_distance - distance)))"}};
+    return {
+        {"valid", c.valid},
+        {"reached_target_precision", c.reached_target},
+        {"accept_distance", c.accept_distance},
+        {"confidence_scale", c.confidence_scale},
+        {"precision_at_accept", c.precision_at_accept},
+        {"recall_at_accept", c.recall_at_accept},
+        {"confidence_formula", "1 / (1 + exp(-confidence_scale * (accept_distance - distance)))"}};
 }
 
 }  // namespace coral

@@ -37,8 +37,8 @@ OpenSetResult ComputeOpenSet(const std::vector<OpenSetSample>& samples,
 
 struct Calibration {
     bool valid = false;
-    bool reached_target = false;   // false: accept_distance is the max-F1 threshold instead
-    double accept_distance = 0.0;  // descriptor distance
+    bool reached_target = false;    // false: accept_distance is the max-F1 threshold instead
+    double accept_distance = 0.0;   // descriptor distance
     double confidence_scale = 0.0;  // [1 / distance unit], > 0
     double precision_at_accept = 0.0;
     double recall_at_accept = 0.0;

@@ -56,9 +56,11 @@ Status PlotRecallCurves(const std::vector<RecallCurve>& curves, const PlotConfig
         return cv::Point2d(plot.x + x * plot.width,
                            plot.y + (1.0 - (r - y0) / (1.0 - y0 + 1e-12)) * plot.height);
     };
-    // Grid and ticks.
-    for (int i = 0; i <= 10; ++i) {
-        const double r = y0 + (1.0 - y0) * i / 10.0;
+    // Grid and ticks at round recall values.
+    const double tick = 1.0 - y0 <= 0.5 ? 0.05 : 0.1;
+    const int ticks = static_cast<int>(std::lround((1.0 - y0) / tick));
+    for (int i = 0; i <= ticks; ++i) {
+        const double r = y0 + tick * i;
         const cv::Point2d p = to_px(1, r);
         cv::line(img, {plot.x, int(p.y)}, {plot.x + plot.width, int(p.y)}, {225, 225, 225}, 1);
         char buf[16];

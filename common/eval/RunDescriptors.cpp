@@ -56,7 +56,8 @@ Result<std::vector<DescribedFrame>> DescribeRun(const Dataset& dataset, const Ru
         const auto t0 = Clock::now();
         Result<std::vector<Descriptor>> d = model.Embed(batch);
         t.embed_ms += Ms(t0, Clock::now());
-        if (!d.ok()) return Status(d.status().code(), "run " + run.name + ": " + d.status().message());
+        if (!d.ok())
+            return Status(d.status().code(), "run " + run.name + ": " + d.status().message());
         const size_t first = out.size() - pending.size();
         for (size_t i = 0; i < d->size(); ++i) out[first + i].descriptor = std::move((*d)[i]);
         t.descriptors += static_cast<int>(d->size());
@@ -81,13 +82,14 @@ Result<std::vector<DescribedFrame>> DescribeRun(const Dataset& dataset, const Ru
         if (keep) {
             ++next;
             if (!frame->image.empty()) {
-                if (Status s = builder.SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera,
-                                                 frame->stamp);
+                if (Status s = builder.SetCamera(frame->image, frame->intrinsics,
+                                                 frame->T_lidar_camera, frame->stamp);
                     !s.ok())
                     return Status::BadInput(Where(run, i) + s.message());
             }
             Result<PlaceObservation> obs = builder.Build();
-            if (!obs.ok()) return Status(obs.status().code(), Where(run, i) + obs.status().message());
+            if (!obs.ok())
+                return Status(obs.status().code(), Where(run, i) + obs.status().message());
             t.observation_ms += Ms(t0, Clock::now());
             out.push_back({i, frame->stamp, frame->T_world_lidar, {}});
             pending.push_back(std::move(obs).value());
@@ -115,7 +117,8 @@ Result<std::vector<ScanContextFrame>> ScanContextRun(const Dataset& dataset, con
         Result<Frame> frame = dataset.Load(run.name, i, kFrameCloud);
         if (!frame.ok()) return frame.status();
         const auto t0 = Clock::now();
-        out.push_back({i, frame->stamp, frame->T_world_lidar, MakeScanContext(frame->cloud, config)});
+        out.push_back(
+            {i, frame->stamp, frame->T_world_lidar, MakeScanContext(frame->cloud, config)});
         ms += Ms(t0, Clock::now());
         if (progress) progress(i + 1);
     }

@@ -15,8 +15,9 @@
 namespace coral {
 
 struct FrameSelection {
-    double every_m = 2.0;  // keep a frame once it is this far (ground truth, x-y) from the last kept
-    int first_frame = 0;   // earlier frames are fused into the map but never kept (warm-up)
+    double every_m =
+        2.0;              // keep a frame once it is this far (ground truth, x-y) from the last kept
+    int first_frame = 0;  // earlier frames are fused into the map but never kept (warm-up)
 };
 
 // Kept frames of a run, by travelled ground-truth distance; the first eligible frame is kept.

@@ -1,0 +1,170 @@
+// `coral build-map` and `coral eval` as processes on a tiny simulated dataset with an untrained
+// lite model: the map file loads, the JSON report holds the documented fields, --calibrate
+// writes the model file, Scan Context needs no model, and bad options fail with clear messages.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/map/PlaceIndex.hpp"
+#include "common/map/PlaceMap.hpp"
+#include "common/net/DescriptorModel.hpp"
+#include "tools/sim/SimDataset.hpp"
+
+namespace fs = std::filesystem;
+using namespace coral;
+
+namespace {
+
+struct Output {
+    int rc = -1;
+    std::string text;
+};
+
+Output RunCoral(const std::string& args) {
+    const char* bin = std::getenv("CORAL_BIN_DIR");
+    const std::string cmd = std::string(bin ? bin : "build/bin") + "/coral " + args + " 2>&1";
+    Output out;
+    FILE* p = ::popen(cmd.c_str(), "r");
+    if (!p) return out;
+    char buf[4096];
+    while (size_t n = std::fread(buf, 1, sizeof(buf), p)) out.text.append(buf, n);
+    const int status = ::pclose(p);
+    out.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return out;
+}
+
+class MapEvalCommands : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() {
+        dir_ = new fs::path(fs::temp_directory_path() /
+                            ("coral_mapeval_" + std::to_string(::getpid())));
+        fs::create_directories(*dir_);
+        sim::SimOptions o = sim::SmallTestOptions();
+        o.trajectory.frames = 14;
+        o.reverse = true;
+        ASSERT_TRUE(sim::WriteSimDataset(o, Dataset()).ok());
+        auto model = DescriptorModel::CreateUntrained("lite", 1);
+        ASSERT_TRUE(model.ok()) << model.status().ToString();
+        ASSERT_TRUE((*model)->Save(Model()).ok());
+        fingerprint_ = new std::string((*model)->info().fingerprint);
+    }
+    static void TearDownTestSuite() {
+        fs::remove_all(*dir_);
+        delete dir_;
+        delete fingerprint_;
+    }
+    static std::string Dataset() { return (*dir_ / "ds").string(); }
+    static std::string Model() { return (*dir_ / "lite.model").string(); }
+    static std::string File(const std::string& name) { return (*dir_ / name).string(); }
+
+    static fs::path* dir_;
+    static std::string* fingerprint_;
+};
+fs::path* MapEvalCommands::dir_ = nullptr;
+std::string* MapEvalCommands::fingerprint_ = nullptr;
+
+TEST_F(MapEvalCommands, BuildMapWritesALoadableMap) {
+    const std::string map = File("ref.map");
+    const Output out = RunCoral("build-map --model " + Model() + " --dataset " + Dataset() +
+                                " --runs 00 --out " + map + " --every-m 4 --threads 1");
+    ASSERT_EQ(out.rc, 0) << out.text;
+    auto loaded = LoadPlaceMap(map, 256);
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    EXPECT_EQ(loaded->model_fingerprint, *fingerprint_);
+    ASSERT_GE(loaded->places.size(), 3u);
+    for (const Place& p : loaded->places) {
+        EXPECT_EQ(p.run, "00");
+        EXPECT_EQ(p.condition, "overcast");
+        double norm = 0;
+        for (float v : p.descriptor) norm += double(v) * v;
+        EXPECT_NEAR(norm, 1.0, 1e-3);
+    }
+    // Kept places are at least 4 m apart along the route.
+    for (size_t i = 1; i < loaded->places.size(); ++i)
+        EXPECT_GE((loaded->places[i].T_world_lidar.translation() -
+                   loaded->places[i - 1].T_world_lidar.translation())
+                      .head<2>()
+                      .norm(),
+                  4.0 - 1e-9);
+    EXPECT_NE(out.text.find("index: linear"), std::string::npos) << out.text;
+
+    const Output bad = RunCoral("build-map --model " + Model() + " --dataset " + Dataset() +
+                                " --runs 07 --out " + map);
+    EXPECT_NE(bad.rc, 0);
+    EXPECT_NE(bad.text.find("07"), std::string::npos) << bad.text;
+}
+
+TEST_F(MapEvalCommands, EvalWritesTheReportPlotAndCalibration) {
+    const std::string json = File("eval.json"), png = File("eval.png");
+    const std::string model = File("calibrated.model");
+    fs::copy_file(Model(), model, fs::copy_options::overwrite_existing);
+    const Output out = RunCoral("eval --model " + model + " --dataset " + Dataset() + " --json " +
+                                json + " --plot " + png + " --calibrate --every-m 2 --threads 1");
+    ASSERT_EQ(out.rc, 0) << out.text;
+    std::ifstream in(json);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    for (const char* key :
+         {"recall_at_1", "recall_at_1pct", "recall_at_n", "per_condition", "per_direction",
+          "num_queries", "db_size", "descriptor", "model_fingerprint", "ms_per_descriptor",
+          "open_set", "calibration", "pairs"})
+        EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_EQ(j["recall_at_n"].size(), 25u);
+    EXPECT_EQ(j["descriptor"], "coral");
+    EXPECT_EQ(j["model_fingerprint"], *fingerprint_);
+    EXPECT_EQ(j["num_pairs"], 2);
+    EXPECT_TRUE(j["per_condition"].contains("overcast"));
+    EXPECT_TRUE(j["per_condition"].contains("night"));
+    EXPECT_TRUE(j["per_direction"].contains("reverse"));  // run 01 drives the other way
+    EXPECT_GT(j["ms_per_descriptor"].get<double>(), 0.0);
+    EXPECT_GT(j["num_queries"].get<int>(), 0);
+    const double r1 = j["recall_at_1"], r25 = j["recall_at_n"][24];
+    EXPECT_LE(r1, r25);
+    EXPECT_TRUE(fs::exists(png));
+    ASSERT_TRUE(j["calibration"]["valid"].get<bool>()) << j["calibration"].dump();
+    auto calibrated = DescriptorModel::Load(model);
+    ASSERT_TRUE(calibrated.ok()) << calibrated.status().ToString();
+    EXPECT_DOUBLE_EQ((*calibrated)->info().accept_distance,
+                     j["calibration"]["accept_distance"].get<double>());
+    EXPECT_DOUBLE_EQ((*calibrated)->info().confidence_scale,
+                     j["calibration"]["confidence_scale"].get<double>());
+    EXPECT_EQ((*calibrated)->info().fingerprint, *fingerprint_);  // maps built with it stay valid
+}
+
+TEST_F(MapEvalCommands, ScanContextNeedsNoModel) {
+    const std::string json = File("sc.json");
+    const Output out =
+        RunCoral("eval --descriptor scancontext --dataset " + Dataset() + " --json " + json);
+    ASSERT_EQ(out.rc, 0) << out.text;
+    std::ifstream in(json);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["descriptor"], "scancontext");
+    EXPECT_FALSE(j.contains("calibration"));
+    EXPECT_GT(j["num_queries"].get<int>(), 0);
+}
+
+TEST_F(MapEvalCommands, BadOptionsFailClearly) {
+    Output out = RunCoral("eval --descriptor ele-only --model " + Model() + " --dataset " +
+                          Dataset() + " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("variant"), std::string::npos) << out.text;
+    out = RunCoral("eval --dataset " + Dataset() + " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--model"), std::string::npos) << out.text;
+    out = RunCoral("eval --descriptor scancontext --calibrate --dataset " + Dataset() + " --json " +
+                   File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    out = RunCoral("eval --descriptor scancontext --dataset " + Dataset() + " --runs 00 --json " +
+                   File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("two runs"), std::string::npos) << out.text;
+    out = RunCoral("eval --protocol fancy --descriptor scancontext --dataset " + Dataset() +
+                   " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+}
+
+}  // namespace

@@ -1,0 +1,303 @@
+// coral eval: recall of a descriptor on dataset runs (cross-run or kitti protocol), open-set
+// precision-recall of the top-1 decision, optional calibration stored in the model file, and
+// recall@N plots. Descriptors: the model's (coral / ele-only / vis-only) or Scan Context.
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "common/elevation/ElevationYaml.hpp"
+#include "common/eval/EvalJson.hpp"
+#include "common/eval/RecallPlot.hpp"
+#include "common/eval/RunDescriptors.hpp"
+#include "tools/coral/Command.hpp"
+#include "tools/coral/ProgressBar.hpp"
+
+namespace coral {
+namespace {
+
+struct EvalOptions {
+    std::string model, dataset, runs, json, plot, config;
+    std::string protocol = "cross-run";
+    std::string descriptor = "coral";
+    double every_m = 2.0;
+    double radius_m = 25.0;
+    double kitti_database_s = 170.0;
+    double target_precision = 0.99;
+    int first_frame = 0;
+    int batch = 8;
+    int threads = 0;
+    bool calibrate = false;
+    bool odometry = false;
+};
+
+std::vector<std::string> SplitList(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    for (std::string item; std::getline(ss, item, ',');)
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+int Fail(const Status& s) {
+    std::cerr << "error: " << s.ToString() << "\n";
+    return 2;
+}
+
+// Everything the protocols need from one run: frames (positions, times) and their descriptors.
+struct RunData {
+    std::vector<EvalItem> items;
+    std::vector<Descriptor> descriptors;  // learned descriptors
+    std::vector<ScanContext> scan_contexts;
+};
+
+// Checks that the model file holds the variant --descriptor asks for.
+Status CheckVariant(const std::string& descriptor, const ModelInfo& info) {
+    const bool single = info.variant == "ele-only" || info.variant == "vis-only";
+    if (descriptor == "coral" && single)
+        return Status::BadInput("--descriptor coral needs a fused model; this file holds the " +
+                                info.variant + " variant (use --descriptor " + info.variant + ")");
+    if (descriptor != "coral" && info.variant != descriptor)
+        return Status::BadInput(
+            "--descriptor " + descriptor + " needs a model trained with variant " + descriptor +
+            " (coral train ... variant: " + descriptor + "); this file holds " + info.variant);
+    return Status::Ok();
+}
+
+int RunEval(const EvalOptions& o) {
+    const bool learned = o.descriptor != "scancontext";
+    if (learned && o.model.empty())
+        return Fail(Status::BadInput("--descriptor " + o.descriptor + " needs --model"));
+    if (o.calibrate && !learned)
+        return Fail(Status::BadInput(
+            "--calibrate stores the threshold in a model file; scancontext has none"));
+    std::shared_ptr<DescriptorModel> model;
+    if (learned) {
+        ModelLoadOptions load;
+        load.threads = o.threads;
+        auto m = DescriptorModel::Load(o.model, load);
+        if (!m.ok()) return Fail(m.status());
+        model = *m;
+        if (Status s = CheckVariant(o.descriptor, model->info()); !s.ok()) return Fail(s);
+    }
+    auto dataset = Dataset::Open(o.dataset);
+    if (!dataset.ok()) return Fail(dataset.status());
+    std::vector<RunInfo> runs;
+    for (const std::string& name : SplitList(o.runs)) {
+        auto r = (*dataset)->Run(name);
+        if (!r.ok()) return Fail(r.status());
+        runs.push_back(*r);
+    }
+    if (runs.empty()) runs = (*dataset)->runs();
+    if (o.protocol == "cross-run" && runs.size() < 2)
+        return Fail(Status::BadInput(
+            "the cross-run protocol needs at least two runs (use --protocol kitti)"));
+
+    DescribeOptions d;
+    d.selection.every_m = o.every_m;
+    d.selection.first_frame = o.first_frame;
+    d.batch = o.batch;
+    d.odometry_poses = o.odometry;
+    if (!o.config.empty()) {
+        auto c = LoadObservationConfig(o.config);
+        if (!c.ok()) return Fail(c.status());
+        d.observation = *c;
+    }
+    const ScanContextConfig sc_config;
+    std::vector<EvalRun> eval_runs;
+    std::vector<EvalItem> items;
+    std::vector<Descriptor> descriptors;
+    std::vector<ScanContext> scan_contexts;
+    DescribeTiming timing;
+    double sc_ms = 0;
+    for (size_t r = 0; r < runs.size(); ++r) {
+        const RunInfo& run = runs[r];
+        eval_runs.push_back({run.name, run.condition, run.direction});
+        tools::ProgressBar bar("eval " + o.descriptor + " " + run.name + " (" + run.condition + ")",
+                               run.num_frames, "frames");
+        const FrameProgress progress = [&bar](int done) { bar.Set(done); };
+        std::vector<std::pair<int, std::pair<TimestampNs, Eigen::Isometry3d>>> frames;
+        if (learned) {
+            DescribeTiming t;
+            auto described = DescribeRun(**dataset, run, *model, d, progress, &t);
+            if (!described.ok()) return Fail(described.status());
+            for (auto& f : *described) {
+                frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
+                descriptors.push_back(std::move(f.descriptor));
+            }
+            timing.embed_ms += t.embed_ms;
+            timing.observation_ms += t.observation_ms;
+            timing.descriptors += t.descriptors;
+        } else {
+            double ms = 0;
+            auto described = ScanContextRun(**dataset, run, sc_config, d.selection, progress, &ms);
+            if (!described.ok()) return Fail(described.status());
+            for (auto& f : *described) {
+                frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
+                scan_contexts.push_back(std::move(f.scan_context));
+            }
+            sc_ms += ms * described->size();
+            timing.descriptors += static_cast<int>(described->size());
+        }
+        bar.Finish(std::to_string(frames.size()) + " places");
+        const TimestampNs t0 = frames.empty() ? 0 : frames.front().second.first;
+        for (const auto& [frame, pose] : frames)
+            items.push_back({static_cast<int>(r), frame, pose.second.translation().head<2>(),
+                             1e-9 * static_cast<double>(pose.first - t0)});
+    }
+
+    // Exact search for learned descriptors (evaluation must not depend on FLANN's approximation).
+    const RankFn rank = [&](const std::vector<int>& db, const std::vector<int>& queries, int k) {
+        std::vector<std::vector<Match>> out;
+        if (learned) {
+            std::vector<Descriptor> db_d, q_d;
+            for (int i : db) db_d.push_back(descriptors[i]);
+            for (int i : queries) q_d.push_back(descriptors[i]);
+            IndexConfig ic;
+            ic.kind = "linear";
+            PlaceIndex index(ic);
+            if (Status s = index.Build(db_d, static_cast<int>(db_d.front().size())); !s.ok())
+                return out;
+            return index.QueryBatch(q_d, k);
+        }
+        std::vector<ScanContext> db_sc;
+        for (int i : db) db_sc.push_back(scan_contexts[i]);
+        ScanContextDatabase database(sc_config);
+        database.Build(std::move(db_sc));
+        for (int i : queries) out.push_back(database.Query(scan_contexts[i], k));
+        return out;
+    };
+    ProtocolConfig pc;
+    pc.recall.positive_radius_m = o.radius_m;
+    pc.kitti_database_s = o.kitti_database_s;
+    const ProtocolResult result = o.protocol == "kitti"
+                                      ? EvaluateKitti(eval_runs, items, rank, pc)
+                                      : EvaluateCrossRun(eval_runs, items, rank, pc);
+    if (result.pairs.empty() || result.overall.num_queries == 0)
+        return Fail(Status::BadInput("no query has a database place within " +
+                                     std::to_string(o.radius_m) +
+                                     " m (check --runs, --protocol and --radius-m)"));
+
+    nlohmann::json j = ProtocolJson(result, eval_runs);
+    j["descriptor"] = o.descriptor;
+    j["dataset"] = o.dataset;
+    j["model"] = o.model;
+    j["model_fingerprint"] = learned ? model->info().fingerprint : "";
+    j["model_variant"] = learned ? model->info().variant : "";
+    j["positive_radius_m"] = o.radius_m;
+    j["every_m"] = o.every_m;
+    j["num_descriptors"] = timing.descriptors;
+    j["ms_per_descriptor"] =
+        timing.descriptors > 0 ? (learned ? timing.embed_ms : sc_ms) / timing.descriptors : 0.0;
+    if (learned)
+        j["ms_per_observation"] =
+            timing.descriptors > 0 ? timing.observation_ms / timing.descriptors : 0.0;
+    const OpenSetResult open_set = ComputeOpenSet(result.open_set, o.target_precision);
+    j["open_set"] = OpenSetJson(open_set);
+    if (learned) {
+        const Calibration cal = Calibrate(result.open_set, o.target_precision);
+        j["calibration"] = CalibrationJson(cal);
+        if (o.calibrate) {
+            if (!cal.valid)
+                return Fail(
+                    Status::BadInput("calibration failed: no threshold gives any correct match"));
+            if (Status s =
+                    WriteModelCalibration(o.model, cal.accept_distance, cal.confidence_scale);
+                !s.ok())
+                return Fail(s);
+            j["calibration"]["written_to"] = o.model;
+        }
+    }
+    {
+        std::ofstream out(o.json);
+        if (!out) return Fail(Status::BadInput("cannot write " + o.json));
+        out << j.dump(2) << "\n";
+    }
+    if (!o.plot.empty()) {
+        std::vector<RecallCurve> curves = {{"all pairs", result.overall.recall_at_n, false}};
+        for (const auto& [name, r] : result.per_direction)
+            if (result.per_direction.size() > 1)
+                curves.push_back({name + " direction", r.recall_at_n, true});
+        for (const auto& [name, r] : result.per_condition)
+            if (result.per_condition.size() > 1)
+                curves.push_back({"query " + name, r.recall_at_n, false});
+        PlotConfig plot;
+        plot.title = o.descriptor + ", " + result.protocol + " protocol (" +
+                     std::to_string(result.pairs.size()) + " run pairs, " +
+                     std::to_string(result.overall.num_queries) + " queries)";
+        if (Status s = PlotRecallCurves(curves, plot, o.plot); !s.ok()) return Fail(s);
+    }
+    std::printf(
+        "%s %s: recall@1 %.4f, recall@1%% %.4f (N=%d), %d queries over %zu pairs, db %d; "
+        "max F1 %.3f; %.2f ms/descriptor\n",
+        o.descriptor.c_str(), result.protocol.c_str(), result.overall.recall_at_1(),
+        result.overall.recall_at_1pct, result.overall.one_percent_n, result.overall.num_queries,
+        result.pairs.size(), result.overall.db_size, open_set.max_f1,
+        j["ms_per_descriptor"].get<double>());
+    for (const auto& [name, r] : result.per_direction)
+        std::printf("  %-8s direction: recall@1 %.4f, recall@1%% %.4f\n", name.c_str(),
+                    r.recall_at_1(), r.recall_at_1pct);
+    for (const auto& [name, r] : result.per_condition)
+        std::printf("  query %-10s recall@1 %.4f, recall@1%% %.4f\n", name.c_str(), r.recall_at_1(),
+                    r.recall_at_1pct);
+    std::printf("report: %s%s%s\n", o.json.c_str(),
+                o.plot.empty() ? "" : ", plot: ", o.plot.c_str());
+    return 0;
+}
+
+tools::Registration reg{
+    "eval", [](CLI::App& app, int& exit_code) {
+        auto o = std::make_shared<EvalOptions>();
+        auto* sub = app.add_subcommand("eval",
+                                       "Recall@N of a descriptor on dataset runs. cross-run: every "
+                                       "ordered pair of different runs, one "
+                                       "as database, the other as queries; kitti: per run, the "
+                                       "first 170 s are the database. A query "
+                                       "is a hit when a retrieved place lies within --radius-m");
+        sub->add_option("--model", o->model, "Model file (not needed for --descriptor scancontext)")
+            ->check(CLI::ExistingFile);
+        sub->add_option("--dataset", o->dataset, "Dataset folder")
+            ->required()
+            ->check(CLI::ExistingDirectory);
+        sub->add_option("--runs", o->runs, "Comma-separated run names (default: every run)");
+        sub->add_option("--protocol", o->protocol, "cross-run or kitti")
+            ->check(CLI::IsMember({"cross-run", "kitti"}));
+        sub->add_option("--descriptor", o->descriptor,
+                        "coral (the model's fused descriptor), ele-only / vis-only (a model of "
+                        "that variant), "
+                        "scancontext (training-free)")
+            ->check(CLI::IsMember({"coral", "ele-only", "vis-only", "scancontext"}));
+        sub->add_option("--json", o->json, "Report to write")->required();
+        sub->add_option("--plot", o->plot, "Also draw recall@N curves to this PNG");
+        sub->add_flag(
+            "--calibrate", o->calibrate,
+            "Store the distance at --target-precision and the confidence slope in the model file");
+        sub->add_option("--target-precision", o->target_precision,
+                        "Precision of the accept threshold")
+            ->check(CLI::Range(0.5, 1.0));
+        sub->add_option("--every-m", o->every_m,
+                        "Evaluate a frame every this many metres of travel")
+            ->check(CLI::Range(0.0, 1000.0));
+        sub->add_option("--first-frame", o->first_frame,
+                        "Frames before this are fused but not evaluated")
+            ->check(CLI::NonNegativeNumber);
+        sub->add_option("--radius-m", o->radius_m,
+                        "A retrieved place within this distance is a hit")
+            ->check(CLI::Range(0.1, 1000.0));
+        sub->add_option("--kitti-database-s", o->kitti_database_s,
+                        "kitti protocol: seconds of each run in the database")
+            ->check(CLI::Range(1.0, 1e6));
+        sub->add_option("--config", o->config,
+                        "YAML with an `elevation:` section (as the server's)")
+            ->check(CLI::ExistingFile);
+        sub->add_option("--batch", o->batch, "Observations per network call")
+            ->check(CLI::Range(1, 256));
+        sub->add_option("--threads", o->threads, "libtorch threads (0 = default)")
+            ->check(CLI::Range(0, 256));
+        sub->add_flag("--odometry", o->odometry, "Fuse scans at the drifting odometry poses");
+        sub->callback([o, &exit_code] { exit_code = RunEval(*o); });
+    }};
+
+}  // namespace
+}  // namespace coral
