@@ -5,52 +5,32 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <sstream>
 
-#include "common/elevation/ElevationYaml.hpp"
 #include "common/eval/EvalJson.hpp"
 #include "common/eval/RecallPlot.hpp"
 #include "common/eval/RunDescriptors.hpp"
 #include "tools/coral/Command.hpp"
+#include "tools/coral/DatasetInputs.hpp"
 #include "tools/coral/ProgressBar.hpp"
 
 namespace coral {
 namespace {
 
 struct EvalOptions {
-    std::string model, dataset, runs, json, plot, config;
+    tools::DatasetArgs inputs;
+    std::string json, plot;
     std::string protocol = "cross-run";
     std::string descriptor = "coral";
-    double every_m = 2.0;
     double radius_m = 25.0;
     double kitti_database_s = 170.0;
     double target_precision = 0.99;
-    int first_frame = 0;
-    int batch = 8;
-    int threads = 0;
     bool calibrate = false;
-    bool odometry = false;
 };
-
-std::vector<std::string> SplitList(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    for (std::string item; std::getline(ss, item, ',');)
-        if (!item.empty()) out.push_back(item);
-    return out;
-}
 
 int Fail(const Status& s) {
     std::cerr << "error: " << s.ToString() << "\n";
     return 2;
 }
-
-// Everything the protocols need from one run: frames (positions, times) and their descriptors.
-struct RunData {
-    std::vector<EvalItem> items;
-    std::vector<Descriptor> descriptors;  // learned descriptors
-    std::vector<ScanContext> scan_contexts;
-};
 
 // Checks that the model file holds the variant --descriptor asks for.
 Status CheckVariant(const std::string& descriptor, const ModelInfo& info) {
@@ -67,43 +47,24 @@ Status CheckVariant(const std::string& descriptor, const ModelInfo& info) {
 
 int RunEval(const EvalOptions& o) {
     const bool learned = o.descriptor != "scancontext";
-    if (learned && o.model.empty())
+    if (learned && o.inputs.model.empty())
         return Fail(Status::BadInput("--descriptor " + o.descriptor + " needs --model"));
     if (o.calibrate && !learned)
         return Fail(Status::BadInput(
             "--calibrate stores the threshold in a model file; scancontext has none"));
-    std::shared_ptr<DescriptorModel> model;
-    if (learned) {
-        ModelLoadOptions load;
-        load.threads = o.threads;
-        auto m = DescriptorModel::Load(o.model, load);
-        if (!m.ok()) return Fail(m.status());
-        model = *m;
+    tools::DatasetArgs args = o.inputs;
+    if (!learned) args.model.clear();  // Scan Context ignores a model
+    auto in = tools::OpenDatasetInputs(args);
+    if (!in.ok()) return Fail(in.status());
+    const std::shared_ptr<DescriptorModel> model = in->model;
+    if (learned)
         if (Status s = CheckVariant(o.descriptor, model->info()); !s.ok()) return Fail(s);
-    }
-    auto dataset = Dataset::Open(o.dataset);
-    if (!dataset.ok()) return Fail(dataset.status());
-    std::vector<RunInfo> runs;
-    for (const std::string& name : SplitList(o.runs)) {
-        auto r = (*dataset)->Run(name);
-        if (!r.ok()) return Fail(r.status());
-        runs.push_back(*r);
-    }
-    if (runs.empty()) runs = (*dataset)->runs();
+    const std::vector<RunInfo>& runs = in->runs;
     if (o.protocol == "cross-run" && runs.size() < 2)
         return Fail(Status::BadInput(
             "the cross-run protocol needs at least two runs (use --protocol kitti)"));
-
-    DescribeOptions d;
-    d.selection.every_m = o.every_m;
-    d.selection.first_frame = o.first_frame;
-    d.batch = o.batch;
-    d.odometry_poses = o.odometry;
-    if (!o.config.empty()) {
-        auto c = LoadObservationConfig(o.config);
-        if (!c.ok()) return Fail(c.status());
-        d.observation = *c;
-    }
+    const DescribeOptions& d = in->describe;
+    const Dataset& dataset = *in->dataset;
     const ScanContextConfig sc_config;
     std::vector<EvalRun> eval_runs;
     std::vector<EvalItem> items;
@@ -120,7 +81,7 @@ int RunEval(const EvalOptions& o) {
         std::vector<std::pair<int, std::pair<TimestampNs, Eigen::Isometry3d>>> frames;
         if (learned) {
             DescribeTiming t;
-            auto described = DescribeRun(**dataset, run, *model, d, progress, &t);
+            auto described = DescribeRun(dataset, run, *model, d, progress, &t);
             if (!described.ok()) return Fail(described.status());
             for (auto& f : *described) {
                 frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
@@ -131,7 +92,7 @@ int RunEval(const EvalOptions& o) {
             timing.descriptors += t.descriptors;
         } else {
             double ms = 0;
-            auto described = ScanContextRun(**dataset, run, sc_config, d.selection, progress, &ms);
+            auto described = ScanContextRun(dataset, run, sc_config, d.selection, progress, &ms);
             if (!described.ok()) return Fail(described.status());
             for (auto& f : *described) {
                 frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
@@ -181,12 +142,12 @@ int RunEval(const EvalOptions& o) {
 
     nlohmann::json j = ProtocolJson(result, eval_runs);
     j["descriptor"] = o.descriptor;
-    j["dataset"] = o.dataset;
-    j["model"] = o.model;
+    j["dataset"] = o.inputs.dataset;
+    j["model"] = o.inputs.model;
     j["model_fingerprint"] = learned ? model->info().fingerprint : "";
     j["model_variant"] = learned ? model->info().variant : "";
     j["positive_radius_m"] = o.radius_m;
-    j["every_m"] = o.every_m;
+    j["every_m"] = o.inputs.every_m;
     j["num_descriptors"] = timing.descriptors;
     j["ms_per_descriptor"] =
         timing.descriptors > 0 ? (learned ? timing.embed_ms : sc_ms) / timing.descriptors : 0.0;
@@ -202,11 +163,11 @@ int RunEval(const EvalOptions& o) {
             if (!cal.valid)
                 return Fail(
                     Status::BadInput("calibration failed: no threshold gives any correct match"));
-            if (Status s =
-                    WriteModelCalibration(o.model, cal.accept_distance, cal.confidence_scale);
+            if (Status s = WriteModelCalibration(o.inputs.model, cal.accept_distance,
+                                                 cal.confidence_scale);
                 !s.ok())
                 return Fail(s);
-            j["calibration"]["written_to"] = o.model;
+            j["calibration"]["written_to"] = o.inputs.model;
         }
     }
     {
@@ -249,24 +210,22 @@ int RunEval(const EvalOptions& o) {
 tools::Registration reg{
     "eval", [](CLI::App& app, int& exit_code) {
         auto o = std::make_shared<EvalOptions>();
-        auto* sub = app.add_subcommand("eval",
-                                       "Recall@N of a descriptor on dataset runs. cross-run: every "
-                                       "ordered pair of different runs, one "
-                                       "as database, the other as queries; kitti: per run, the "
-                                       "first 170 s are the database. A query "
-                                       "is a hit when a retrieved place lies within --radius-m");
-        sub->add_option("--model", o->model, "Model file (not needed for --descriptor scancontext)")
-            ->check(CLI::ExistingFile);
-        sub->add_option("--dataset", o->dataset, "Dataset folder")
-            ->required()
-            ->check(CLI::ExistingDirectory);
-        sub->add_option("--runs", o->runs, "Comma-separated run names (default: every run)");
+        auto* sub = app.add_subcommand(
+            "eval",
+            "Recall@N of a descriptor on dataset runs (docs/eval.md). cross-run: every ordered "
+            "pair of "
+            "different runs, one as database, the other as queries; kitti: per run, the first 170 "
+            "s are "
+            "the database. A query is a hit when a retrieved place lies within --radius-m");
+        tools::AddDatasetOptions(sub, o->inputs, /*model_required=*/false, "Evaluate");
         sub->add_option("--protocol", o->protocol, "cross-run or kitti")
+            ->capture_default_str()
             ->check(CLI::IsMember({"cross-run", "kitti"}));
-        sub->add_option("--descriptor", o->descriptor,
-                        "coral (the model's fused descriptor), ele-only / vis-only (a model of "
-                        "that variant), "
-                        "scancontext (training-free)")
+        sub->add_option(
+               "--descriptor", o->descriptor,
+               "coral (the model's fused descriptor), ele-only / vis-only (a model of that "
+               "variant), scancontext (training-free, needs no model)")
+            ->capture_default_str()
             ->check(CLI::IsMember({"coral", "ele-only", "vis-only", "scancontext"}));
         sub->add_option("--json", o->json, "Report to write")->required();
         sub->add_option("--plot", o->plot, "Also draw recall@N curves to this PNG");
@@ -275,27 +234,16 @@ tools::Registration reg{
             "Store the distance at --target-precision and the confidence slope in the model file");
         sub->add_option("--target-precision", o->target_precision,
                         "Precision of the accept threshold")
+            ->capture_default_str()
             ->check(CLI::Range(0.5, 1.0));
-        sub->add_option("--every-m", o->every_m,
-                        "Evaluate a frame every this many metres of travel")
-            ->check(CLI::Range(0.0, 1000.0));
-        sub->add_option("--first-frame", o->first_frame,
-                        "Frames before this are fused but not evaluated")
-            ->check(CLI::NonNegativeNumber);
         sub->add_option("--radius-m", o->radius_m,
                         "A retrieved place within this distance is a hit")
+            ->capture_default_str()
             ->check(CLI::Range(0.1, 1000.0));
         sub->add_option("--kitti-database-s", o->kitti_database_s,
                         "kitti protocol: seconds of each run in the database")
+            ->capture_default_str()
             ->check(CLI::Range(1.0, 1e6));
-        sub->add_option("--config", o->config,
-                        "YAML with an `elevation:` section (as the server's)")
-            ->check(CLI::ExistingFile);
-        sub->add_option("--batch", o->batch, "Observations per network call")
-            ->check(CLI::Range(1, 256));
-        sub->add_option("--threads", o->threads, "libtorch threads (0 = default)")
-            ->check(CLI::Range(0, 256));
-        sub->add_flag("--odometry", o->odometry, "Fuse scans at the drifting odometry poses");
         sub->callback([o, &exit_code] { exit_code = RunEval(*o); });
     }};
 
