@@ -48,6 +48,7 @@ class PlaceIndex {
     Status Load(const std::string& path, const PlaceMap& map);
 
     // Best k places, nearest first (k is clipped to size()); empty if the query's length is wrong.
+    // Query and QueryBatch are const and safe to call from several threads at once.
     std::vector<Match> Query(const Descriptor& query, int k) const;
     // Many queries at once (exact search uses one matrix product for all).
     std::vector<std::vector<Match>> QueryBatch(const std::vector<Descriptor>& queries, int k) const;
