@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/SyntheticRoute.hpp"
@@ -124,6 +125,33 @@ TEST(PlaceIndex, FlannAgreesWithExactOn100kRouteMap) {
         agree += !m.empty() && m[0].place == truth[q][0].place;
     }
     EXPECT_GE(agree, 990) << agree << " of 1000 agree";
+}
+
+TEST(PlaceIndex, ConcurrentQueriesMatchSequentialOnes) {
+    SyntheticRouteConfig route;
+    route.dim = 64;
+    const auto db = MakeRouteDescriptors(4000, route);
+    const auto queries = MakeNoisyQueries(db, 200, route);
+    for (const char* kind : {"linear", "kmeans", "kdtree"}) {
+        PlaceIndex index(Kind(kind));
+        ASSERT_TRUE(index.Build(db, 64).ok());
+        std::vector<std::vector<Match>> expected;
+        for (const auto& q : queries) expected.push_back(index.Query(q, 3));
+        std::vector<std::vector<std::vector<Match>>> got(
+            4, std::vector<std::vector<Match>>(queries.size()));
+        std::vector<std::thread> threads;
+        for (int t = 0; t < 4; ++t)
+            threads.emplace_back([&, t] {
+                for (size_t q = 0; q < queries.size(); ++q) got[t][q] = index.Query(queries[q], 3);
+            });
+        for (auto& th : threads) th.join();
+        for (int t = 0; t < 4; ++t)
+            for (size_t q = 0; q < queries.size(); ++q) {
+                ASSERT_EQ(got[t][q].size(), expected[q].size()) << kind;
+                for (size_t i = 0; i < expected[q].size(); ++i)
+                    EXPECT_EQ(got[t][q][i].place, expected[q][i].place) << kind;
+            }
+    }
 }
 
 class SavedIndex : public ::testing::TestWithParam<std::string> {};
