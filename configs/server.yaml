@@ -12,7 +12,7 @@ dds:
   initial_peers: []              # unicast discovery peers when multicast is unavailable
   profiles_xml: ""               # a Fast DDS XML file (configs/dds/*.xml) replaces the above
   participant_profile: ""
-model: models/coral-lite.pt
+model: models/coral-lite.coral
 model_threads: 0                 # libtorch intra-op threads; 0 = its default (all cores)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
 allowed_map_dirs: [maps]
