@@ -59,13 +59,15 @@ TEST(OpenSet, CalibrationFitsTheSlopeByMaximumLikelihood) {
     ASSERT_TRUE(c.valid);
     const OpenSetResult r = ComputeOpenSet(s);
     EXPECT_EQ(c.reached_target, r.reaches_target);
-    EXPECT_DOUBLE_EQ(c.accept_distance, r.reaches_target ? r.distance_at_target : r.max_f1_threshold);
+    EXPECT_DOUBLE_EQ(c.accept_distance,
+                     r.reaches_target ? r.distance_at_target : r.max_f1_threshold);
     EXPECT_GE(c.precision_at_accept, r.reaches_target ? 0.99 : 0.0);
     // The slope maximises the likelihood: nudging it either way lowers it.
     const double best = CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale);
     EXPECT_GT(best, CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale * 1.05));
     EXPECT_GT(best, CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale * 0.95));
-    EXPECT_DOUBLE_EQ(MatchConfidence(c.accept_distance, c.accept_distance, c.confidence_scale), 0.5);
+    EXPECT_DOUBLE_EQ(MatchConfidence(c.accept_distance, c.accept_distance, c.confidence_scale),
+                     0.5);
     // Only the nearest matches reach 99% precision here (P(correct | 0) = 0.993).
     EXPECT_LT(c.accept_distance, 0.2);
     EXPECT_GT(MatchConfidence(0.0, c.accept_distance, c.confidence_scale),
