@@ -230,9 +230,11 @@ class ServerProcess {
 // OfflineMatches with k = map size). The descriptors match up to float rounding (poses travel as
 // quaternions, stamps are shifted, batches differ), and an untrained model puts places within
 // ~1e-3 of each other, so ranks may swap only between places whose offline distances are tied
-// within `tol`; every returned distance must equal the offline one within `tol`.
+// within `tol`; every returned distance must equal the offline one within `tol`. Measured
+// differences are 1e-4..6e-4 at distances of 0.12..0.15 since the MLP-bias initialisation fix
+// spread untrained descriptors more; 2e-3 leaves margin and still separates ranks.
 inline void ExpectSameRanking(const RecognizeResult& r, const std::vector<Match>& all_offline,
-                              size_t k, const std::string& who, float tol = 1e-4f) {
+                              size_t k, const std::string& who, float tol = 2e-3f) {
     ASSERT_EQ(r.matches.size(), std::min(k, all_offline.size())) << who;
     std::map<int, float> offline;
     for (const Match& m : all_offline) offline[m.place] = m.distance;

@@ -35,10 +35,7 @@ class ServiceProcess : public ::testing::Test {
         ASSERT_TRUE(r.status.ok()) << robot << ": " << r.status.ToString();
         auto offline = data_->OfflineMatches(run, last, 1000, data_->map_a);
         ASSERT_TRUE(offline.ok()) << offline.status().ToString();
-        // Measured after the MLP-bias initialisation change (untrained descriptors now spread
-        // more): server and offline distances differ by 1e-4..6e-4 (batching, quaternion poses,
-        // shifted stamps); 2e-3 keeps the check meaningful at distances of ~0.12..0.15.
-        ExpectSameRanking(r, *offline, 5, robot, 2e-3f);
+        ExpectSameRanking(r, *offline, 5, robot);
         EXPECT_EQ(r.map_version, 1u);
     }
 
