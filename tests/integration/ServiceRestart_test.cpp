@@ -41,7 +41,8 @@ TEST(ServiceRestart, RunningClientFindsTheRestartedServer) {
     ASSERT_EQ(after.matches.size(), before.matches.size());
     // The same frames give the same answer (places with tied distances may swap).
     for (size_t i = 0; i < before.matches.size(); ++i) {
-        EXPECT_NEAR(after.matches[i].distance, before.matches[i].distance, 1e-4) << "rank " << i;
+        // Tolerance as ExpectSameRanking: 1e-4..6e-4 measured between runs of the same frames.
+        EXPECT_NEAR(after.matches[i].distance, before.matches[i].distance, 2e-3) << "rank " << i;
     }
     EXPECT_EQ(server->Kill(SIGTERM), 0);
 }
