@@ -1,5 +1,7 @@
 #include "server/ElevationSource.hpp"
 
+#include "common/eval/RunDescriptors.hpp"
+
 namespace coral::server {
 
 namespace {
@@ -28,10 +30,8 @@ class ElevationSource : public ObservationSource {
 
 Result<ObservationSourceFactory> MakeElevationSourceFactory(const ServerConfig& config,
                                                             const ModelInfo& model) {
-    // The model fixes the image size it was trained on; the rest comes from the config.
-    ObservationConfig c = config.elevation;
-    c.image.rows = model.elevation_rows;
-    c.image.cols = model.elevation_cols;
+    // The model fixes the image geometry it was trained on; the rest comes from the config.
+    ObservationConfig c = ObservationConfigForModel(config.elevation, model);
     if (Status s = c.Validate(); !s.ok())
         return Status::BadInput("elevation config: " + s.message());
     return ObservationSourceFactory([c] { return std::make_unique<ElevationSource>(c); });

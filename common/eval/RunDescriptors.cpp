@@ -33,6 +33,8 @@ std::vector<int> SelectFrames(const std::vector<Eigen::Isometry3d>& T_world_lida
 ObservationConfig ObservationConfigForModel(ObservationConfig config, const ModelInfo& info) {
     config.image.rows = info.elevation_rows;
     config.image.cols = info.elevation_cols;
+    config.image.cell_size_m = info.elevation_cell_size_m;
+    config.image.forward = info.elevation_forward;
     return config;
 }
 

@@ -20,6 +20,8 @@ struct ModelInfo {
     int image_height = 112;
     int elevation_rows = 80;
     int elevation_cols = 80;
+    double elevation_cell_size_m = 0.5;  // elevation-image geometry the model was trained on
+    bool elevation_forward = true;
     std::string fingerprint;  // hash of config and weights
     // Open-set decision (set by `coral eval --calibrate`); threshold <= 0 means uncalibrated.
     double accept_distance = 0.0;

@@ -174,6 +174,8 @@ ModelInfo MakeModelInfo(const NetConfig& c) {
     info.image_height = c.image_height;
     info.elevation_rows = c.elevation_rows;
     info.elevation_cols = c.elevation_cols;
+    info.elevation_cell_size_m = c.elevation_cell_size_m;
+    info.elevation_forward = c.elevation_forward;
     return info;
 }
 

@@ -30,6 +30,10 @@ struct NetConfig {
     // the last three groups merged FPN-style at the resolution of the third.
     int elevation_rows = 80;  // [cells] must match the elevation image
     int elevation_cols = 80;
+    // The rest of the elevation-image geometry the weights were trained on; the server, build-map
+    // and eval build their images with these values, whatever their own config says.
+    double elevation_cell_size_m = 0.5;
+    bool elevation_forward = true;  // true: window ahead of the robot; false: centred on it
     std::vector<int> structural_convs = {2, 4, 4, 6, 6};
     std::vector<int> structural_channels = {64, 64, 128, 192, 256};
     int structural_fpn_channels = 256;

@@ -34,6 +34,8 @@ Result<NetConfig> NetConfigFromYaml(const YAML::Node& model) {
                                                 "visual_fpn_channels",
                                                 "elevation_rows",
                                                 "elevation_cols",
+                                                "elevation_cell_size_m",
+                                                "elevation_forward",
                                                 "structural_convs",
                                                 "structural_channels",
                                                 "structural_fpn_channels",
@@ -66,6 +68,8 @@ Result<NetConfig> NetConfigFromYaml(const YAML::Node& model) {
     if (s.ok()) s = Read(model, "visual_fpn_channels", c.visual_fpn_channels);
     if (s.ok()) s = Read(model, "elevation_rows", c.elevation_rows);
     if (s.ok()) s = Read(model, "elevation_cols", c.elevation_cols);
+    if (s.ok()) s = Read(model, "elevation_cell_size_m", c.elevation_cell_size_m);
+    if (s.ok()) s = Read(model, "elevation_forward", c.elevation_forward);
     if (s.ok()) s = Read(model, "structural_convs", c.structural_convs);
     if (s.ok()) s = Read(model, "structural_channels", c.structural_channels);
     if (s.ok()) s = Read(model, "structural_fpn_channels", c.structural_fpn_channels);
@@ -106,6 +110,8 @@ std::string NetConfigToYamlText(const NetConfig& c) {
     out << YAML::Key << "visual_fpn_channels" << YAML::Value << c.visual_fpn_channels;
     out << YAML::Key << "elevation_rows" << YAML::Value << c.elevation_rows;
     out << YAML::Key << "elevation_cols" << YAML::Value << c.elevation_cols;
+    out << YAML::Key << "elevation_cell_size_m" << YAML::Value << c.elevation_cell_size_m;
+    out << YAML::Key << "elevation_forward" << YAML::Value << c.elevation_forward;
     seq("structural_convs", c.structural_convs);
     seq("structural_channels", c.structural_channels);
     out << YAML::Key << "structural_fpn_channels" << YAML::Value << c.structural_fpn_channels;

@@ -159,5 +159,44 @@ TEST(TrainAugment, CropKeepsEveryCellOnItsScenePoint) {
     EXPECT_GT(kept, 4);
 }
 
+TEST(TrainAugment, RotationTurnsCellsGridAndMaskTogether) {
+    PreparedSample s;
+    s.image_rgb = cv::Mat::zeros(8, 8, CV_8UC3);
+    s.elevation.create(4, 4, CV_8UC1);
+    for (int i = 0; i < 16; ++i) {
+        s.elevation.data[i] = static_cast<uint8_t>(10 + i);
+        s.grid_xy.push_back(0.01f * i);
+        s.grid_xy.push_back(-0.01f * i);
+        s.mask.push_back(i % 3 == 0 ? 0 : 1);
+    }
+    const cv::Mat original = s.elevation.clone();
+    const PreparedSample same = RotateStructure(s, 0.0);
+    EXPECT_EQ(cv::norm(same.elevation, s.elevation, cv::NORM_L1), 0.0);
+    EXPECT_EQ(same.grid_xy, s.grid_xy);
+    // Half a turn about the centre: cell (r, c) shows what cell (3 - r, 3 - c) showed.
+    const PreparedSample half = RotateStructure(s, M_PI);
+    for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) {
+            const int o = r * 4 + c, i = (3 - r) * 4 + (3 - c);
+            EXPECT_EQ(half.elevation.at<uint8_t>(r, c), s.elevation.data[i]) << r << "," << c;
+            EXPECT_EQ(half.mask[o], s.mask[i]);
+            EXPECT_EQ(half.grid_xy[2 * o], s.grid_xy[2 * i]);
+            EXPECT_EQ(half.grid_xy[2 * o + 1], s.grid_xy[2 * i + 1]);
+        }
+    }
+    // A quarter turn moves the corner cell (0, 0) to a neighbouring corner, never in place.
+    const PreparedSample quarter = RotateStructure(s, M_PI / 2);
+    const uint8_t corner = s.elevation.at<uint8_t>(0, 0);
+    EXPECT_NE(quarter.elevation.at<uint8_t>(0, 0), corner);
+    EXPECT_TRUE(quarter.elevation.at<uint8_t>(0, 3) == corner ||
+                quarter.elevation.at<uint8_t>(3, 0) == corner);
+    // An eighth of a turn pushes the corners out of the window: empty and masked.
+    const PreparedSample eighth = RotateStructure(s, M_PI / 4);
+    EXPECT_EQ(eighth.elevation.at<uint8_t>(0, 0), 0);
+    EXPECT_EQ(eighth.mask[0], 0);
+    // The source (a cached sample in training) is never written to.
+    EXPECT_EQ(cv::norm(original, s.elevation, cv::NORM_L1), 0.0);
+}
+
 }  // namespace
 }  // namespace coral::train

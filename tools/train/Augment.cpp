@@ -30,14 +30,45 @@ PreparedSample CropSample(const PreparedSample& s, double x0, double y0, double 
     return out;
 }
 
+PreparedSample RotateStructure(const PreparedSample& s, double yaw_rad) {
+    const int rows = s.elevation.rows, cols = s.elevation.cols;
+    PreparedSample out = s;
+    // A new buffer (assigning a MatExpr would write into the pixels shared with the cached sample).
+    out.elevation = cv::Mat(rows, cols, CV_8UC1, cv::Scalar(0));
+    const double cs = std::cos(yaw_rad), sn = std::sin(yaw_rad);
+    const double r0 = 0.5 * rows, c0 = 0.5 * cols;
+    for (int r = 0; r < rows; ++r) {
+        for (int c = 0; c < cols; ++c) {
+            // Inverse rotation of the output cell centre gives the source cell.
+            const double dr = r + 0.5 - r0, dc = c + 0.5 - c0;
+            const int sr = static_cast<int>(std::floor(r0 + cs * dr - sn * dc));
+            const int sc = static_cast<int>(std::floor(c0 + sn * dr + cs * dc));
+            const size_t o = static_cast<size_t>(r) * cols + c;
+            if (sr < 0 || sr >= rows || sc < 0 || sc >= cols) {
+                out.mask[o] = 0;
+                out.grid_xy[2 * o] = out.grid_xy[2 * o + 1] = -2.f;
+                continue;
+            }
+            const size_t i = static_cast<size_t>(sr) * cols + sc;
+            out.elevation.at<uint8_t>(r, c) = s.elevation.at<uint8_t>(sr, sc);
+            out.mask[o] = s.mask[i];
+            out.grid_xy[2 * o] = s.grid_xy[2 * i];
+            out.grid_xy[2 * o + 1] = s.grid_xy[2 * i + 1];
+        }
+    }
+    return out;
+}
+
 PreparedSample Augment(const PreparedSample& s, const AugmentConfig& c, std::mt19937_64& rng) {
     if (!c.enabled) return s;
     std::uniform_real_distribution<double> u(0.0, 1.0);
     PreparedSample out = s;
+    if (c.yaw_deg > 0) out = RotateStructure(s, (2 * u(rng) - 1) * c.yaw_deg * M_PI / 180.0);
     if (c.crop_min_scale < 1.0) {
         const double scale = c.crop_min_scale + (1.0 - c.crop_min_scale) * u(rng);
         const double w = scale * s.image_rgb.cols, h = scale * s.image_rgb.rows;
-        out = CropSample(s, u(rng) * (s.image_rgb.cols - w), u(rng) * (s.image_rgb.rows - h), w, h);
+        out =
+            CropSample(out, u(rng) * (s.image_rgb.cols - w), u(rng) * (s.image_rgb.rows - h), w, h);
     }
     const double brightness = 1.0 + c.brightness * (2 * u(rng) - 1);
     const double contrast = 1.0 + c.contrast * (2 * u(rng) - 1);

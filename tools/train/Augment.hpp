@@ -1,8 +1,8 @@
 #pragma once
 // Training-time augmentation of a prepared sample: colour jitter and a small random crop of the
 // camera image, with the projection grid moved so every cell still samples the same scene
-// point (cells leaving the crop are masked). Per-sample, so a yaw rotation of the structural
-// input can join here later.
+// point (cells leaving the crop are masked), and a random yaw rotation of the structural input
+// (a robot-centred elevation image with its projection grid) about the robot.
 #include <random>
 
 #include "common/net/Preprocess.hpp"
@@ -16,5 +16,10 @@ PreparedSample Augment(const PreparedSample& sample, const AugmentConfig& config
 // The crop part alone, exposed for tests: crop [x0, x0 + w) x [y0, y0 + h) in pixels of the
 // (already resized) image, resized back to the input size.
 PreparedSample CropSample(const PreparedSample& sample, double x0, double y0, double w, double h);
+
+// The rotation part alone: cell content turned by `yaw_rad` (counter-clockwise seen from above,
+// as the robot turning right by that angle) about the window centre, nearest cell; cells whose
+// source lies outside the window become empty (0) and masked.
+PreparedSample RotateStructure(const PreparedSample& sample, double yaw_rad);
 
 }  // namespace coral::train

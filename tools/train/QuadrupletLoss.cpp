@@ -7,7 +7,11 @@ torch::Tensor LazyQuadrupletLoss(const torch::Tensor& d, const std::vector<Tuple
     if (tuples.empty()) return torch::zeros({}, d.options());
     std::vector<torch::Tensor> losses;
     losses.reserve(tuples.size());
-    auto sq = [](const torch::Tensor& a, const torch::Tensor& b) { return (a - b).pow(2).sum(-1); };
+    const bool squared = config.distance != "euclidean";
+    auto sq = [squared](const torch::Tensor& a, const torch::Tensor& b) {
+        torch::Tensor d2 = (a - b).pow(2).sum(-1);
+        return squared ? d2 : (d2 + 1e-12).sqrt();
+    };
     for (const Tuple& t : tuples) {
         const torch::Tensor a = d[t.anchor];
         const torch::Tensor pos = d.index_select(0, torch::tensor(t.positives, torch::kLong));

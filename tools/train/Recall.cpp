@@ -1,6 +1,7 @@
 #include "tools/train/Recall.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 namespace coral::train {
@@ -15,22 +16,30 @@ RecallResult CrossRunRecallAt1(const torch::Tensor& descriptors,
     const float* p = d.data_ptr<float>();
     const int n = static_cast<int>(meta.size());
     RecallResult result;
-    double sum = 0.0;
+    if (descriptors.size(0) > 0)
+        result.spread =
+            (descriptors - descriptors.mean(0, true)).pow(2).sum(1).mean().item<double>();
+    double sum = 0.0, same_sum = 0.0, reverse_sum = 0.0;
     for (const auto& [qkey, queries] : runs) {
         if (!query_runs.empty() &&
             std::find(query_runs.begin(), query_runs.end(), qkey.second) == query_runs.end())
             continue;
         for (const auto& [dkey, db] : runs) {
             if (dkey == qkey || dkey.first != qkey.first) continue;
-            int hits = 0, valid = 0;
+            int hits = 0, valid = 0, opposite = 0;
             for (int q : queries) {
                 const Eigen::Vector3d pq = meta[q].T_world_lidar.translation();
                 bool has_true = false;
-                int best = -1;
+                int best = -1, nearest = -1;
                 float best_d = 0.f;
+                double nearest_m = 0.0;
                 for (int j : db) {
-                    if ((meta[j].T_world_lidar.translation() - pq).head<2>().norm() <= distance_m)
-                        has_true = true;
+                    const double m = (meta[j].T_world_lidar.translation() - pq).head<2>().norm();
+                    if (m <= distance_m) has_true = true;
+                    if (nearest < 0 || m < nearest_m) {
+                        nearest = j;
+                        nearest_m = m;
+                    }
                     const float dj = p[static_cast<size_t>(q) * n + j];
                     if (best < 0 || dj < best_d) {
                         best = j;
@@ -39,16 +48,28 @@ RecallResult CrossRunRecallAt1(const torch::Tensor& descriptors,
                 }
                 if (!has_true) continue;
                 ++valid;
+                const Eigen::Vector3d fq = meta[q].T_world_lidar.linear().col(0);
+                const Eigen::Vector3d fd = meta[nearest].T_world_lidar.linear().col(0);
+                if (fq.head<2>().dot(fd.head<2>()) < 0.0) ++opposite;
                 if ((meta[best].T_world_lidar.translation() - pq).head<2>().norm() <= distance_m)
                     ++hits;
             }
             if (valid == 0) continue;
             sum += double(hits) / valid;
             ++result.pairs;
+            if (2 * opposite > valid) {
+                reverse_sum += double(hits) / valid;
+                ++result.reverse_pairs;
+            } else {
+                same_sum += double(hits) / valid;
+                ++result.same_pairs;
+            }
             result.queries += valid;
         }
     }
     result.recall_at_1 = result.pairs > 0 ? sum / result.pairs : 0.0;
+    if (result.same_pairs > 0) result.same_recall_at_1 = same_sum / result.same_pairs;
+    if (result.reverse_pairs > 0) result.reverse_recall_at_1 = reverse_sum / result.reverse_pairs;
     return result;
 }
 

@@ -16,6 +16,15 @@ struct RecallResult {
     double recall_at_1 = 0.0;
     int pairs = 0;
     int queries = 0;
+    // The same split by pair direction: runs driven the same way (query and its nearest database
+    // frame head within 90 degrees, by majority of queries) or opposite ways; -1 = no such pair.
+    double same_recall_at_1 = -1.0;
+    double reverse_recall_at_1 = -1.0;
+    // Mean squared distance of the descriptors to their mean (1 - |mean|^2 for unit vectors):
+    // near 0 = collapsed, all descriptors alike.
+    double spread = 0.0;
+    int same_pairs = 0;
+    int reverse_pairs = 0;
 };
 
 // descriptors [meta.size(), D]; query_runs empty = every run is a query run.

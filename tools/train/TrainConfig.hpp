@@ -28,6 +28,11 @@ struct LossConfig {
     // quadruplet loss the paper cites (PointNetVLAD); "anchor" = [beta + d(a,p+) - d(a,neg*)]+
     // as Eq. 5 is typeset.
     std::string second_term = "negatives";
+    // "euclidean" = plain descriptor distance; "squared" = squared distance as in PointNetVLAD.
+    // Untrained descriptors are nearly alike, and there the squared distance's gradient 2(a - b)
+    // vanishes: training sat at loss alpha + beta (measured: docs/net.md, training section),
+    // while the plain distance's gradient keeps unit size.
+    std::string distance = "euclidean";
 };
 
 struct AugmentConfig {
@@ -37,6 +42,10 @@ struct AugmentConfig {
     double saturation = 0.3;  // blend with the grey image
     double crop_min_scale =
         0.85;  // random crop of this fraction of the image (1 = none), grid moved with it
+    // Random yaw rotation of the structural input about the robot, uniform in +-yaw_deg
+    // (0 = none, 180 = any heading), with the projection grid rotated alongside so each cell
+    // keeps its camera pixel. Needs a robot-centred window (elevation.image.forward: false).
+    double yaw_deg = 0.0;
 };
 
 struct TrainConfig {

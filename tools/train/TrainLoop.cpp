@@ -105,8 +105,10 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
     if (!o.resume) {
         st.initial_recall_at_1 = has_val ? recall.recall_at_1 : -1.0;
         std::fprintf(stderr,
-                     "coral train: untrained validation recall@1 %.4f (%d run pairs, %d queries)\n",
-                     recall.recall_at_1, recall.pairs, recall.queries);
+                     "coral train: untrained validation recall@1 %.4f (same direction %.4f, "
+                     "reverse %.4f; spread %.4f; %d run pairs, %d queries)\n",
+                     recall.recall_at_1, recall.same_recall_at_1, recall.reverse_recall_at_1,
+                     recall.spread, recall.pairs, recall.queries);
     }
     for (int epoch = st.epochs_done; epoch < config.epochs; ++epoch) {
         const bool hard = trainer.sampler().hard_mining();
@@ -133,9 +135,12 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
                           rec.val_recall_at_1, rec.seconds);
             progress.Finish(tail);
         }
-        std::fprintf(
-            stderr, "epoch %d: loss %.4f, %d tuples, %.1f s (%.1f s training), val recall@1 %.4f\n",
-            rec.epoch, rec.loss, rec.tuples, rec.seconds, stats.seconds, rec.val_recall_at_1);
+        std::fprintf(stderr,
+                     "epoch %d: loss %.4f, %d tuples, %.1f s (%.1f s training), val recall@1 %.4f "
+                     "(same direction %.4f, reverse %.4f), spread %.4f\n",
+                     rec.epoch, rec.loss, rec.tuples, rec.seconds, stats.seconds,
+                     rec.val_recall_at_1, recall.same_recall_at_1, recall.reverse_recall_at_1,
+                     recall.spread);
         if (!has_val || rec.val_recall_at_1 >= st.best_recall_at_1) {
             st.best_recall_at_1 = rec.val_recall_at_1;
             st.best_epoch = rec.epoch;

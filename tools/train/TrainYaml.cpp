@@ -50,6 +50,8 @@ Status Validate(const TrainConfig& c) {
         return Status::BadInput("training.loss: margins must be >= 0");
     if (c.loss.second_term != "negatives" && c.loss.second_term != "anchor")
         return Status::BadInput("training.loss.second_term must be 'negatives' or 'anchor'");
+    if (c.loss.distance != "squared" && c.loss.distance != "euclidean")
+        return Status::BadInput("training.loss.distance must be 'squared' or 'euclidean'");
     const AugmentConfig& a = c.augment;
     if (a.brightness < 0 || a.brightness >= 1 || a.contrast < 0 || a.contrast >= 1 ||
         a.saturation < 0 || a.saturation >= 1)
@@ -57,6 +59,12 @@ Status Validate(const TrainConfig& c) {
             "training.augment: brightness, contrast, saturation must be in [0, 1)");
     if (a.crop_min_scale <= 0.3 || a.crop_min_scale > 1)
         return Status::BadInput("training.augment.crop_min_scale must be in (0.3, 1]");
+    if (a.yaw_deg < 0 || a.yaw_deg > 180)
+        return Status::BadInput("training.augment.yaw_deg must be in [0, 180]");
+    if (a.yaw_deg > 0 && c.observation.image.forward)
+        return Status::BadInput(
+            "training.augment.yaw_deg needs a robot-centred window (elevation.image.forward: "
+            "false): a window ahead of the robot would rotate out of itself");
     if (c.threads < 1) return Status::BadInput("training.threads must be >= 1");
     if (c.epochs < 1 || c.stage1_epochs < 0)
         return Status::BadInput("training.epochs must be >= 1, stage1_epochs >= 0");
@@ -95,6 +103,10 @@ Result<TrainConfig> TrainConfigFromYamlText(const std::string& text) {
                 ObservationConfigFromYaml(root["elevation"], "elevation");
             if (!obs.ok()) return obs.status();
             c.observation = obs.value();
+            // The elevation section defines the window; the model records it so that the server,
+            // build-map and eval build the same images.
+            c.model.elevation_cell_size_m = c.observation.image.cell_size_m;
+            c.model.elevation_forward = c.observation.image.forward;
             YAML::Emitter e;
             e << root["elevation"];
             c.elevation_yaml = e.c_str();
@@ -140,23 +152,26 @@ Result<TrainConfig> TrainConfigFromYamlText(const std::string& text) {
             }
             const YAML::Node lo = t["loss"];
             const std::string wl = w + ".loss";
-            if (s.ok()) s = CheckKeys(lo, wl, {"alpha", "beta", "second_term"});
+            if (s.ok()) s = CheckKeys(lo, wl, {"alpha", "beta", "second_term", "distance"});
             if (s.ok() && lo) {
                 if (s.ok()) s = Read(lo, wl, "alpha", c.loss.alpha);
                 if (s.ok()) s = Read(lo, wl, "beta", c.loss.beta);
                 if (s.ok()) s = Read(lo, wl, "second_term", c.loss.second_term);
+                if (s.ok()) s = Read(lo, wl, "distance", c.loss.distance);
             }
             const YAML::Node au = t["augment"];
             const std::string wa = w + ".augment";
             if (s.ok())
-                s = CheckKeys(
-                    au, wa, {"enabled", "brightness", "contrast", "saturation", "crop_min_scale"});
+                s = CheckKeys(au, wa,
+                              {"enabled", "brightness", "contrast", "saturation", "crop_min_scale",
+                               "yaw_deg"});
             if (s.ok() && au) {
                 if (s.ok()) s = Read(au, wa, "enabled", c.augment.enabled);
                 if (s.ok()) s = Read(au, wa, "brightness", c.augment.brightness);
                 if (s.ok()) s = Read(au, wa, "contrast", c.augment.contrast);
                 if (s.ok()) s = Read(au, wa, "saturation", c.augment.saturation);
                 if (s.ok()) s = Read(au, wa, "crop_min_scale", c.augment.crop_min_scale);
+                if (s.ok()) s = Read(au, wa, "yaw_deg", c.augment.yaw_deg);
             }
         }
         if (!s.ok()) return s;
