@@ -4,15 +4,6 @@
 
 namespace coral::clienttool {
 
-std::vector<RegisteredCommand>& Commands() {
-    static std::vector<RegisteredCommand> commands;
-    return commands;
-}
-
-Registration::Registration(std::string name, SetupFn setup) {
-    Commands().push_back({std::move(name), std::move(setup)});
-}
-
 void AddDdsOptions(CLI::App* sub, DdsOptions& o, bool json_flag) {
     sub->add_option("--domain", o.domain, "DDS domain id of the server")
         ->check(CLI::Range(0, 232))

@@ -1,6 +1,7 @@
 #pragma once
-// coral-client subcommands register themselves from their own file (CmdQuery.cpp, ...), and share
-// the DDS options and JSON output helpers declared here.
+// coral-client subcommands register themselves from their own file (CmdQuery.cpp, ...) through
+// the shared registry (common/core/Subcommands.hpp), and share the DDS options and JSON output
+// helpers declared here.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <functional>
@@ -9,18 +10,11 @@
 #include <vector>
 
 #include "client/Client.hpp"
+#include "common/core/Subcommands.hpp"
 
 namespace coral::clienttool {
 
-using SetupFn = std::function<void(CLI::App& app, int& exit_code)>;
-struct Registration {
-    Registration(std::string name, SetupFn setup);
-};
-struct RegisteredCommand {
-    std::string name;
-    SetupFn setup;
-};
-std::vector<RegisteredCommand>& Commands();
+using Registration = coral::SubcommandRegistration;
 
 // Options every subcommand takes: where the server is and how to talk to it.
 struct DdsOptions {

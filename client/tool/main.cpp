@@ -11,10 +11,7 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", std::string("coral-client ") + CORAL_VERSION);
     app.require_subcommand(0, 1);
     int exit_code = 0;
-    auto& commands = coral::clienttool::Commands();
-    std::sort(commands.begin(), commands.end(),
-              [](const auto& a, const auto& b) { return a.name < b.name; });
-    for (auto& command : commands) command.setup(app, exit_code);
+    coral::SetUpSubcommands(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

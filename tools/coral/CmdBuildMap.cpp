@@ -5,11 +5,11 @@
 #include <filesystem>
 #include <iostream>
 
+#include "common/core/ProgressBar.hpp"
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/PlaceMap.hpp"
 #include "tools/coral/Command.hpp"
 #include "tools/coral/DatasetInputs.hpp"
-#include "tools/coral/ProgressBar.hpp"
 
 namespace coral {
 namespace {
@@ -36,8 +36,8 @@ int RunBuildMap(const BuildMapOptions& o) {
     map.created_unix_s = static_cast<int64_t>(std::time(nullptr));
     DescribeTiming total;
     for (const RunInfo& run : in->runs) {
-        tools::ProgressBar bar("build-map " + run.name + " (" + run.condition + ")", run.num_frames,
-                               "frames");
+        ProgressBar bar("build-map " + run.name + " (" + run.condition + ")", run.num_frames,
+                        "frames");
         DescribeTiming t;
         auto frames = DescribeRun(
             *in->dataset, run, *in->model, in->describe, [&bar](int done) { bar.Set(done); }, &t);

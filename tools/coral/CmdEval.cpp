@@ -6,12 +6,12 @@
 #include <iostream>
 #include <map>
 
+#include "common/core/ProgressBar.hpp"
 #include "common/eval/EvalJson.hpp"
 #include "common/eval/RecallPlot.hpp"
 #include "common/eval/RunDescriptors.hpp"
 #include "tools/coral/Command.hpp"
 #include "tools/coral/DatasetInputs.hpp"
-#include "tools/coral/ProgressBar.hpp"
 
 namespace coral {
 namespace {
@@ -75,8 +75,8 @@ int RunEval(const EvalOptions& o) {
     for (size_t r = 0; r < runs.size(); ++r) {
         const RunInfo& run = runs[r];
         eval_runs.push_back({run.name, run.condition, run.direction});
-        tools::ProgressBar bar("eval " + o.descriptor + " " + run.name + " (" + run.condition + ")",
-                               run.num_frames, "frames");
+        ProgressBar bar("eval " + o.descriptor + " " + run.name + " (" + run.condition + ")",
+                        run.num_frames, "frames");
         const FrameProgress progress = [&bar](int done) { bar.Set(done); };
         std::vector<std::pair<int, std::pair<TimestampNs, Eigen::Isometry3d>>> frames;
         if (learned) {

@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 
+#include "common/core/ProgressBar.hpp"
 #include "tools/coral/Command.hpp"
 #include "tools/sim/SimDataset.hpp"
 
@@ -93,20 +94,11 @@ int RunSim(const SimArgs& a) {
         limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                       a.threads);
     const auto t0 = std::chrono::steady_clock::now();
-    int last_pct = -1;
-    auto progress = [&](const coral::sim::SimProgress& p) {
-        const int pct = p.frames_total ? 100 * p.frames_done / p.frames_total : 100;
-        if (pct == last_pct && p.frames_done != p.frames_total) return;
-        last_pct = pct;
-        const double s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const int bar = pct * 30 / 100;
-        std::fprintf(stderr, "\rcoral sim [%-30s] %3d%%  %d/%d frames  %.0f s",
-                     std::string(bar, '#').c_str(), pct, p.frames_done, p.frames_total, s);
-        std::fflush(stderr);
-    };
+    coral::ProgressBar bar("coral sim",
+                           static_cast<long>(o.conditions.size()) * o.trajectory.frames, "frames");
+    auto progress = [&bar](const coral::sim::SimProgress& p) { bar.Set(p.frames_done); };
     const coral::Status s = coral::sim::WriteSimDataset(o, a.out, progress);
-    std::fprintf(stderr, "\n");
+    bar.Finish(s.ok() ? "" : "failed", !s.ok());
     if (!s.ok()) return fail(s.ToString());
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,25 +1,13 @@
 #pragma once
-// Subcommands of `coral` register themselves from their own file (CmdSim.cpp, CmdTrain.cpp, ...),
-// so adding one touches no other file:
-//   static coral::tools::Registration reg{"sim", [](CLI::App& app) { ... return sub; }};
-// The set-up function adds the subcommand and its options; its callback sets the exit code.
+// Subcommands of `coral` register themselves from their own file (CmdSim.cpp, CmdTrain.cpp, ...)
+// through the shared registry in common/core/Subcommands.hpp:
+//   static coral::tools::Registration reg{"sim", [](CLI::App& app, int& exit_code) { ... }};
 #include <CLI/CLI.hpp>
-#include <functional>
-#include <string>
-#include <vector>
+
+#include "common/core/Subcommands.hpp"
 
 namespace coral::tools {
 
-using SetupFn = std::function<void(CLI::App& app, int& exit_code)>;
-
-struct Registration {
-    Registration(std::string name, SetupFn setup);
-};
-
-struct RegisteredCommand {
-    std::string name;
-    SetupFn setup;
-};
-std::vector<RegisteredCommand>& Commands();
+using Registration = coral::SubcommandRegistration;
 
 }  // namespace coral::tools

@@ -8,28 +8,12 @@
 #include "common/core/Version.hpp"
 #include "tools/coral/Command.hpp"
 
-namespace coral::tools {
-
-std::vector<RegisteredCommand>& Commands() {
-    static std::vector<RegisteredCommand> commands;
-    return commands;
-}
-
-Registration::Registration(std::string name, SetupFn setup) {
-    Commands().push_back({std::move(name), std::move(setup)});
-}
-
-}  // namespace coral::tools
-
 int main(int argc, char** argv) {
     CLI::App app{"coral: offline tools for CORAL place recognition"};
     app.set_version_flag("--version", std::string("coral ") + CORAL_VERSION);
     app.require_subcommand(0, 1);
     int exit_code = 0;
-    auto& commands = coral::tools::Commands();
-    std::sort(commands.begin(), commands.end(),
-              [](const auto& a, const auto& b) { return a.name < b.name; });
-    for (auto& command : commands) command.setup(app, exit_code);
+    coral::SetUpSubcommands(app, exit_code);
     coral::WarnIfNotOpenBlas();  // silent on OpenBLAS; libtorch is far slower on anything else
     try {
         app.parse(argc, argv);  // runs the chosen subcommand's callback

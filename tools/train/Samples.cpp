@@ -6,10 +6,10 @@
 #include <fstream>
 #include <memory>
 
+#include "common/core/ProgressBar.hpp"
 #include "common/dataset/Dataset.hpp"
 #include "common/elevation/ObservationBuilder.hpp"
 #include "common/net/ModelFile.hpp"
-#include "tools/train/Progress.hpp"
 
 namespace coral::train {
 namespace fs = std::filesystem;
@@ -94,7 +94,7 @@ Status WriteCache(const std::string& path, uint64_t key, const NetConfig& m, con
 }
 
 Result<SampleSet> BuildRun(const Dataset& dataset, const RunInfo& run, const TrainConfig& c,
-                           int dataset_index, Progress* progress) {
+                           int dataset_index, ProgressBar* progress) {
     ObservationBuilder builder(c.observation);
     SampleSet set;
     for (int i = c.accumulate_from; i < run.num_frames; ++i) {
@@ -164,11 +164,11 @@ Result<SampleSet> LoadOrBuildSamples(const SampleSource& source, const TrainConf
         const uint64_t key = CacheKey(c, run);
         const std::string path = (fs::path(dir) / ("samples_" + run.name + ".bin")).string();
         if (ReadCache(path, key, c.model, all, source.dataset_index, run)) continue;
-        std::unique_ptr<Progress> progress;
+        std::unique_ptr<ProgressBar> progress;
         if (show_progress)
-            progress =
-                std::make_unique<Progress>("observations " + run.name + " (" + run.condition + ")",
-                                           run.num_frames - c.accumulate_from, "frames");
+            progress = std::make_unique<ProgressBar>(
+                "observations " + run.name + " (" + run.condition + ")",
+                run.num_frames - c.accumulate_from, "frames");
         Result<SampleSet> built = BuildRun(dataset, run, c, source.dataset_index, progress.get());
         if (progress) progress->Finish("");
         if (!built.ok())

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/core/ProgressBar.hpp"
 #include "common/net/ModelFile.hpp"
-#include "tools/train/Progress.hpp"
 #include "tools/train/Trainer.hpp"
 
 namespace coral::train {
@@ -115,7 +115,7 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
         char label[64];
         std::snprintf(label, sizeof(label), "epoch %d/%d%s", epoch + 1, config.epochs,
                       hard ? " (hard)" : "");
-        Progress progress(label, config.batches_per_epoch, "batches");
+        ProgressBar progress(label, config.batches_per_epoch, "batches");
         const auto start = std::chrono::steady_clock::now();
         EpochStats stats = trainer.TrainEpoch(epoch, o.progress ? &progress : nullptr);
         recall = trainer.Refresh(epoch + 1);

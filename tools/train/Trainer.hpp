@@ -12,9 +12,11 @@
 #include "tools/train/Recall.hpp"
 #include "tools/train/Samples.hpp"
 
-namespace coral::train {
+namespace coral {
+class ProgressBar;
+}
 
-class Progress;
+namespace coral::train {
 
 struct EpochStats {
     double loss = 0.0;  // mean lazy quadruplet loss over the epoch's batches
@@ -41,7 +43,7 @@ class Trainer {
     // from stage 2 on, the hard negatives of the next epoch.
     RecallResult Refresh(int next_epoch);
     // One epoch of training (learning rate lr * lr_decay^epoch, seeds from (seed, epoch)).
-    EpochStats TrainEpoch(int epoch, Progress* progress);
+    EpochStats TrainEpoch(int epoch, ProgressBar* progress);
     // Loss of one fixed batch without updating (tests, diagnostics).
     double BatchLoss(const Batch& batch, std::mt19937_64& rng, bool augment);
     BatchSampler& sampler() { return sampler_; }
