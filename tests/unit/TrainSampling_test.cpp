@@ -112,7 +112,7 @@ TEST(TrainSampling, RecallAtOneOnAHandExample) {
     torch::Tensor s = d.clone();
     s[60 + 5] = d[60 + 40];
     s[60 + 40] = d[60 + 5];
-    RecallResult r = CrossRunRecallAt1(s, meta, {"01"}, 25.0);
+    RecallResult r = CrossRunRecallAt1(s, meta, {{0, "01"}}, 25.0);
     EXPECT_EQ(r.pairs, 1);
     EXPECT_EQ(r.queries, 60);
     EXPECT_NEAR(r.recall_at_1, 58.0 / 60.0, 1e-9);

@@ -8,7 +8,8 @@ namespace coral::train {
 
 RecallResult CrossRunRecallAt1(const torch::Tensor& descriptors,
                                const std::vector<SampleMeta>& meta,
-                               const std::vector<std::string>& query_runs, double distance_m) {
+                               const std::vector<std::pair<int, std::string>>& query_runs,
+                               double distance_m) {
     std::map<std::pair<int, std::string>, std::vector<int>> runs;
     for (size_t i = 0; i < meta.size(); ++i)
         runs[{meta[i].dataset, meta[i].run}].push_back(static_cast<int>(i));
@@ -22,7 +23,7 @@ RecallResult CrossRunRecallAt1(const torch::Tensor& descriptors,
     double sum = 0.0, same_sum = 0.0, reverse_sum = 0.0;
     for (const auto& [qkey, queries] : runs) {
         if (!query_runs.empty() &&
-            std::find(query_runs.begin(), query_runs.end(), qkey.second) == query_runs.end())
+            std::find(query_runs.begin(), query_runs.end(), qkey) == query_runs.end())
             continue;
         for (const auto& [dkey, db] : runs) {
             if (dkey == qkey || dkey.first != qkey.first) continue;

@@ -27,9 +27,11 @@ struct RecallResult {
     int reverse_pairs = 0;
 };
 
-// descriptors [meta.size(), D]; query_runs empty = every run is a query run.
+// descriptors [meta.size(), D]; query_runs: (dataset index, run name) of the query runs (run
+// names repeat across datasets); empty = every run is a query run.
 RecallResult CrossRunRecallAt1(const torch::Tensor& descriptors,
                                const std::vector<SampleMeta>& meta,
-                               const std::vector<std::string>& query_runs, double distance_m);
+                               const std::vector<std::pair<int, std::string>>& query_runs,
+                               double distance_m);
 
 }  // namespace coral::train

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "common/core/ProgressBar.hpp"
 #include "tools/train/Augment.hpp"
-#include "tools/train/Progress.hpp"
 
 namespace coral::train {
 namespace {
@@ -106,10 +106,12 @@ RecallResult Trainer::Refresh(int next_epoch) {
         sampler_.SetHardNegatives({});
     if (val_.size() == 0) return {};
     torch::Tensor val_desc = EmbedAll(val_);
-    std::vector<std::string> query_runs;
+    // Validation runs only: the training datasets reuse the same run names.
+    std::vector<std::pair<int, std::string>> query_runs;
     for (const auto& m : val_.meta)
-        if (std::find(query_runs.begin(), query_runs.end(), m.run) == query_runs.end())
-            query_runs.push_back(m.run);
+        if (std::find(query_runs.begin(), query_runs.end(), std::make_pair(m.dataset, m.run)) ==
+            query_runs.end())
+            query_runs.emplace_back(m.dataset, m.run);
     if (!val_with_train_) return CrossRunRecallAt1(val_desc, val_.meta, {}, config_.val_distance_m);
     std::vector<SampleMeta> meta = train_.meta;
     meta.insert(meta.end(), val_.meta.begin(), val_.meta.end());
@@ -135,7 +137,7 @@ double Trainer::BatchLoss(const Batch& batch, std::mt19937_64& rng, bool augment
     return LazyQuadrupletLoss(d, sampler_.FormTuples(batch, d, rng), config_.loss).item<double>();
 }
 
-EpochStats Trainer::TrainEpoch(int epoch, Progress* progress) {
+EpochStats Trainer::TrainEpoch(int epoch, ProgressBar* progress) {
     const auto start = std::chrono::steady_clock::now();
     std::mt19937_64 rng(EpochSeed(config_.seed, epoch));
     torch::manual_seed(EpochSeed(config_.seed, epoch));
