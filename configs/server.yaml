@@ -21,8 +21,8 @@ index:
   kind: auto                     # auto | linear | kmeans | kdtree
   auto_flann_min_places: 20000
   checks: 1024
-elevation:                       # common/elevation (docs/elevation.md); image rows/cols come from the model
-  image: {cell_size_m: 0.5, forward: true}
+elevation:                       # common/elevation (docs/elevation.md); the image window (rows, cols,
+  image: {}                      # cell_size_m, forward) always comes from the model file
 queue:
   worker_threads: 1              # each worker runs batched network calls on all intra-op threads
   max_batch: 4                   # queued requests embedded together in one call

@@ -1,4 +1,5 @@
-# CORAL-VLAD "lite": the shipped default model, trainable on a 2-core CPU in about an hour.
+# CORAL-VLAD "lite": the shipped default model (models/coral-lite.coral), trainable on a
+# 2-core CPU in about 15 minutes (models/README.md).
 # `coral train --dataset DIR --config configs/train/lite.yaml --out models/coral-lite.coral`
 # Keys: docs/net.md.
 model:
@@ -10,7 +11,7 @@ elevation:                # same keys (and defaults) as the server's elevation s
 training:
   seed: 1
   threads: 2
-  epochs: 14
+  epochs: 5               # the shipped model is epoch 5 (models/README.md)
   stage1_epochs: 4        # random negatives first, then hard negatives mined every epoch
   batches_per_epoch: 150
   groups_per_batch: 8     # anchors per batch; every far frame of the batch is a negative
