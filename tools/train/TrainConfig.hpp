@@ -69,7 +69,11 @@ struct TrainConfig {
     int accumulate_from = 0;            // first frame fused into the elevation map of a run
     std::vector<std::string> val_runs;  // held-out runs; empty = the last run of the first dataset
     double val_distance_m = 25.0;       // a retrieved place within this distance is correct
-    std::string elevation_yaml;         // the `elevation:` section as given (stored with the model)
+    // Which validation recall@1 picks the saved model: "all" run pairs, or "same" = only pairs
+    // driven the same way (a model trained for same-direction revisits; reversed pairs would
+    // otherwise decide by noise).
+    std::string select_on = "all";
+    std::string elevation_yaml;  // the `elevation:` section as given (stored with the model)
 };
 
 }  // namespace coral::train

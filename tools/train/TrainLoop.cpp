@@ -141,8 +141,11 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
                      rec.epoch, rec.loss, rec.tuples, rec.seconds, stats.seconds,
                      rec.val_recall_at_1, recall.same_recall_at_1, recall.reverse_recall_at_1,
                      recall.spread);
-        if (!has_val || rec.val_recall_at_1 >= st.best_recall_at_1) {
-            st.best_recall_at_1 = rec.val_recall_at_1;
+        const double selected = config.select_on == "same" && recall.same_recall_at_1 >= 0
+                                    ? recall.same_recall_at_1
+                                    : rec.val_recall_at_1;
+        if (!has_val || selected >= st.best_recall_at_1) {
+            st.best_recall_at_1 = selected;
             st.best_epoch = rec.epoch;
             ModelInfo info = net::MakeModelInfo(config.model);
             info.notes = Notes(config, o, st, rec.epoch);

@@ -79,6 +79,8 @@ Status Validate(const TrainConfig& c) {
     if (c.frame_step < 1 || c.accumulate_from < 0)
         return Status::BadInput("training.frame_step must be >= 1");
     if (c.val_distance_m <= 0) return Status::BadInput("training.val_distance_m must be > 0");
+    if (c.select_on != "all" && c.select_on != "same")
+        return Status::BadInput("training.select_on must be 'all' or 'same'");
     if (c.observation.image.rows != c.model.elevation_rows ||
         c.observation.image.cols != c.model.elevation_cols)
         return Status::BadInput(
@@ -118,7 +120,7 @@ Result<TrainConfig> TrainConfigFromYamlText(const std::string& text) {
                       {"seed", "threads", "epochs", "stage1_epochs", "batches_per_epoch",
                        "groups_per_batch", "hard_negatives_per_group", "hard_pool", "learning_rate",
                        "lr_decay", "weight_decay", "frame_step", "accumulate_from", "val_runs",
-                       "val_distance_m", "tuples", "loss", "augment"});
+                       "val_distance_m", "select_on", "tuples", "loss", "augment"});
         if (s.ok() && t) {
             if (s.ok()) s = Read(t, w, "seed", c.seed);
             if (s.ok()) s = Read(t, w, "threads", c.threads);
@@ -135,6 +137,7 @@ Result<TrainConfig> TrainConfigFromYamlText(const std::string& text) {
             if (s.ok()) s = Read(t, w, "accumulate_from", c.accumulate_from);
             if (s.ok()) s = Read(t, w, "val_runs", c.val_runs);
             if (s.ok()) s = Read(t, w, "val_distance_m", c.val_distance_m);
+            if (s.ok()) s = Read(t, w, "select_on", c.select_on);
             const YAML::Node tu = t["tuples"];
             const std::string wt = w + ".tuples";
             if (s.ok())
