@@ -23,7 +23,6 @@ training:
   frame_step: 1
   val_runs: []            # empty: hold out the last run of the first dataset
   val_distance_m: 25
-  select_on: same         # the saved epoch: best same-direction validation recall@1
   tuples: {positive_distance_m: 10, positive_heading_deg: 30, negative_distance_m: 50,
            positives: 2, negatives: 18, positives_from_same_run: false}
   loss: {alpha: 0.5, beta: 0.2, second_term: negatives, distance: euclidean}
