@@ -30,6 +30,12 @@ std::vector<int> SelectFrames(const std::vector<Eigen::Isometry3d>& T_world_lida
     return kept;
 }
 
+void AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames) {
+    for (DescribedFrame& f : frames)
+        map.places.push_back(
+            {std::move(f.descriptor), f.T_world_lidar, run.name, f.frame, f.stamp, run.condition});
+}
+
 ObservationConfig ObservationConfigForModel(ObservationConfig config, const ModelInfo& info) {
     config.image.rows = info.elevation_rows;
     config.image.cols = info.elevation_cols;

@@ -10,6 +10,7 @@
 #include "common/dataset/Dataset.hpp"
 #include "common/elevation/ObservationBuilder.hpp"
 #include "common/eval/ScanContext.hpp"
+#include "common/map/PlaceMap.hpp"
 #include "common/net/DescriptorModel.hpp"
 
 namespace coral {
@@ -43,6 +44,10 @@ struct DescribeTiming {
     double embed_ms = 0;        // DescriptorModel::Embed
     int descriptors = 0;
 };
+
+// Appends a described run to a reference map, one place per frame (what `coral build-map`
+// stores).
+void AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames);
 
 // progress(frames_done) is called after every frame of the run.
 using FrameProgress = std::function<void(int frames_done)>;

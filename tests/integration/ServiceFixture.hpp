@@ -92,16 +92,7 @@ struct ServiceData {
         PlaceMap map;
         map.descriptor_dim = net->info().descriptor_dim;
         map.model_fingerprint = net->info().fingerprint;
-        for (auto& d : *described) {
-            Place p;
-            p.descriptor = d.descriptor;
-            p.T_world_lidar = d.T_world_lidar;
-            p.run = run.name;
-            p.frame = d.frame;
-            p.stamp = d.stamp;
-            p.condition = run.condition;
-            map.places.push_back(std::move(p));
-        }
+        AppendPlaces(map, run, std::move(described).value());
         return SavePlaceMap(map, out.string());
     }
 

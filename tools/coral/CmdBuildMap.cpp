@@ -46,9 +46,7 @@ int RunBuildMap(const BuildMapOptions& o) {
             return Fail(frames.status(), 1);
         }
         bar.Finish(std::to_string(frames->size()) + " places");
-        for (DescribedFrame& f : *frames)
-            map.places.push_back({std::move(f.descriptor), f.T_world_lidar, run.name, f.frame,
-                                  f.stamp, run.condition});
+        AppendPlaces(map, run, std::move(frames).value());
         total.observation_ms += t.observation_ms;
         total.embed_ms += t.embed_ms;
         total.descriptors += t.descriptors;
