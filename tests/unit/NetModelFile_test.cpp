@@ -35,7 +35,9 @@ class NetModelFileTest : public ::testing::Test {
 };
 
 TEST_F(NetModelFileTest, RoundTripKeepsDescriptorsAndFingerprint) {
-    const NetConfig c = test::TinyNetConfig();
+    NetConfig c = test::TinyNetConfig();
+    c.elevation_cell_size_m = 0.4;  // the elevation window travels with the model
+    c.elevation_forward = false;
     auto made = DescriptorModel::CreateUntrained(NetConfigToYamlText(c), 9);
     ASSERT_TRUE(made.ok());
     ASSERT_TRUE(made.value()->Save(path_).ok());
@@ -43,6 +45,8 @@ TEST_F(NetModelFileTest, RoundTripKeepsDescriptorsAndFingerprint) {
     ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
     EXPECT_EQ(loaded.value()->info().fingerprint, made.value()->info().fingerprint);
     EXPECT_EQ(loaded.value()->info().variant, "con-four");
+    EXPECT_DOUBLE_EQ(loaded.value()->info().elevation_cell_size_m, 0.4);
+    EXPECT_FALSE(loaded.value()->info().elevation_forward);
     const PlaceObservation o = test::TinyObservation(c, 4);
     auto a = made.value()->Embed({&o});
     auto b = loaded.value()->Embed({&o});
