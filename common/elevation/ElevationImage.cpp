@@ -65,13 +65,26 @@ ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometr
     const double lidar_z = T_world_lidar.translation().z();
     const Eigen::Matrix2d R = T_world_window.linear().topLeftCorner<2, 2>();
     const Eigen::Vector2d t = T_world_window.translation().head<2>();
+    // Sub-samples per window cell side: one per map cell the window cell spans.
+    const int k =
+        std::max(1, static_cast<int>(std::lround(config.cell_size_m / map.config().cell_size_m)));
+    const double step = config.cell_size_m / k;
     for (int r = 0; r < rows; ++r) {
         uint8_t* grey = out.grey.ptr<uint8_t>(r);
         uint8_t* valid = out.valid.ptr<uint8_t>(r);
         float* height = out.height_m.ptr<float>(r);
         for (int c = 0; c < cols; ++c) {
-            const Eigen::Vector2d p_world = t + R * WindowCellCentre(config, r, c);
-            const ElevationCell* cell = map.CellAt(p_world.x(), p_world.y());
+            const Eigen::Vector2d centre = WindowCellCentre(config, r, c);
+            const ElevationCell* cell = nullptr;
+            for (int i = 0; i < k; ++i) {
+                for (int j = 0; j < k; ++j) {
+                    const Eigen::Vector2d offset((i - 0.5 * (k - 1)) * step,
+                                                 (j - 0.5 * (k - 1)) * step);
+                    const Eigen::Vector2d p_world = t + R * (centre + offset);
+                    const ElevationCell* sub = map.CellAt(p_world.x(), p_world.y());
+                    if (sub && (!cell || sub->height_m > cell->height_m)) cell = sub;
+                }
+            }
             if (!cell) continue;
             const double h = cell->height_m - lidar_z;
             height[c] = static_cast<float>(h);

@@ -49,8 +49,10 @@ Eigen::Vector2d WindowCellCentre(const ElevationImageConfig& config, int r, int 
 // LiDAR's x axis projected on the horizontal plane.
 Eigen::Isometry3d HeadingFrame(const Eigen::Isometry3d& T_world_lidar);
 
-// Cuts the window at T_world_lidar from the map (nearest cell per window cell), scales heights
-// relative to the LiDAR to grey and fills unobserved cells (Sec. III-A).
+// Cuts the window at T_world_lidar from the map, scales heights relative to the LiDAR to grey and
+// fills unobserved cells (Sec. III-A). A window cell as fine as a map cell takes the nearest map
+// cell; a coarser one (cell_size_m = k map cells, k >= 2) the highest of the k x k map cells it
+// covers, so that poles and walls are not lost between sample points.
 ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
                                    const ElevationImageConfig& config);
 

@@ -137,6 +137,9 @@ Result<ObservationConfig> ObservationConfigFromYaml(const YAML::Node& node,
     if (!st.ok()) return st;
     st = ParseElevationImageConfig(node["image"], where + ".image", config.image);
     if (!st.ok()) return st;
+    // Without an explicit map.size_cells the map grows to hold a wide image window.
+    if (!(node["map"] && node["map"].IsMap() && node["map"]["size_cells"]))
+        config.GrowMapToWindow();
     st = config.Validate();
     if (!st.ok()) return Status::BadInput(where + ": " + st.message());
     return config;

@@ -1,25 +1,44 @@
 #include "common/elevation/ObservationBuilder.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace coral {
+
+namespace {
+// Farthest window corner from the LiDAR; the robot sits in the map's centre cell.
+double WindowReach(const ElevationImageConfig& image) {
+    const double depth =
+        image.forward ? image.rows * image.cell_size_m : 0.5 * image.rows * image.cell_size_m;
+    const double half_width = 0.5 * image.cols * image.cell_size_m;
+    return std::hypot(depth, half_width);
+}
+}  // namespace
 
 Status ObservationConfig::Validate() const {
     Status st = map.Validate();
     if (!st.ok()) return st;
     st = image.Validate();
     if (!st.ok()) return st;
-    // Farthest window corner from the LiDAR; the robot sits in the map's centre cell.
-    const double depth =
-        image.forward ? image.rows * image.cell_size_m : 0.5 * image.rows * image.cell_size_m;
-    const double half_width = 0.5 * image.cols * image.cell_size_m;
-    const double reach = std::hypot(depth, half_width);
+    const double reach = WindowReach(image);
     const double map_half = 0.5 * map.size_cells * map.cell_size_m - map.cell_size_m;
     if (reach > map_half)
         return Status::BadInput("elevation config: the image window reaches " +
                                 std::to_string(reach) + " m from the LiDAR but the map only " +
-                                std::to_string(map_half) + " m; raise map.size_cells");
+                                std::to_string(map_half) + " m; raise map.size_cells (at least " +
+                                std::to_string(MapCellsForWindow()) + ")");
     return Status::Ok();
+}
+
+int ObservationConfig::MapCellsForWindow() const {
+    // reach <= size / 2 * cell - cell  <=>  size >= 2 (reach / cell + 1)
+    const int n = static_cast<int>(std::ceil(2.0 * (WindowReach(image) / map.cell_size_m + 1.0)));
+    return n + (n % 2);
+}
+
+void ObservationConfig::GrowMapToWindow() {
+    if (!(map.cell_size_m > 0.0) || !image.Validate().ok()) return;
+    map.size_cells = std::max(map.size_cells, MapCellsForWindow());
 }
 
 ObservationBuilder::ObservationBuilder(const ObservationConfig& config)

@@ -19,6 +19,11 @@ struct ObservationConfig {
 
     // Also checks that the map holds the image window at any heading.
     Status Validate() const;
+    // Smallest even map side [cells] that holds the image window at any heading.
+    int MapCellsForWindow() const;
+    // Grows map.size_cells to MapCellsForWindow() when smaller (never shrinks): used where the
+    // window is not the user's choice (a model file records it) or the map size was left unset.
+    void GrowMapToWindow();
 };
 
 class ObservationBuilder {

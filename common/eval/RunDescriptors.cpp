@@ -41,6 +41,7 @@ ObservationConfig ObservationConfigForModel(ObservationConfig config, const Mode
     config.image.cols = info.elevation_cols;
     config.image.cell_size_m = info.elevation_cell_size_m;
     config.image.forward = info.elevation_forward;
+    config.GrowMapToWindow();  // a wide model window needs a larger map than the default
     return config;
 }
 

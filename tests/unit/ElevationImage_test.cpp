@@ -83,5 +83,24 @@ TEST(ElevationImage, MeanFillFromObservedNeighbours) {
     EXPECT_EQ(cv::countNonZero(BuildElevationImage(map, I, cfg).valid), 2);
 }
 
+TEST(ElevationImage, CoarseWindowCellTakesTheHighestMapCellItCovers) {
+    // Window cells of 1 m over a 0.5 m map: window cell (69, 40) spans x 10..11 m, y -1..0 m,
+    // i.e. 2 x 2 map cells. Two of them hold returns (-1.0 m and -0.5 m below the LiDAR).
+    ElevationMap map(NoRayConfig());
+    const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+    ASSERT_TRUE(
+        map.Integrate({{10.25f, -0.25f, -1.0f, 0.f}, {10.75f, -0.75f, -0.5f, 0.f}}, I, 1).ok());
+    ElevationImageConfig cfg;
+    cfg.cell_size_m = 1.0;
+    cfg.fill_unobserved = false;
+    const ElevationImage img = BuildElevationImage(map, I, cfg);
+    EXPECT_EQ(cv::countNonZero(img.valid), 1);
+    EXPECT_EQ(img.valid.at<uint8_t>(69, 40), 255);
+    EXPECT_NEAR(img.height_m.at<float>(69, 40), -0.5, 1e-4);
+    // The same returns in a 0.5 m window stay two cells.
+    cfg.cell_size_m = 0.5;
+    EXPECT_EQ(cv::countNonZero(BuildElevationImage(map, I, cfg).valid), 2);
+}
+
 }  // namespace
 }  // namespace coral

@@ -32,6 +32,15 @@ image: {rows: 64, cols: 48, forward: false, min_height_m: -3, max_height_m: 4}
     EXPECT_DOUBLE_EQ(cfg->image.max_height_m, 4.0);
 }
 
+TEST(ElevationYaml, MapWithoutASizeHoldsTheWindow) {
+    auto cfg = ObservationConfigFromYaml(YAML::Load("image: {cell_size_m: 1.0, forward: false}"));
+    ASSERT_TRUE(cfg.ok()) << cfg.status().ToString();
+    EXPECT_EQ(cfg->map.size_cells, 230);  // 80 m window: the default 200 would be too small
+    cfg = ObservationConfigFromYaml(YAML::Load("image: {forward: false}"));
+    ASSERT_TRUE(cfg.ok());
+    EXPECT_EQ(cfg->map.size_cells, 200);  // the default already holds it
+}
+
 TEST(ElevationYaml, ErrorsNameTheKey) {
     auto err = [](const std::string& text) {
         auto r = ObservationConfigFromYaml(YAML::Load(text));
@@ -53,6 +62,10 @@ TEST(ElevationYaml, ErrorsNameTheKey) {
     EXPECT_NE(err("camera: {}").find("unknown key 'camera'"), std::string::npos);
     EXPECT_NE(err("map: [1, 2]").find("expected a mapping"), std::string::npos);
     EXPECT_NE(err("map: {size_cells: 100}").find("raise map.size_cells"), std::string::npos);
+    // An explicit map size too small for a wide window is refused, not silently grown.
+    EXPECT_NE(err("map: {size_cells: 200}\nimage: {cell_size_m: 1.0, forward: false}")
+                  .find("at least 230"),
+              std::string::npos);
 }
 
 TEST(ElevationYaml, LoadsFromAFile) {

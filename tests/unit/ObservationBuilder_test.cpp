@@ -91,5 +91,20 @@ TEST(ObservationBuilder, ConfigMustHoldTheWindow) {
     EXPECT_TRUE(cfg.Validate().ok());
 }
 
+TEST(ObservationBuilder, MapGrowsToAWideWindow) {
+    ObservationConfig cfg;
+    cfg.image.cell_size_m = 1.0;  // 80 m x 80 m centred: corners 56.6 m away, the map holds 49.5
+    cfg.image.forward = false;
+    EXPECT_EQ(cfg.Validate().code(), StatusCode::kBadInput);
+    EXPECT_NE(cfg.Validate().message().find("at least 230"), std::string::npos);
+    EXPECT_EQ(cfg.MapCellsForWindow(), 230);  // 2 (56.57 / 0.5 + 1) = 228.3 -> 229 -> even
+    cfg.GrowMapToWindow();
+    EXPECT_EQ(cfg.map.size_cells, 230);
+    EXPECT_TRUE(cfg.Validate().ok());
+    cfg.map.size_cells = 400;  // never shrinks
+    cfg.GrowMapToWindow();
+    EXPECT_EQ(cfg.map.size_cells, 400);
+}
+
 }  // namespace
 }  // namespace coral

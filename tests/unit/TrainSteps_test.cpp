@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "common/net/ModelFile.hpp"
 #include "common/net/NetYaml.hpp"
 #include "tests/unit/NetTestUtil.hpp"
 #include "tools/sim/SimDataset.hpp"
@@ -121,6 +122,19 @@ TEST_F(TrainStepsTest, TrainingLowersTheLossAndIsReproducible) {
     Status refused = LoadCheckpoint(ckpt, wrong, back);
     ASSERT_FALSE(refused.ok());
     EXPECT_NE(refused.message().find("different model config"), std::string::npos);
+
+    // --init: a fresh trainer takes a model file's weights (and only with the same config).
+    const std::string model = (*dir_ / "init.coral").string();
+    ModelInfo info = net::MakeModelInfo(c.model);
+    ASSERT_TRUE(net::SaveModelFile(model, t.net(), info).ok());
+    Trainer fresh(c, s.value(), SampleSet{}, false);
+    EXPECT_GT(std::abs(loss(fresh) - after), 1e-3);
+    ASSERT_TRUE(LoadInitialWeights(model, fresh).ok());
+    EXPECT_NEAR(loss(fresh), after, 1e-4);
+    Status init_refused = LoadInitialWeights(model, wrong);
+    ASSERT_FALSE(init_refused.ok());
+    EXPECT_NE(init_refused.message().find("different model config"), std::string::npos);
+    EXPECT_FALSE(LoadInitialWeights((*dir_ / "missing.coral").string(), fresh).ok());
 }
 
 }  // namespace

@@ -18,6 +18,7 @@ struct Options {
     std::string out;
     std::string cache_dir;
     std::string json;
+    std::string init_from;
     bool resume = false;
     bool quiet = false;
     int epochs = 0;
@@ -46,6 +47,7 @@ int Run(const Options& o, const std::string& command_line) {
     opts.out = o.out;
     opts.cache_dir = o.cache_dir;
     opts.resume = o.resume;
+    opts.init_from = o.init_from;
     opts.progress = !o.quiet;
     opts.command_line = command_line;
     coral::Result<coral::train::TrainSummary> r = coral::train::RunTraining(c, opts);
@@ -79,8 +81,8 @@ int Run(const Options& o, const std::string& command_line) {
         }
     }
     std::cout << "model " << o.out << ": validation recall@1 " << st.initial_recall_at_1
-              << " untrained -> " << st.best_recall_at_1 << " (epoch " << st.best_epoch << "), "
-              << st.train_seconds << " s training\n";
+              << (o.init_from.empty() ? " untrained -> " : " initial -> ") << st.best_recall_at_1
+              << " (epoch " << st.best_epoch << "), " << st.train_seconds << " s training\n";
     return 0;
 }
 
@@ -112,6 +114,11 @@ coral::tools::Registration reg{
                "last run of the first dataset)")
             ->check(CLI::ExistingDirectory);
         sub->add_flag("--resume", o->resume, "Continue from MODEL.ckpt (same config required)");
+        sub->add_option("--init", o->init_from,
+                        "Start from the weights of this model file (same model config and "
+                        "elevation window; optimiser and schedule start afresh)")
+            ->check(CLI::ExistingFile)
+            ->excludes("--resume");
         sub->add_option("--epochs", o->epochs, "Override training.epochs")
             ->check(CLI::Range(1, 100000));
         sub->add_option("--seed", o->seed, "Override training.seed")->check(CLI::NonNegativeNumber);

@@ -95,6 +95,31 @@ Status SaveCheckpoint(const std::string& path, Trainer& trainer, const TrainStat
     return net::WriteFileAtomically(path, bytes);
 }
 
+namespace {
+bool SameModelConfig(const net::LoadedModel& loaded, Trainer& trainer) {
+    return NetConfigToYamlText(loaded.net->config) == NetConfigToYamlText(trainer.net()->config);
+}
+
+void CopyWeights(const net::LoadedModel& loaded, Trainer& trainer) {
+    torch::NoGradGuard no_grad;
+    auto src = loaded.net->named_parameters(true);
+    for (auto& p : trainer.net()->named_parameters(true)) p.value().copy_(src[p.key()]);
+    auto src_b = loaded.net->named_buffers(true);
+    for (auto& b : trainer.net()->named_buffers(true)) b.value().copy_(src_b[b.key()]);
+}
+}  // namespace
+
+Status LoadInitialWeights(const std::string& model_path, Trainer& trainer) {
+    Result<net::LoadedModel> loaded = net::LoadModelFile(model_path);
+    if (!loaded.ok()) return loaded.status();
+    if (!SameModelConfig(*loaded, trainer))
+        return Status::BadInput("--init: " + model_path +
+                                " has a different model config (model: and the elevation window "
+                                "must match the training config)");
+    CopyWeights(*loaded, trainer);
+    return Status::Ok();
+}
+
 Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& state) {
     Result<std::string> read = net::ReadWholeFile(path);
     if (!read.ok()) return read.status();
@@ -113,17 +138,11 @@ Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& sta
         return Status::BadInput(path + ": malformed checkpoint sections");
     Result<net::LoadedModel> loaded = net::DecodeModel(model, path);
     if (!loaded.ok()) return loaded.status();
-    if (NetConfigToYamlText(loaded->net->config) != NetConfigToYamlText(trainer.net()->config))
+    if (!SameModelConfig(*loaded, trainer))
         return Status::BadInput(
             path +
             " was made with a different model config; start without --resume or use its config");
-    {
-        torch::NoGradGuard no_grad;
-        auto src = loaded->net->named_parameters(true);
-        for (auto& p : trainer.net()->named_parameters(true)) p.value().copy_(src[p.key()]);
-        auto src_b = loaded->net->named_buffers(true);
-        for (auto& b : trainer.net()->named_buffers(true)) b.value().copy_(src_b[b.key()]);
-    }
+    CopyWeights(*loaded, trainer);
     try {
         std::istringstream in(opt);
         torch::serialize::InputArchive archive;

@@ -30,5 +30,8 @@ struct TrainState {
 Status SaveCheckpoint(const std::string& path, Trainer& trainer, const TrainState& state);
 // The checkpoint's model config must equal the trainer's.
 Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& state);
+// `coral train --init MODEL`: starts from the weights of a model file (same model config, e.g.
+// the same-direction model fine-tuned for any heading); optimiser and schedule start afresh.
+Status LoadInitialWeights(const std::string& model_path, Trainer& trainer);
 
 }  // namespace coral::train

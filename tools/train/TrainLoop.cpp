@@ -100,15 +100,20 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
         std::fprintf(stderr, "coral train: resumed from %s after epoch %d\n", ckpt.c_str(),
                      st.epochs_done);
     }
+    if (!o.init_from.empty() && !o.resume) {
+        if (Status s = LoadInitialWeights(o.init_from, trainer); !s.ok()) return s;
+        std::fprintf(stderr, "coral train: starting from the weights of %s\n", o.init_from.c_str());
+    }
     RecallResult recall = trainer.Refresh(st.epochs_done);
     const bool has_val = recall.pairs > 0;
     if (!o.resume) {
         st.initial_recall_at_1 = has_val ? recall.recall_at_1 : -1.0;
         std::fprintf(stderr,
-                     "coral train: untrained validation recall@1 %.4f (same direction %.4f, "
+                     "coral train: %s validation recall@1 %.4f (same direction %.4f, "
                      "reverse %.4f; spread %.4f; %d run pairs, %d queries)\n",
-                     recall.recall_at_1, recall.same_recall_at_1, recall.reverse_recall_at_1,
-                     recall.spread, recall.pairs, recall.queries);
+                     o.init_from.empty() ? "untrained" : "initial (--init)", recall.recall_at_1,
+                     recall.same_recall_at_1, recall.reverse_recall_at_1, recall.spread,
+                     recall.pairs, recall.queries);
     }
     for (int epoch = st.epochs_done; epoch < config.epochs; ++epoch) {
         const bool hard = trainer.sampler().hard_mining();

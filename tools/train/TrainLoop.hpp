@@ -15,6 +15,7 @@ struct TrainOptions {
     std::string out;        // model file (best validation recall); OUT.ckpt = last epoch
     std::string cache_dir;  // empty = <dataset>/.coral_cache
     bool resume = false;
+    std::string init_from;  // optional model file whose weights start the training
     bool progress = true;
     std::string command_line;  // stored in the model's notes
 };
