@@ -1,5 +1,5 @@
 # CORAL-VLAD "lite": the shipped default model (models/coral-lite.coral), trainable on a
-# 2-core CPU in about 15 minutes (models/README.md).
+# 2-core CPU in about 20 minutes (models/README.md).
 # `coral train --dataset DIR --config configs/train/lite.yaml --out models/coral-lite.coral`
 # Keys: docs/net.md.
 model:
@@ -7,11 +7,13 @@ model:
   variant: con-four       # con-four | sum-four | con-first | sum-first | ele-only | vis-only
   mlp_hidden: 0           # one linear layer 2048 -> 256 (measured faster to train than 512-hidden)
 elevation:                # same keys (and defaults) as the server's elevation section
-  image: {rows: 80, cols: 80, cell_size_m: 0.5, forward: false}  # centred: see docs/net.md
+  # 80 m x 80 m centred on the robot (docs/net.md): the paper's 40 m window at 0.5 m missed
+  # about 2% of same-direction revisits on the test town, this one 0.3% (models/README.md)
+  image: {rows: 80, cols: 80, cell_size_m: 1.0, forward: false}
 training:
   seed: 1
   threads: 2
-  epochs: 5               # the shipped model is epoch 5 (models/README.md)
+  epochs: 7               # the shipped model is the best of these by validation (models/README.md)
   stage1_epochs: 4        # random negatives first, then hard negatives mined every epoch
   batches_per_epoch: 150
   groups_per_batch: 8     # anchors per batch; every far frame of the batch is a negative
@@ -23,6 +25,7 @@ training:
   frame_step: 1
   val_runs: []            # empty: hold out the last run of the first dataset
   val_distance_m: 25
+  select_on: same         # pick the epoch by same-direction pairs (what this model is for)
   tuples: {positive_distance_m: 10, positive_heading_deg: 30, negative_distance_m: 50,
            positives: 2, negatives: 18, positives_from_same_run: false}
   loss: {alpha: 0.5, beta: 0.2, second_term: negatives, distance: euclidean}
