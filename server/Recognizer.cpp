@@ -20,7 +20,7 @@ float MsSince(SteadyClock::time_point start, SteadyClock::time_point end = Stead
 std::pair<float, bool> Calibrate(const ModelInfo& info, float distance) {
     if (info.accept_distance <= 0.0) return {0.f, false};
     const double confidence =
-        MatchConfidence(distance, info.accept_distance, info.confidence_scale);
+        MatchConfidence(distance, info.confidence_centre, info.confidence_scale);
     return {static_cast<float>(confidence), distance <= info.accept_distance};
 }
 

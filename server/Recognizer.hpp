@@ -54,7 +54,8 @@ class Recognizer {
 };
 
 // (confidence 0..1, accepted) of a match with the model's calibration (common/eval OpenSet:
-// a logistic centred on accept_distance); uncalibrated models give confidence 0, never accepted.
+// a fitted logistic, accepted = distance <= accept_distance); uncalibrated models give
+// confidence 0, never accepted.
 std::pair<float, bool> Calibrate(const ModelInfo& info, float distance);
 
 }  // namespace coral::server

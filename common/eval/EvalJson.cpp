@@ -54,14 +54,15 @@ nlohmann::json OpenSetJson(const OpenSetResult& o, size_t max_curve_points) {
 }
 
 nlohmann::json CalibrationJson(const Calibration& c) {
-    return {
-        {"valid", c.valid},
-        {"reached_target_precision", c.reached_target},
-        {"accept_distance", c.accept_distance},
-        {"confidence_scale", c.confidence_scale},
-        {"precision_at_accept", c.precision_at_accept},
-        {"recall_at_accept", c.recall_at_accept},
-        {"confidence_formula", "1 / (1 + exp(-confidence_scale * (accept_distance - distance)))"}};
+    return {{"valid", c.valid},
+            {"reached_target_precision", c.reached_target},
+            {"accept_distance", c.accept_distance},
+            {"confidence_scale", c.confidence_scale},
+            {"confidence_centre", c.confidence_centre},
+            {"precision_at_accept", c.precision_at_accept},
+            {"recall_at_accept", c.recall_at_accept},
+            {"confidence_formula",
+             "1 / (1 + exp(-confidence_scale * (confidence_centre - distance)))"}};
 }
 
 }  // namespace coral

@@ -45,28 +45,51 @@ namespace {
 
 double Sigmoid(double z) { return 1.0 / (1.0 + std::exp(-z)); }
 
-// Maximum likelihood slope k of P(correct | d) = sigmoid(k (t - d)), by Newton's method on the
-// concave 1-D log-likelihood; a tiny ridge keeps perfectly separable data finite.
-double FitSlope(const std::vector<OpenSetSample>& s, double t) {
-    double spread = 0;
-    for (const auto& x : s) spread += std::abs(x.top1_distance - t);
-    spread = std::max(spread / std::max<size_t>(s.size(), 1), 1e-9);
-    const double ridge = 1e-4 * spread * spread * s.size();
-    double k = 1.0 / spread;
+struct Logistic {
+    double slope = 1e-6, centre = 0.0;
+};
+
+// Maximum likelihood P(correct | d) = sigmoid(k (c - d)) over slope k and centre c, by Newton's
+// method on the concave log-likelihood in (a, b) = (k (c - m) / sd, -k sd) with distances
+// standardised (m, sd); a small ridge keeps perfectly separable data finite. When closer matches
+// are not more often right (k <= 0) the slope is 1e-6 and the centre `fallback`.
+Logistic FitLogistic(const std::vector<OpenSetSample>& s, double fallback) {
+    Logistic out;
+    out.centre = fallback;
+    if (s.size() < 2) return out;
+    double m = 0, sd = 0;
+    for (const auto& x : s) m += x.top1_distance;
+    m /= s.size();
+    for (const auto& x : s) sd += (x.top1_distance - m) * (x.top1_distance - m);
+    sd = std::sqrt(sd / s.size());
+    if (!(sd > 1e-12)) return out;
+    const double ridge = 1e-4 * s.size();
+    double a = 0, b = 0;  // P = sigmoid(a + b z), z = (d - m) / sd
     for (int it = 0; it < 100; ++it) {
-        double g = -ridge * k, h = -ridge;
+        double ga = -ridge * a, gb = -ridge * b, haa = -ridge, hab = 0, hbb = -ridge;
         for (const auto& x : s) {
-            const double u = t - x.top1_distance;
-            const double p = Sigmoid(k * u);
-            g += ((x.top1_correct ? 1.0 : 0.0) - p) * u;
-            h -= p * (1 - p) * u * u;
+            const double z = (x.top1_distance - m) / sd;
+            const double p = Sigmoid(a + b * z);
+            const double r = (x.top1_correct ? 1.0 : 0.0) - p;
+            const double w = p * (1 - p);
+            ga += r;
+            gb += r * z;
+            haa -= w;
+            hab -= w * z;
+            hbb -= w * z * z;
         }
-        if (h >= 0) break;
-        const double step = -g / h;
-        k = std::max(k + step, 1e-6);
-        if (std::abs(step) < 1e-9 * std::max(1.0, k)) break;
+        const double det = haa * hbb - hab * hab;
+        if (!(det > 0)) break;
+        const double da = -(hbb * ga - hab * gb) / det;
+        const double db = -(haa * gb - hab * ga) / det;
+        a += da;
+        b += db;
+        if (std::abs(da) + std::abs(db) < 1e-10) break;
     }
-    return k;
+    if (!(b < 0)) return out;
+    out.slope = std::max(-b / sd, 1e-6);
+    out.centre = m - a * sd / b;
+    return out;
 }
 
 }  // namespace
@@ -82,20 +105,22 @@ Calibration Calibrate(const std::vector<OpenSetSample>& samples, double target_p
             c.precision_at_accept = p.precision;
             c.recall_at_accept = p.recall;
         }
-    c.confidence_scale = FitSlope(samples, c.accept_distance);
+    const Logistic fit = FitLogistic(samples, c.accept_distance);
+    c.confidence_scale = fit.slope;
+    c.confidence_centre = fit.centre;
     c.valid = c.accept_distance > 0 && c.confidence_scale > 0;
     return c;
 }
 
-double MatchConfidence(double distance, double accept_distance, double confidence_scale) {
-    return Sigmoid(confidence_scale * (accept_distance - distance));
+double MatchConfidence(double distance, double confidence_centre, double confidence_scale) {
+    return Sigmoid(confidence_scale * (confidence_centre - distance));
 }
 
-double CalibrationLogLikelihood(const std::vector<OpenSetSample>& samples, double accept_distance,
+double CalibrationLogLikelihood(const std::vector<OpenSetSample>& samples, double confidence_centre,
                                 double confidence_scale) {
     double ll = 0;
     for (const auto& x : samples) {
-        const double p = MatchConfidence(x.top1_distance, accept_distance, confidence_scale);
+        const double p = MatchConfidence(x.top1_distance, confidence_centre, confidence_scale);
         ll += std::log(std::max(x.top1_correct ? p : 1 - p, 1e-300));
     }
     return samples.empty() ? 0 : ll / samples.size();

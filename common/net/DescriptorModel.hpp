@@ -25,8 +25,9 @@ struct ModelInfo {
     std::string fingerprint;  // hash of config and weights
     // Open-set decision (set by `coral eval --calibrate`); threshold <= 0 means uncalibrated.
     double accept_distance = 0.0;
-    double confidence_scale = 0.0;  // logistic slope used to map distance to 0..1
-    std::string notes;              // how the model was made (training command, data, time)
+    double confidence_scale = 0.0;   // logistic slope used to map distance to 0..1
+    double confidence_centre = 0.0;  // distance of confidence 0.5 (common/eval/OpenSet.hpp)
+    std::string notes;               // how the model was made (training command, data, time)
 };
 
 struct ModelLoadOptions {
@@ -57,7 +58,7 @@ class DescriptorModel {
 // Rewrites the calibration fields of a model file (atomically); config, weights and
 // fingerprint are unchanged, so maps built with the model stay valid.
 Status WriteModelCalibration(const std::string& path, double accept_distance,
-                             double confidence_scale);
+                             double confidence_scale, double confidence_centre);
 
 // Sets libtorch's intra-op thread count for this process (n > 0).
 void SetTorchThreads(int n);

@@ -15,7 +15,7 @@ namespace coral::net {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'O', 'R', 'A', 'L', 'N', 'N', '1'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2 added confidence_centre; version 1 files still load
 
 class Writer {
   public:
@@ -218,8 +218,13 @@ Result<std::string> ReadWholeFile(const std::string& path) {
 
 namespace {
 
-std::string Encode(const std::string& config_text, const std::string& notes, double accept,
-                   double scale, const std::string& weights, const std::string& fingerprint) {
+struct CalibrationFields {
+    double accept = 0, scale = 0, centre = 0;
+};
+
+std::string Encode(const std::string& config_text, const std::string& notes,
+                   const CalibrationFields& cal, const std::string& weights,
+                   const std::string& fingerprint) {
     Writer w;
     w.Raw(kMagic, sizeof(kMagic));
     w.Pod(kVersion);
@@ -227,8 +232,9 @@ std::string Encode(const std::string& config_text, const std::string& notes, dou
     w.Pod<uint64_t>(0);
     w.Str(config_text);
     w.Str(notes);
-    w.Pod(accept);
-    w.Pod(scale);
+    w.Pod(cal.accept);
+    w.Pod(cal.scale);
+    w.Pod(cal.centre);
     w.Str(weights);
     w.Raw(fingerprint.data(), 16);
     const uint64_t total = w.bytes.size() + sizeof(uint64_t);
@@ -239,7 +245,7 @@ std::string Encode(const std::string& config_text, const std::string& notes, dou
 
 struct Decoded {
     std::string config_text, notes, weights, fingerprint;
-    double accept = 0, scale = 0;
+    CalibrationFields cal;
 };
 
 Result<Decoded> Decode(const std::string& bytes, const std::string& path) {
@@ -250,9 +256,9 @@ Result<Decoded> Decode(const std::string& bytes, const std::string& path) {
     uint64_t total = 0;
     std::memcpy(&version, bytes.data() + 8, 4);
     std::memcpy(&total, bytes.data() + 12, 8);
-    if (version != kVersion)
+    if (version != 1 && version != kVersion)
         return Status::BadInput(path + ": model format version " + std::to_string(version) +
-                                ", this build reads version " + std::to_string(kVersion));
+                                ", this build reads versions 1 to " + std::to_string(kVersion));
     if (bytes.size() < total)
         return Status::BadInput(path + " is truncated: " + std::to_string(bytes.size()) + " of " +
                                 std::to_string(total) + " bytes");
@@ -266,9 +272,12 @@ Result<Decoded> Decode(const std::string& bytes, const std::string& path) {
     Decoded d;
     Reader r(bytes, header, total - 8);
     d.fingerprint.resize(16);
-    if (!r.Str(d.config_text) || !r.Str(d.notes) || !r.Pod(d.accept) || !r.Pod(d.scale) ||
-        !r.Str(d.weights) || !r.Raw(d.fingerprint.data(), 16) || r.pos != r.end)
-        return Status::BadInput(path + ": malformed sections");
+    // Version 1 has no confidence centre: its logistic was centred on the accept distance.
+    const bool ok = r.Str(d.config_text) && r.Str(d.notes) && r.Pod(d.cal.accept) &&
+                    r.Pod(d.cal.scale) && (version == 1 || r.Pod(d.cal.centre)) &&
+                    r.Str(d.weights) && r.Raw(d.fingerprint.data(), 16) && r.pos == r.end;
+    if (!ok) return Status::BadInput(path + ": malformed sections");
+    if (version == 1) d.cal.centre = d.cal.accept;
     return d;
 }
 
@@ -278,13 +287,15 @@ std::string EncodeModel(CoralVlad& net, ModelInfo& info) {
     const std::string config_text = NetConfigToYamlText(net->config);
     const std::string weights = SerializeWeights(net);
     info.fingerprint = FingerprintOf(config_text, weights);
-    return Encode(config_text, info.notes, info.accept_distance, info.confidence_scale, weights,
+    return Encode(config_text, info.notes,
+                  {info.accept_distance, info.confidence_scale, info.confidence_centre}, weights,
                   info.fingerprint);
 }
 
 std::string EncodeParts(const std::string& config_text, const std::string& weights,
                         const ModelInfo& info) {
-    return Encode(config_text, info.notes, info.accept_distance, info.confidence_scale, weights,
+    return Encode(config_text, info.notes,
+                  {info.accept_distance, info.confidence_scale, info.confidence_centre}, weights,
                   FingerprintOf(config_text, weights));
 }
 
@@ -312,8 +323,9 @@ Result<LoadedModel> DecodeModel(const std::string& bytes, const std::string& pat
     out.info = MakeModelInfo(config.value());
     out.info.fingerprint = d->fingerprint;
     out.info.notes = d->notes;
-    out.info.accept_distance = d->accept;
-    out.info.confidence_scale = d->scale;
+    out.info.accept_distance = d->cal.accept;
+    out.info.confidence_scale = d->cal.scale;
+    out.info.confidence_centre = d->cal.centre;
     return out;
 }
 
@@ -322,13 +334,14 @@ Result<LoadedModel> DecodeModel(const std::string& bytes, const std::string& pat
 namespace coral {
 
 Status WriteModelCalibration(const std::string& path, double accept_distance,
-                             double confidence_scale) {
+                             double confidence_scale, double confidence_centre) {
     Result<std::string> bytes = net::ReadWholeFile(path);
     if (!bytes.ok()) return bytes.status();
     Result<net::Decoded> d = net::Decode(bytes.value(), path);
     if (!d.ok()) return d.status();
     return net::WriteFileAtomically(
-        path, net::Encode(d->config_text, d->notes, accept_distance, confidence_scale, d->weights,
+        path, net::Encode(d->config_text, d->notes,
+                          {accept_distance, confidence_scale, confidence_centre}, d->weights,
                           d->fingerprint));
 }
 

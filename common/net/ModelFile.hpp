@@ -2,7 +2,8 @@
 // The one-file model format: config (YAML text), free-text training notes, calibration fields,
 // weights, a fingerprint (hash of config and weights) and a checksum over the whole file.
 // Layout (little-endian): "CORALNN1" | u32 version | u64 file size | u64 n + config YAML |
-// u64 n + notes | f64 accept_distance | f64 confidence_scale | u64 n + weights |
+// u64 n + notes | f64 accept_distance | f64 confidence_scale | f64 confidence_centre (version 2;
+// version 1 files, without it, load with the centre at accept_distance) | u64 n + weights |
 // 16 hex chars fingerprint | u64 FNV-1a checksum of every byte before it.
 // Weights: u64 count, then per tensor u32 name length, name, u8 dtype (0 f32, 1 i64),
 // u32 ndim, i64 dims, raw data.

@@ -132,6 +132,8 @@ TEST_F(MapEvalCommands, EvalWritesTheReportPlotAndCalibration) {
                      j["calibration"]["accept_distance"].get<double>());
     EXPECT_DOUBLE_EQ((*calibrated)->info().confidence_scale,
                      j["calibration"]["confidence_scale"].get<double>());
+    EXPECT_DOUBLE_EQ((*calibrated)->info().confidence_centre,
+                     j["calibration"]["confidence_centre"].get<double>());
     EXPECT_EQ((*calibrated)->info().fingerprint, *fingerprint_);  // maps built with it stay valid
 }
 

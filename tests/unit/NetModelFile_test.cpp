@@ -2,6 +2,7 @@
 // truncated and mismatched files.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -54,12 +55,38 @@ TEST_F(NetModelFileTest, RoundTripKeepsDescriptorsAndFingerprint) {
     EXPECT_EQ(a->at(0), b->at(0));  // bit-identical weights
 
     // Calibration fields change, fingerprint stays.
-    ASSERT_TRUE(WriteModelCalibration(path_, 0.7, 12.5).ok());
+    ASSERT_TRUE(WriteModelCalibration(path_, 0.7, 12.5, 0.9).ok());
     auto calibrated = DescriptorModel::Load(path_);
     ASSERT_TRUE(calibrated.ok());
     EXPECT_DOUBLE_EQ(calibrated.value()->info().accept_distance, 0.7);
     EXPECT_DOUBLE_EQ(calibrated.value()->info().confidence_scale, 12.5);
+    EXPECT_DOUBLE_EQ(calibrated.value()->info().confidence_centre, 0.9);
     EXPECT_EQ(calibrated.value()->info().fingerprint, made.value()->info().fingerprint);
+
+    // A version 1 file (no confidence centre) still loads, centred on its accept distance.
+    std::string v1 = Bytes();
+    auto u64_at = [&](size_t pos) {
+        uint64_t v = 0;
+        std::memcpy(&v, v1.data() + pos, 8);
+        return v;
+    };
+    const size_t config_at = 8 + 4 + 8;
+    const size_t notes_at = config_at + 8 + u64_at(config_at);
+    const size_t centre_at = notes_at + 8 + u64_at(notes_at) + 16;
+    v1.erase(centre_at, 8);
+    const uint32_t version = 1;
+    const uint64_t total = v1.size();
+    std::memcpy(v1.data() + 8, &version, 4);
+    std::memcpy(v1.data() + 12, &total, 8);
+    const uint64_t sum = net::Fnv1a64(v1.data(), v1.size() - 8);
+    std::memcpy(v1.data() + v1.size() - 8, &sum, 8);
+    Write(v1);
+    auto old = DescriptorModel::Load(path_);
+    ASSERT_TRUE(old.ok()) << old.status().ToString();
+    EXPECT_DOUBLE_EQ(old.value()->info().accept_distance, 0.7);
+    EXPECT_DOUBLE_EQ(old.value()->info().confidence_scale, 12.5);
+    EXPECT_DOUBLE_EQ(old.value()->info().confidence_centre, 0.7);
+    EXPECT_EQ(old.value()->info().fingerprint, made.value()->info().fingerprint);
 
     // A differently seeded model has another fingerprint.
     auto other = DescriptorModel::CreateUntrained(NetConfigToYamlText(c), 10);

@@ -45,8 +45,8 @@ TEST(OpenSet, TiesShareOnePoint) {
     EXPECT_FALSE(r.reaches_target);
 }
 
-// P(correct | d) = sigmoid(10 (t - d)) with t at the accept distance: the fit recovers slope 10.
-TEST(OpenSet, CalibrationFitsTheSlopeByMaximumLikelihood) {
+// P(correct | d) = sigmoid(10 (0.5 - d)): the fit recovers slope 10 and centre 0.5.
+TEST(OpenSet, CalibrationFitsSlopeAndCentreByMaximumLikelihood) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u(0.f, 1.f);
     std::vector<OpenSetSample> s;
@@ -62,22 +62,52 @@ TEST(OpenSet, CalibrationFitsTheSlopeByMaximumLikelihood) {
     EXPECT_DOUBLE_EQ(c.accept_distance,
                      r.reaches_target ? r.distance_at_target : r.max_f1_threshold);
     EXPECT_GE(c.precision_at_accept, r.reaches_target ? 0.99 : 0.0);
-    // The slope maximises the likelihood: nudging it either way lowers it.
-    const double best = CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale);
-    EXPECT_GT(best, CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale * 1.05));
-    EXPECT_GT(best, CalibrationLogLikelihood(s, c.accept_distance, c.confidence_scale * 0.95));
-    EXPECT_DOUBLE_EQ(MatchConfidence(c.accept_distance, c.accept_distance, c.confidence_scale),
+    // The generating logistic, and a maximum: nudging either parameter lowers the likelihood.
+    EXPECT_NEAR(c.confidence_scale, 10.0, 0.6);
+    EXPECT_NEAR(c.confidence_centre, 0.5, 0.02);
+    const double best = CalibrationLogLikelihood(s, c.confidence_centre, c.confidence_scale);
+    EXPECT_GT(best, CalibrationLogLikelihood(s, c.confidence_centre, c.confidence_scale * 1.05));
+    EXPECT_GT(best, CalibrationLogLikelihood(s, c.confidence_centre, c.confidence_scale * 0.95));
+    EXPECT_GT(best, CalibrationLogLikelihood(s, c.confidence_centre + 0.01, c.confidence_scale));
+    EXPECT_GT(best, CalibrationLogLikelihood(s, c.confidence_centre - 0.01, c.confidence_scale));
+    EXPECT_DOUBLE_EQ(MatchConfidence(c.confidence_centre, c.confidence_centre, c.confidence_scale),
                      0.5);
-    // Only the nearest matches reach 99% precision here (P(correct | 0) = 0.993).
+    // Only the nearest matches reach 99% precision here (P(correct | 0) = 0.993), and their
+    // confidence says so: about 0.99 at the accept distance, not 0.5.
     EXPECT_LT(c.accept_distance, 0.2);
-    EXPECT_GT(MatchConfidence(0.0, c.accept_distance, c.confidence_scale),
-              MatchConfidence(0.5, c.accept_distance, c.confidence_scale));
-    EXPECT_LT(MatchConfidence(0.9, c.accept_distance, c.confidence_scale), 0.5);
+    EXPECT_GT(MatchConfidence(c.accept_distance, c.confidence_centre, c.confidence_scale), 0.95);
+    EXPECT_LT(MatchConfidence(0.9, c.confidence_centre, c.confidence_scale), 0.05);
+}
 
-    // Centred on the true midpoint, the fitted slope is the generating one.
-    const double k = CalibrationLogLikelihood(s, 0.5, 10.0);
-    EXPECT_GT(k, CalibrationLogLikelihood(s, 0.5, 8.0));
-    EXPECT_GT(k, CalibrationLogLikelihood(s, 0.5, 12.0));
+// Matches that stay mostly right far beyond the 99%-precision distance (the any-heading model's
+// case): a logistic centred on the accept distance degenerated to a flat 0.5; the fitted centre
+// lies where half the matches are right.
+TEST(OpenSet, CentreIsFittedFarFromTheAcceptDistance) {
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    std::vector<OpenSetSample> s;
+    for (int i = 0; i < 20000; ++i) {
+        const float d = u(rng);
+        const double p = d < 0.1f ? 1.0 : 0.95 / (1.0 + std::exp(-(8.0 - 10.0 * d)));
+        s.push_back({d, u(rng) < p, true});
+    }
+    const Calibration c = Calibrate(s);
+    ASSERT_TRUE(c.valid);
+    EXPECT_LT(c.accept_distance, 0.3);
+    EXPECT_GT(c.confidence_centre, 0.7);
+    EXPECT_GT(c.confidence_scale, 3.0);
+    EXPECT_GT(MatchConfidence(0.2, c.confidence_centre, c.confidence_scale), 0.8);
+    EXPECT_LT(MatchConfidence(1.0, c.confidence_centre, c.confidence_scale), 0.5);
+}
+
+// Distance that says nothing (right and wrong alike at every distance): flat, slope at its floor.
+TEST(OpenSet, UninformativeDistanceGivesTheFloorSlope) {
+    std::vector<OpenSetSample> s;
+    for (int i = 0; i < 200; ++i) s.push_back({0.2f + 0.003f * i, i % 2 == 0, true});
+    for (int i = 0; i < 200; ++i) s.push_back({0.2f + 0.003f * i, i % 2 == 1, true});
+    const Calibration c = Calibrate(s);
+    EXPECT_NEAR(MatchConfidence(0.25, c.confidence_centre, c.confidence_scale), 0.5, 0.05);
+    EXPECT_NEAR(MatchConfidence(0.75, c.confidence_centre, c.confidence_scale), 0.5, 0.05);
 }
 
 TEST(OpenSet, SeparableDataGivesAThresholdBetweenClasses) {
@@ -88,8 +118,10 @@ TEST(OpenSet, SeparableDataGivesAThresholdBetweenClasses) {
     ASSERT_TRUE(c.valid);
     // At 0.6 the first wrong match is accepted: 100 / 101 is still >= 99% precision.
     EXPECT_NEAR(c.accept_distance, 0.6, 1e-6);
-    EXPECT_GT(MatchConfidence(0.3, c.accept_distance, c.confidence_scale), 0.9);
-    EXPECT_LT(MatchConfidence(0.8, c.accept_distance, c.confidence_scale), 0.1);
+    EXPECT_GT(MatchConfidence(0.3, c.confidence_centre, c.confidence_scale), 0.9);
+    EXPECT_LT(MatchConfidence(0.8, c.confidence_centre, c.confidence_scale), 0.1);
+    EXPECT_GT(c.confidence_centre, 0.5);  // between the classes
+    EXPECT_LT(c.confidence_centre, 0.6);
     EXPECT_EQ(ComputeOpenSet(s).max_f1, 1.0);
 }
 

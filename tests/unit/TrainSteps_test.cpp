@@ -18,6 +18,7 @@ namespace fs = std::filesystem;
 class TrainStepsTest : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
+        at::set_num_threads(1);  // as RunTraining does with training.threads = 1: exact repeats
         dir_ = new fs::path(fs::temp_directory_path() /
                             ("coral_trainsteps_" + std::to_string(::getpid())));
         sim::SimOptions o = sim::SmallTestOptions();

@@ -164,7 +164,7 @@ int RunEval(const EvalOptions& o) {
                 return Fail(
                     Status::BadInput("calibration failed: no threshold gives any correct match"));
             if (Status s = WriteModelCalibration(o.inputs.model, cal.accept_distance,
-                                                 cal.confidence_scale);
+                                                 cal.confidence_scale, cal.confidence_centre);
                 !s.ok())
                 return Fail(s);
             j["calibration"]["written_to"] = o.inputs.model;
@@ -229,9 +229,9 @@ tools::Registration reg{
             ->check(CLI::IsMember({"coral", "ele-only", "vis-only", "scancontext"}));
         sub->add_option("--json", o->json, "Report to write")->required();
         sub->add_option("--plot", o->plot, "Also draw recall@N curves to this PNG");
-        sub->add_flag(
-            "--calibrate", o->calibrate,
-            "Store the distance at --target-precision and the confidence slope in the model file");
+        sub->add_flag("--calibrate", o->calibrate,
+                      "Store the distance at --target-precision and the confidence logistic in the "
+                      "model file");
         sub->add_option("--target-precision", o->target_precision,
                         "Precision of the accept threshold")
             ->capture_default_str()
