@@ -45,16 +45,23 @@ TEST(OpenSet, TiesShareOnePoint) {
     EXPECT_FALSE(r.reaches_target);
 }
 
-// P(correct | d) = sigmoid(10 (0.5 - d)): the fit recovers slope 10 and centre 0.5.
-TEST(OpenSet, CalibrationFitsSlopeAndCentreByMaximumLikelihood) {
-    std::mt19937 rng(3);
+// 20,000 top-1 matches at distances uniform in 0..1, each right with probability p_correct(d).
+template <typename P>
+std::vector<OpenSetSample> DrawMatches(uint32_t seed, P p_correct) {
+    std::mt19937 rng(seed);
     std::uniform_real_distribution<float> u(0.f, 1.f);
     std::vector<OpenSetSample> s;
     for (int i = 0; i < 20000; ++i) {
         const float d = u(rng);
-        const bool correct = u(rng) < 1.0 / (1.0 + std::exp(-(5.0 - 10.0 * d)));
-        s.push_back({d, correct, true});
+        s.push_back({d, u(rng) < p_correct(d), true});
     }
+    return s;
+}
+
+// P(correct | d) = sigmoid(10 (0.5 - d)): the fit recovers slope 10 and centre 0.5.
+TEST(OpenSet, CalibrationFitsSlopeAndCentreByMaximumLikelihood) {
+    const std::vector<OpenSetSample> s =
+        DrawMatches(3, [](double d) { return 1.0 / (1.0 + std::exp(-(5.0 - 10.0 * d))); });
     const Calibration c = Calibrate(s);
     ASSERT_TRUE(c.valid);
     const OpenSetResult r = ComputeOpenSet(s);
@@ -83,14 +90,8 @@ TEST(OpenSet, CalibrationFitsSlopeAndCentreByMaximumLikelihood) {
 // case): a logistic centred on the accept distance degenerated to a flat 0.5; the fitted centre
 // lies where half the matches are right.
 TEST(OpenSet, CentreIsFittedFarFromTheAcceptDistance) {
-    std::mt19937 rng(4);
-    std::uniform_real_distribution<float> u(0.f, 1.f);
-    std::vector<OpenSetSample> s;
-    for (int i = 0; i < 20000; ++i) {
-        const float d = u(rng);
-        const double p = d < 0.1f ? 1.0 : 0.95 / (1.0 + std::exp(-(8.0 - 10.0 * d)));
-        s.push_back({d, u(rng) < p, true});
-    }
+    const std::vector<OpenSetSample> s = DrawMatches(
+        4, [](double d) { return d < 0.1 ? 1.0 : 0.95 / (1.0 + std::exp(-(8.0 - 10.0 * d))); });
     const Calibration c = Calibrate(s);
     ASSERT_TRUE(c.valid);
     EXPECT_LT(c.accept_distance, 0.3);

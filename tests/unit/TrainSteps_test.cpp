@@ -9,6 +9,7 @@
 #include "tests/unit/NetTestUtil.hpp"
 #include "tools/sim/SimDataset.hpp"
 #include "tools/train/Checkpoint.hpp"
+#include "tools/train/TrainLoop.hpp"
 #include "tools/train/Trainer.hpp"
 
 namespace coral::train {
@@ -136,6 +137,14 @@ TEST_F(TrainStepsTest, TrainingLowersTheLossAndIsReproducible) {
     ASSERT_FALSE(init_refused.ok());
     EXPECT_NE(init_refused.message().find("different model config"), std::string::npos);
     EXPECT_FALSE(LoadInitialWeights((*dir_ / "missing.coral").string(), fresh).ok());
+    TrainOptions both;
+    both.datasets = {(*dir_ / "ds").string()};
+    both.out = (*dir_ / "both.coral").string();
+    both.resume = true;
+    both.init_from = model;
+    Result<TrainSummary> refused_both = RunTraining(c, both);
+    ASSERT_FALSE(refused_both.ok());
+    EXPECT_NE(refused_both.status().message().find("exclude each other"), std::string::npos);
 }
 
 }  // namespace

@@ -37,6 +37,10 @@ std::string Notes(const TrainConfig& c, const TrainOptions& o, const TrainState&
 Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& o) {
     if (o.datasets.empty()) return Status::BadInput("no training dataset given");
     if (o.out.empty()) return Status::BadInput("no output model path given");
+    if (o.resume && !o.init_from.empty())
+        return Status::BadInput(
+            "--init and --resume exclude each other (--resume continues "
+            "MODEL.ckpt with its own weights)");
     at::set_num_threads(config.threads);
     const auto cache_start = std::chrono::steady_clock::now();
     // Validation runs: a separate dataset, or held-out runs of the first training dataset.
@@ -100,7 +104,7 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
         std::fprintf(stderr, "coral train: resumed from %s after epoch %d\n", ckpt.c_str(),
                      st.epochs_done);
     }
-    if (!o.init_from.empty() && !o.resume) {
+    if (!o.init_from.empty()) {
         if (Status s = LoadInitialWeights(o.init_from, trainer); !s.ok()) return s;
         std::fprintf(stderr, "coral train: starting from the weights of %s\n", o.init_from.c_str());
     }

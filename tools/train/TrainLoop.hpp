@@ -15,7 +15,8 @@ struct TrainOptions {
     std::string out;        // model file (best validation recall); OUT.ckpt = last epoch
     std::string cache_dir;  // empty = <dataset>/.coral_cache
     bool resume = false;
-    std::string init_from;  // optional model file whose weights start the training
+    std::string
+        init_from;  // optional model file whose weights start the training (not with resume)
     bool progress = true;
     std::string command_line;  // stored in the model's notes
 };
