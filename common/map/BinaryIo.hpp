@@ -5,7 +5,7 @@
 #include <string>
 #include <type_traits>
 
-#include "common/map/AtomicFile.hpp"
+#include "common/core/AtomicFile.hpp"
 
 namespace coral {
 

@@ -9,8 +9,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/core/Checksum.hpp"
+#include "common/core/InputFile.hpp"
 #include "common/map/BinaryIo.hpp"
-#include "common/map/Checksum.hpp"
 #include "common/map/Flann.hpp"
 
 namespace coral {
@@ -119,7 +120,7 @@ struct PlaceIndex::Impl {
         return Status::Ok();
     }
 
-    Status LoadFile(const std::string& path);
+    Status LoadFile(const std::string& path, uint64_t max_bytes);
 
     uint32_t DescriptorsCrc() const { return Crc32c(data.data(), data.size() * sizeof(float)); }
 
@@ -210,26 +211,35 @@ Status PlaceIndex::Save(const std::string& path) const {
 }
 
 // Reads a saved FLANN index over the descriptors already assigned.
-Status PlaceIndex::Impl::LoadFile(const std::string& path) {
+Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes) {
     Impl& m = *this;
     const int dim = m.dim;
-    auto bytes_or = ReadWholeFile(path);
-    if (!bytes_or.ok()) return bytes_or.status();
-    const std::vector<char>& bytes = *bytes_or;
+    auto file_or = InputFile::Open(path);
+    if (!file_or.ok()) return file_or.status();
+    const InputFile& file = *file_or;
     const std::string where = "index " + path + ": ";
-    if (bytes.size() < sizeof(IndexFileHeader) + 4)
-        return Status::BadInput(where + "truncated (" + std::to_string(bytes.size()) + " bytes)");
+    const uint64_t size = file.size();
+    if (size < sizeof(IndexFileHeader) + 4)
+        return Status::BadInput(where + "truncated (" + std::to_string(size) + " bytes)");
+    // The header first: the rest is read only once its size is the file's and within the cap.
     IndexFileHeader h{};
-    std::memcpy(&h, bytes.data(), sizeof(h));
+    if (Status s = file.ReadExact(0, &h, sizeof(h)); !s.ok()) return s;
     if (std::memcmp(h.magic, kIndexMagic, sizeof(kIndexMagic)) != 0)
         return Status::BadInput(where + "not a CORAL index file (bad magic)");
     if (h.version != kIndexVersion)
         return Status::BadInput(where + "format version " + std::to_string(h.version) +
                                 ", this build reads " + std::to_string(kIndexVersion));
-    if (sizeof(h) + h.blob_size + 4 != bytes.size())
-        return Status::BadInput(where + "truncated: " + std::to_string(bytes.size()) +
-                                " bytes, header says " +
-                                std::to_string(sizeof(h) + h.blob_size + 4));
+    const uint64_t blob_in_file = size - sizeof(h) - 4;
+    if (h.blob_size != blob_in_file)
+        return Status::BadInput(
+            where + (h.blob_size > blob_in_file ? "truncated: " : "size mismatch: ") +
+            std::to_string(size) + " bytes, header says a " + std::to_string(h.blob_size) +
+            "-byte FLANN index plus " + std::to_string(sizeof(h) + 4));
+    if (Status s = file.CheckSize(max_bytes); !s.ok())
+        return Status::BadInput("index " + s.message());
+    auto bytes_or = file.ReadExact(0, static_cast<size_t>(size));
+    if (!bytes_or.ok()) return bytes_or.status();
+    const std::vector<char>& bytes = *bytes_or;
     uint32_t stored = 0;
     std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
     if (Crc32c(bytes.data(), bytes.size() - 4) != stored)
@@ -264,17 +274,17 @@ Status PlaceIndex::Impl::LoadFile(const std::string& path) {
 }
 
 Status PlaceIndex::Load(const std::string& path, const std::vector<Descriptor>& descriptors,
-                        int dim) {
+                        int dim, uint64_t max_bytes) {
     Status s = impl_->Assign(descriptors.size(), dim,
                              [&](size_t i) -> const Descriptor& { return descriptors[i]; });
-    return s.ok() ? impl_->LoadFile(path) : s;
+    return s.ok() ? impl_->LoadFile(path, max_bytes) : s;
 }
 
-Status PlaceIndex::Load(const std::string& path, const PlaceMap& map) {
+Status PlaceIndex::Load(const std::string& path, const PlaceMap& map, uint64_t max_bytes) {
     Status s =
         impl_->Assign(map.places.size(), map.descriptor_dim,
                       [&](size_t i) -> const Descriptor& { return map.places[i].descriptor; });
-    return s.ok() ? impl_->LoadFile(path) : s;
+    return s.ok() ? impl_->LoadFile(path, max_bytes) : s;
 }
 
 std::vector<Match> PlaceIndex::Query(const Descriptor& query, int k) const {
@@ -331,7 +341,8 @@ const IndexConfig& PlaceIndex::config() const { return impl_->config; }
 std::string IndexPathFor(const std::string& map_path) { return map_path + ".index"; }
 
 Result<PlaceIndex> LoadOrBuildIndex(const PlaceMap& map, const std::string& map_path,
-                                    const IndexConfig& config, bool save_if_built) {
+                                    const IndexConfig& config, bool save_if_built,
+                                    uint64_t max_bytes) {
     const std::string index_path = IndexPathFor(map_path);
     const bool wants_flann =
         config.kind == "kmeans" || config.kind == "kdtree" ||
@@ -339,7 +350,7 @@ Result<PlaceIndex> LoadOrBuildIndex(const PlaceMap& map, const std::string& map_
          map.places.size() >= static_cast<size_t>(std::max(config.auto_flann_min_places, 1)));
     if (wants_flann) {
         PlaceIndex loaded(config);
-        const Status s = loaded.Load(index_path, map);
+        const Status s = loaded.Load(index_path, map, max_bytes);
         if (s.ok() && (config.kind == "auto" || loaded.kind() == config.kind)) return loaded;
         if (s.code() != StatusCode::kNotFound)
             spdlog::warn("not using saved index: {}; rebuilding",

@@ -43,9 +43,12 @@ class PlaceIndex {
     // Saves / loads the built FLANN index (no-op for linear); the descriptors must match.
     // The file is checksummed and records a CRC of the descriptors it was built over, so an
     // index saved for another map is rejected instead of returning wrong places.
+    // A file larger than max_bytes is refused after reading only its header (it is read whole).
     Status Save(const std::string& path) const;
-    Status Load(const std::string& path, const std::vector<Descriptor>& descriptors, int dim);
-    Status Load(const std::string& path, const PlaceMap& map);
+    Status Load(const std::string& path, const std::vector<Descriptor>& descriptors, int dim,
+                uint64_t max_bytes = kDefaultMaxMapBytes);
+    Status Load(const std::string& path, const PlaceMap& map,
+                uint64_t max_bytes = kDefaultMaxMapBytes);
 
     // Best k places, nearest first (k is clipped to size()); empty if the query's length is wrong.
     // Query and QueryBatch are const and safe to call from several threads at once.
@@ -66,8 +69,10 @@ class PlaceIndex {
 std::string IndexPathFor(const std::string& map_path);
 
 // Loads the index saved beside the map when it matches the descriptors and config kind, else
-// builds it (and saves it when save_if_built, so the next start skips the build).
+// builds it (and saves it when save_if_built, so the next start skips the build). A saved index
+// that is unusable (damaged, stale, or larger than max_bytes) is ignored with a warning.
 Result<PlaceIndex> LoadOrBuildIndex(const PlaceMap& map, const std::string& map_path,
-                                    const IndexConfig& config, bool save_if_built);
+                                    const IndexConfig& config, bool save_if_built,
+                                    uint64_t max_bytes = kDefaultMaxMapBytes);
 
 }  // namespace coral

@@ -1,10 +1,14 @@
 #include "common/map/PlaceMap.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <new>
+#include <stdexcept>
 
+#include "common/core/Checksum.hpp"
+#include "common/core/InputFile.hpp"
 #include "common/map/BinaryIo.hpp"
-#include "common/map/Checksum.hpp"
 
 namespace coral {
 namespace {
@@ -43,7 +47,116 @@ Status WritePlace(AtomicFileWriter& out, const Place& p) {
     return s;
 }
 
+// Smallest possible place record: empty run and condition names.
+uint64_t MinPlaceBytes(uint64_t dim) {
+    return sizeof(float) * dim + sizeof(double) * 12 + sizeof(int32_t) + sizeof(int64_t) + 2 + 2;
+}
+
+Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t max_bytes) {
+    auto file_or = InputFile::Open(path);
+    if (!file_or.ok()) return file_or.status();
+    const InputFile& file = *file_or;
+    const uint64_t size = file.size();
+    const std::string where = "map " + path + ": ";
+    const size_t min_size = sizeof(FixedHeader) + 2 + sizeof(uint32_t);
+    if (size < min_size)
+        return Status::BadInput(where + "truncated: " + std::to_string(size) +
+                                " bytes, a map file has at least " + std::to_string(min_size));
+    // The fixed header first: nothing is allocated for the rest until it is plausible.
+    FixedHeader h{};
+    if (Status s = file.ReadExact(0, &h, sizeof(h)); !s.ok()) return s;
+    if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0)
+        return Status::BadInput(where + "not a CORAL map file (bad magic)");
+    if (h.version != kPlaceMapFormatVersion)
+        return Status::BadInput(where + "format version " + std::to_string(h.version) +
+                                ", this build reads version " +
+                                std::to_string(kPlaceMapFormatVersion));
+    if (h.file_size != size)
+        return Status::BadInput(where + (size < h.file_size ? "truncated: " : "size mismatch: ") +
+                                std::to_string(size) + " bytes, header says " +
+                                std::to_string(h.file_size));
+    if (Status s = file.CheckSize(max_bytes); !s.ok())
+        return Status::BadInput("map " + s.message());
+    if (h.descriptor_dim == 0 || h.descriptor_dim > static_cast<uint32_t>(kMaxDim))
+        return Status::BadInput(where + "descriptor dimension " + std::to_string(h.descriptor_dim) +
+                                " is out of range");
+    if (h.count > (size - min_size) / MinPlaceBytes(h.descriptor_dim))
+        return Status::BadInput(where + "header claims " + std::to_string(h.count) +
+                                " places, more than the file can hold");
+
+    auto bytes_or = file.ReadExact(0, static_cast<size_t>(size));
+    if (!bytes_or.ok()) return bytes_or.status();
+    const std::vector<char>& bytes = *bytes_or;
+    uint32_t stored_crc = 0;
+    std::memcpy(&stored_crc, bytes.data() + bytes.size() - 4, 4);
+    const uint32_t crc = Crc32c(bytes.data(), bytes.size() - 4);
+    if (crc != stored_crc)
+        return Status::BadInput(where + "checksum mismatch (file is corrupted): stored " +
+                                std::to_string(stored_crc) + ", computed " + std::to_string(crc));
+    if (expected_dim > 0 && static_cast<int>(h.descriptor_dim) != expected_dim)
+        return Status::BadInput(where + "descriptor dimension " + std::to_string(h.descriptor_dim) +
+                                ", the model produces " + std::to_string(expected_dim) +
+                                " (map built with another model?)");
+
+    PlaceMap map;
+    map.descriptor_dim = static_cast<int>(h.descriptor_dim);
+    map.created_unix_s = h.created_unix_s;
+    ByteReader in(bytes.data() + sizeof(h), bytes.size() - sizeof(h) - 4);
+    map.model_fingerprint = in.String();
+    map.places.resize(h.count);
+    for (size_t i = 0; i < map.places.size(); ++i) {
+        Place& p = map.places[i];
+        p.descriptor.resize(map.descriptor_dim);
+        in.Bytes(p.descriptor.data(), sizeof(float) * map.descriptor_dim);
+        double pose[12];
+        in.Bytes(pose, sizeof(pose));
+        Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) m(r, c) = pose[r * 4 + c];
+        p.T_world_lidar.matrix() = m;
+        p.frame = in.Pod<int32_t>();
+        p.stamp = in.Pod<int64_t>();
+        p.run = in.String();
+        p.condition = in.String();
+        if (in.failed()) break;
+        // The checksum only proves the bytes are what the writer wrote; a writer that did not
+        // validate (an older build, another tool) could still have stored NaN or a bad pose.
+        if (Status v = ValidatePlace(p, map.descriptor_dim, i); !v.ok())
+            return Status::BadInput(where + v.message());
+    }
+    if (in.failed() || in.pos() != bytes.size() - sizeof(h) - 4)
+        return Status::BadInput(where + "place records do not match the header's count " +
+                                std::to_string(h.count));
+    return map;
+}
+
 }  // namespace
+
+Status ValidatePlace(const Place& p, int dim, size_t index) {
+    const std::string what = "place " + std::to_string(index);
+    if (p.descriptor.size() != static_cast<size_t>(std::max(dim, 0)))
+        return Status::BadInput(what + " has a " + std::to_string(p.descriptor.size()) +
+                                "-D descriptor, map is " + std::to_string(dim) + "-D");
+    for (size_t j = 0; j < p.descriptor.size(); ++j)
+        if (!std::isfinite(p.descriptor[j]))
+            return Status::BadInput(what + " has a non-finite descriptor value (element " +
+                                    std::to_string(j) + ")");
+    const Eigen::Matrix4d& m = p.T_world_lidar.matrix();
+    if (!m.allFinite()) return Status::BadInput(what + " has a non-finite pose");
+    if (m(3, 0) != 0.0 || m(3, 1) != 0.0 || m(3, 2) != 0.0 || m(3, 3) != 1.0)
+        return Status::BadInput(what + ": the pose's bottom row is not 0 0 0 1");
+    const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+    const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    if (off > kPoseOrthonormalTolerance)
+        return Status::BadInput(what +
+                                ": the pose's rotation is not orthonormal (max |R^T R - I| = " +
+                                std::to_string(off) + ")");
+    const double det = R.determinant();
+    if (std::abs(det - 1.0) > kPoseOrthonormalTolerance)
+        return Status::BadInput(what + ": the pose's rotation has determinant " +
+                                std::to_string(det) + ", not +1");
+    return Status::Ok();
+}
 
 Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     if (map.descriptor_dim <= 0 || map.descriptor_dim > kMaxDim)
@@ -52,14 +165,7 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     uint64_t size = sizeof(FixedHeader) + 2 + map.model_fingerprint.size() + sizeof(uint32_t);
     for (size_t i = 0; i < map.places.size(); ++i) {
         const Place& p = map.places[i];
-        if (static_cast<int>(p.descriptor.size()) != map.descriptor_dim)
-            return Status::BadInput("place " + std::to_string(i) + " has a " +
-                                    std::to_string(p.descriptor.size()) + "-D descriptor, map is " +
-                                    std::to_string(map.descriptor_dim) + "-D");
-        for (float v : p.descriptor)
-            if (!std::isfinite(v))
-                return Status::BadInput("place " + std::to_string(i) +
-                                        " has a non-finite descriptor");
+        if (Status v = ValidatePlace(p, map.descriptor_dim, i); !v.ok()) return v;
         if (p.run.size() > 0xFFFF || p.condition.size() > 0xFFFF)
             return Status::BadInput("place " + std::to_string(i) +
                                     ": run or condition name too long");
@@ -85,72 +191,23 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     return s;
 }
 
-Result<PlaceMap> LoadPlaceMap(const std::string& path) { return LoadPlaceMap(path, 0); }
+Result<PlaceMap> LoadPlaceMap(const std::string& path) {
+    return LoadPlaceMap(path, 0, kDefaultMaxMapBytes);
+}
 
 Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim) {
-    auto bytes_or = ReadWholeFile(path);
-    if (!bytes_or.ok()) return bytes_or.status();
-    const std::vector<char>& bytes = *bytes_or;
-    const std::string where = "map " + path + ": ";
-    const size_t min_size = sizeof(FixedHeader) + 2 + sizeof(uint32_t);
-    if (bytes.size() < min_size)
-        return Status::BadInput(where + "truncated: " + std::to_string(bytes.size()) +
-                                " bytes, a map file has at least " + std::to_string(min_size));
-    FixedHeader h{};
-    std::memcpy(&h, bytes.data(), sizeof(h));
-    if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0)
-        return Status::BadInput(where + "not a CORAL map file (bad magic)");
-    if (h.version != kPlaceMapFormatVersion)
-        return Status::BadInput(where + "format version " + std::to_string(h.version) +
-                                ", this build reads version " +
-                                std::to_string(kPlaceMapFormatVersion));
-    if (h.file_size != bytes.size())
-        return Status::BadInput(
-            where + (bytes.size() < h.file_size ? "truncated: " : "size mismatch: ") +
-            std::to_string(bytes.size()) + " bytes, header says " + std::to_string(h.file_size));
-    uint32_t stored_crc = 0;
-    std::memcpy(&stored_crc, bytes.data() + bytes.size() - 4, 4);
-    const uint32_t crc = Crc32c(bytes.data(), bytes.size() - 4);
-    if (crc != stored_crc)
-        return Status::BadInput(where + "checksum mismatch (file is corrupted): stored " +
-                                std::to_string(stored_crc) + ", computed " + std::to_string(crc));
-    if (h.descriptor_dim == 0 || h.descriptor_dim > static_cast<uint32_t>(kMaxDim))
-        return Status::BadInput(where + "descriptor dimension " + std::to_string(h.descriptor_dim) +
-                                " is out of range");
-    if (expected_dim > 0 && static_cast<int>(h.descriptor_dim) != expected_dim)
-        return Status::BadInput(where + "descriptor dimension " + std::to_string(h.descriptor_dim) +
-                                ", the model produces " + std::to_string(expected_dim) +
-                                " (map built with another model?)");
+    return LoadPlaceMap(path, expected_dim, kDefaultMaxMapBytes);
+}
 
-    PlaceMap map;
-    map.descriptor_dim = static_cast<int>(h.descriptor_dim);
-    map.created_unix_s = h.created_unix_s;
-    ByteReader in(bytes.data() + sizeof(h), bytes.size() - sizeof(h) - 4);
-    map.model_fingerprint = in.String();
-    const size_t min_place = sizeof(float) * map.descriptor_dim + 12 * 8 + 4 + 8 + 4;
-    if (h.count > (bytes.size() / min_place) + 1)
-        return Status::BadInput(where + "header claims " + std::to_string(h.count) +
-                                " places, more than the file can hold");
-    map.places.resize(h.count);
-    for (Place& p : map.places) {
-        p.descriptor.resize(map.descriptor_dim);
-        in.Bytes(p.descriptor.data(), sizeof(float) * map.descriptor_dim);
-        double pose[12];
-        in.Bytes(pose, sizeof(pose));
-        Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 4; ++c) m(r, c) = pose[r * 4 + c];
-        p.T_world_lidar.matrix() = m;
-        p.frame = in.Pod<int32_t>();
-        p.stamp = in.Pod<int64_t>();
-        p.run = in.String();
-        p.condition = in.String();
-        if (in.failed()) break;
+Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim, uint64_t max_bytes) {
+    // The file and the places together need about twice its size; running out is a status.
+    try {
+        return ReadMapFile(path, expected_dim, max_bytes);
+    } catch (const std::bad_alloc&) {
+        return Status::BadInput("map " + path + ": not enough memory to load it");
+    } catch (const std::length_error&) {
+        return Status::BadInput("map " + path + ": too large to hold in memory");
     }
-    if (in.failed() || in.pos() != bytes.size() - sizeof(h) - 4)
-        return Status::BadInput(where + "place records do not match the header's count " +
-                                std::to_string(h.count));
-    return map;
 }
 
 }  // namespace coral

@@ -2,6 +2,8 @@
 // A reference map: places with descriptors and poses, stored in one checksummed file written
 // atomically (temp file, fsync, rename) so a crash never damages the previous file.
 // File layout: docs/map.md.
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,12 +29,27 @@ struct PlaceMap {
 };
 
 constexpr uint32_t kPlaceMapFormatVersion = 1;
+// Default cap on the size of a map (and index) file the loaders accept. A loader holds the whole
+// file in memory, so a cap must stay below the memory the process may use: it is what stops a
+// file with a valid header and an absurd size (e.g. sparse) from exhausting memory.
+constexpr uint64_t kDefaultMaxMapBytes = 16ull << 30;
+// How far R^T R may be from I (and det R from +1), per element, for a pose to count as rigid.
+constexpr double kPoseOrthonormalTolerance = 1e-6;
 
-// Rejects descriptors whose length is not descriptor_dim or that hold NaN/inf.
+// What both SavePlaceMap and LoadPlaceMap require of place `index`: a descriptor of dim finite
+// values and a finite rigid pose (rotation orthonormal with det +1 within
+// kPoseOrthonormalTolerance, bottom row 0 0 0 1). The message names the place and the problem.
+Status ValidatePlace(const Place& p, int dim, size_t index);
+
+// Rejects places that fail ValidatePlace and names that are too long; the old file is untouched.
 Status SavePlaceMap(const PlaceMap& map, const std::string& path);
-// Validates size, magic, version, checksum and dimension; the message names what is wrong.
+// Validates size (at most kDefaultMaxMapBytes), magic, version, checksum, dimension and every
+// place (ValidatePlace); the message names what is wrong.
 Result<PlaceMap> LoadPlaceMap(const std::string& path);
-// As above, and the map's descriptor dimension must equal expected_dim (the model's).
+// As above, and the map's descriptor dimension must equal expected_dim (the model's; 0: any).
 Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim);
+// As above with a cap on the file size: a larger file is refused, naming its size and the cap,
+// after only its fixed-size header has been read.
+Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim, uint64_t max_bytes);
 
 }  // namespace coral

@@ -1,14 +1,13 @@
 #include "common/net/ModelFile.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <map>
-#include <sstream>
+#include <new>
 
+#include "common/core/AtomicFile.hpp"
+#include "common/core/InputFile.hpp"
 #include "common/net/NetYaml.hpp"
 
 namespace coral::net {
@@ -31,31 +30,36 @@ class Writer {
     std::string bytes;
 };
 
+// Bounds-checked cursor over bytes[begin, end): pos <= end <= bytes.size() always (the
+// constructor clamps), and every read checks what is left first, so a damaged length or offset
+// can never read past the buffer.
 class Reader {
   public:
-    Reader(const std::string& b, size_t begin, size_t end) : bytes(b), pos(begin), end(end) {}
+    Reader(const std::string& b, size_t begin, size_t end)
+        : bytes_(b), end_(std::min(end, b.size())), pos_(std::min(begin, end_)) {}
     template <typename T>
     bool Pod(T& v) {
-        if (end - pos < sizeof(T)) return false;
-        std::memcpy(&v, bytes.data() + pos, sizeof(T));
-        pos += sizeof(T);
-        return true;
+        return Raw(&v, sizeof(T));
     }
     bool Raw(void* p, size_t n) {
-        if (end - pos < n) return false;
-        std::memcpy(p, bytes.data() + pos, n);
-        pos += n;
+        if (n > left()) return false;
+        if (n > 0) std::memcpy(p, bytes_.data() + pos_, n);
+        pos_ += n;
         return true;
     }
     bool Str(std::string& s, size_t max = size_t(1) << 40) {
         uint64_t n = 0;
-        if (!Pod(n) || n > max || end - pos < n) return false;
-        s.assign(bytes.data() + pos, n);
-        pos += n;
+        if (!Pod(n) || n > max || n > left()) return false;
+        s.assign(bytes_.data() + pos_, n);
+        pos_ += n;
         return true;
     }
-    const std::string& bytes;
-    size_t pos, end;
+    size_t left() const { return end_ - pos_; }
+    bool at_end() const { return pos_ == end_; }
+
+  private:
+    const std::string& bytes_;
+    size_t end_, pos_;
 };
 
 std::vector<std::pair<std::string, torch::Tensor>> NamedTensors(CoralVlad& net) {
@@ -150,7 +154,7 @@ Status LoadWeights(const std::string& weights, CoralVlad& net, const std::string
         return Status::BadInput(path + ": file holds " + std::to_string(loaded) +
                                 " tensors but the config needs " + std::to_string(want.size()) +
                                 " (config and weights disagree)");
-    if (r.pos != r.end) return Status::BadInput(path + ": trailing bytes after the weights");
+    if (!r.at_end()) return Status::BadInput(path + ": trailing bytes after the weights");
     return Status::Ok();
 }
 
@@ -184,36 +188,11 @@ std::string Fingerprint(CoralVlad& net) {
 }
 
 Status WriteFileAtomically(const std::string& path, const std::string& bytes) {
-    const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) return Status::BadInput("cannot write " + tmp + ": " + std::strerror(errno));
-    size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n <= 0) {
-            ::close(fd);
-            ::unlink(tmp.c_str());
-            return Status::Internal("write to " + tmp + " failed: " + std::strerror(errno));
-        }
-        done += static_cast<size_t>(n);
-    }
-    if (::fsync(fd) != 0 || ::close(fd) != 0) {
-        ::unlink(tmp.c_str());
-        return Status::Internal("fsync of " + tmp + " failed");
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        ::unlink(tmp.c_str());
-        return Status::Internal("rename to " + path + " failed: " + std::strerror(errno));
-    }
-    return Status::Ok();
+    return coral::WriteFileAtomically(path, bytes.data(), bytes.size());
 }
 
-Result<std::string> ReadWholeFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return Status::NotFound("cannot open " + path);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+Result<std::string> ReadWholeFile(const std::string& path, uint64_t max_bytes) {
+    return ReadFileToString(path, max_bytes);
 }
 
 namespace {
@@ -248,10 +227,22 @@ struct Decoded {
     CalibrationFields cal;
 };
 
-Result<Decoded> Decode(const std::string& bytes, const std::string& path) {
-    const size_t header = sizeof(kMagic) + sizeof(uint32_t) + sizeof(uint64_t);
-    if (bytes.size() < header || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
+constexpr size_t kHeaderBytes = sizeof(kMagic) + sizeof(uint32_t) + sizeof(uint64_t);
+constexpr size_t kFingerprintBytes = 16;
+
+// The smallest possible file of a version: empty config, notes and weights.
+size_t MinFileBytes(uint32_t version) {
+    const size_t strings = 3 * sizeof(uint64_t);
+    const size_t calibration = (version == 1 ? 2 : 3) * sizeof(double);
+    return kHeaderBytes + strings + calibration + kFingerprintBytes + sizeof(uint64_t);
+}
+
+Result<Decoded> DecodeSections(const std::string& bytes, const std::string& path) {
+    if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
         return Status::BadInput(path + " is not a CORAL model file (bad magic)");
+    if (bytes.size() < kHeaderBytes)
+        return Status::BadInput(path + " is truncated: " + std::to_string(bytes.size()) +
+                                " bytes, the header alone is " + std::to_string(kHeaderBytes));
     uint32_t version = 0;
     uint64_t total = 0;
     std::memcpy(&version, bytes.data() + 8, 4);
@@ -265,20 +256,38 @@ Result<Decoded> Decode(const std::string& bytes, const std::string& path) {
     if (bytes.size() > total)
         return Status::BadInput(path + " has " + std::to_string(bytes.size() - total) +
                                 " extra bytes");
+    // Below this the checksum would overlap the header and the sections would end before
+    // they begin.
+    if (total < MinFileBytes(version))
+        return Status::BadInput(path + " is truncated: its header declares " +
+                                std::to_string(total) + " bytes, a version " +
+                                std::to_string(version) + " model file has at least " +
+                                std::to_string(MinFileBytes(version)));
     uint64_t checksum = 0;
     std::memcpy(&checksum, bytes.data() + total - 8, 8);
     if (Fnv1a64(bytes.data(), total - 8) != checksum)
         return Status::BadInput(path + " is corrupt (checksum mismatch)");
     Decoded d;
-    Reader r(bytes, header, total - 8);
-    d.fingerprint.resize(16);
+    Reader r(bytes, kHeaderBytes, total - 8);
+    d.fingerprint.resize(kFingerprintBytes);
     // Version 1 has no confidence centre: its logistic was centred on the accept distance.
     const bool ok = r.Str(d.config_text) && r.Str(d.notes) && r.Pod(d.cal.accept) &&
                     r.Pod(d.cal.scale) && (version == 1 || r.Pod(d.cal.centre)) &&
-                    r.Str(d.weights) && r.Raw(d.fingerprint.data(), 16) && r.pos == r.end;
+                    r.Str(d.weights) && r.Raw(d.fingerprint.data(), kFingerprintBytes) &&
+                    r.at_end();
     if (!ok) return Status::BadInput(path + ": malformed sections");
     if (version == 1) d.cal.centre = d.cal.accept;
     return d;
+}
+
+// The sections are copied out of the file's bytes; running out of memory is a status.
+Result<Decoded> Decode(const std::string& bytes, const std::string& path) {
+    try {
+        return DecodeSections(bytes, path);
+    } catch (const std::bad_alloc&) {
+        return Status::BadInput(path + ": not enough memory to decode " +
+                                std::to_string(bytes.size()) + " bytes");
+    }
 }
 
 }  // namespace
@@ -300,11 +309,12 @@ std::string EncodeParts(const std::string& config_text, const std::string& weigh
 }
 
 Status SaveModelFile(const std::string& path, CoralVlad& net, ModelInfo& info) {
-    return WriteFileAtomically(path, EncodeModel(net, info));
+    const std::string bytes = EncodeModel(net, info);
+    return coral::WriteFileAtomically(path, bytes.data(), bytes.size());
 }
 
 Result<LoadedModel> LoadModelFile(const std::string& path) {
-    Result<std::string> bytes = ReadWholeFile(path);
+    Result<std::string> bytes = ReadFileToString(path, kMaxModelBytes);
     if (!bytes.ok()) return bytes.status();
     return DecodeModel(bytes.value(), path);
 }
@@ -335,14 +345,14 @@ namespace coral {
 
 Status WriteModelCalibration(const std::string& path, double accept_distance,
                              double confidence_scale, double confidence_centre) {
-    Result<std::string> bytes = net::ReadWholeFile(path);
+    Result<std::string> bytes = ReadFileToString(path, net::kMaxModelBytes);
     if (!bytes.ok()) return bytes.status();
     Result<net::Decoded> d = net::Decode(bytes.value(), path);
     if (!d.ok()) return d.status();
-    return net::WriteFileAtomically(
-        path, net::Encode(d->config_text, d->notes,
-                          {accept_distance, confidence_scale, confidence_centre}, d->weights,
-                          d->fingerprint));
+    const std::string updated = net::Encode(d->config_text, d->notes,
+                                            {accept_distance, confidence_scale, confidence_centre},
+                                            d->weights, d->fingerprint);
+    return WriteFileAtomically(path, updated.data(), updated.size());
 }
 
 }  // namespace coral

@@ -7,6 +7,7 @@
 // 16 hex chars fingerprint | u64 FNV-1a checksum of every byte before it.
 // Weights: u64 count, then per tensor u32 name length, name, u8 dtype (0 f32, 1 i64),
 // u32 ndim, i64 dims, raw data.
+#include <cstdint>
 #include <string>
 
 #include "common/core/Status.hpp"
@@ -22,8 +23,13 @@ struct LoadedModel {
 
 ModelInfo MakeModelInfo(const NetConfig& config);
 
-// Writes atomically (temp file, fsync, rename). Fills info.fingerprint.
+// Largest model file LoadModelFile reads (it holds the file and its sections in memory).
+constexpr uint64_t kMaxModelBytes = 4ull << 30;
+
+// Writes atomically (common/core/AtomicFile.hpp: temp file, fsync, rename, folder fsync). Fills
+// info.fingerprint.
 Status SaveModelFile(const std::string& path, CoralVlad& net, ModelInfo& info);
+// NOT_FOUND for a missing file; BAD_INPUT for one over kMaxModelBytes or damaged in any way.
 Result<LoadedModel> LoadModelFile(const std::string& path);
 // The same format in memory (checkpoints embed it); `name` appears in error messages.
 std::string EncodeModel(CoralVlad& net, ModelInfo& info);
@@ -41,8 +47,9 @@ std::string Fingerprint(CoralVlad& net);
 // 64-bit FNV-1a.
 uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed = 0xcbf29ce484222325ull);
 
-// Writes bytes to path atomically.
+// For the training tools' files (checkpoints, sample caches, configs): coral::WriteFileAtomically
+// and coral::ReadFileToString (common/core), the read capped at max_bytes.
 Status WriteFileAtomically(const std::string& path, const std::string& bytes);
-Result<std::string> ReadWholeFile(const std::string& path);
+Result<std::string> ReadWholeFile(const std::string& path, uint64_t max_bytes = kMaxModelBytes);
 
 }  // namespace coral::net

@@ -1,10 +1,13 @@
 // PlaceIndex: exact search against brute force, FLANN agreement on a 100k route-like map,
-// saved indexes loaded without rebuilding and rejected when they do not match the map.
+// saved indexes loaded without rebuilding and rejected when they do not match the map or are
+// larger than the size cap (then rebuilt).
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -229,6 +232,74 @@ TEST(PlaceIndex, LoadOrBuildSavesBesideTheMapAndReusesIt) {
     auto third = LoadOrBuildIndex(map, map_path, c, true);
     ASSERT_TRUE(third.ok());
     EXPECT_TRUE(PlaceIndex(c).Load(IndexPathFor(map_path), map).ok());
+}
+
+PlaceMap RouteMap(size_t count, int dim) {
+    PlaceMap map;
+    map.descriptor_dim = dim;
+    SyntheticRouteConfig route;
+    route.dim = dim;
+    for (auto& d : MakeRouteDescriptors(count, route))
+        map.places.push_back({d, {}, "r", 0, 0, "sun"});
+    return map;
+}
+
+TEST(PlaceIndex, IndexFileOverTheCapIsRefusedAndLoadOrBuildRebuilds) {
+    TempDir dir;
+    const PlaceMap map = RouteMap(2000, 16);
+    const std::string map_path = dir.File("ref.map");
+    const std::string index_path = IndexPathFor(map_path);
+    const IndexConfig c = Kind("kmeans");
+    ASSERT_TRUE(LoadOrBuildIndex(map, map_path, c, true).ok());
+    const uint64_t size = fs::file_size(index_path);
+
+    const Status s = PlaceIndex(c).Load(index_path, map, size - 1);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.code(), StatusCode::kBadInput);
+    EXPECT_NE(s.message().find(index_path), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find(std::to_string(size) + " bytes"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("exceeds the limit of " + std::to_string(size - 1) + " bytes"),
+              std::string::npos)
+        << s.message();
+    EXPECT_TRUE(PlaceIndex(c).Load(index_path, map, size).ok());
+
+    auto rebuilt = LoadOrBuildIndex(map, map_path, c, false, size - 1);
+    ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().ToString();
+    EXPECT_EQ(rebuilt->kind(), "kmeans");
+    EXPECT_EQ(rebuilt->Query(map.places[77].descriptor, 1).at(0).place, 77);
+}
+
+// A sparse 1 TB index file with a valid header is refused by the default cap after reading only
+// the header (the old loader allocated its size); LoadOrBuildIndex builds instead.
+TEST(PlaceIndex, SparseTerabyteIndexFileIsRefusedWithoutAllocatingIt) {
+    TempDir dir;
+    const PlaceMap map = RouteMap(500, 16);
+    const std::string map_path = dir.File("ref.map");
+    const std::string index_path = IndexPathFor(map_path);
+    constexpr uint64_t kTerabyte = 1ull << 40;
+    char header[40] = {};
+    std::memcpy(header, "CORALIDX", 8);
+    const uint32_t fields[4] = {1, 1, 16, 0};  // version, kind k-means, dim, descriptors CRC
+    const uint64_t count = map.places.size(), blob = kTerabyte - sizeof(header) - 4;
+    std::memcpy(header + 8, fields, sizeof(fields));
+    std::memcpy(header + 24, &count, 8);
+    std::memcpy(header + 32, &blob, 8);
+    const int fd = ::open(index_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ASSERT_GE(fd, 0);
+    const bool sparse = ::ftruncate(fd, static_cast<off_t>(kTerabyte)) == 0 &&
+                        ::pwrite(fd, header, sizeof(header), 0) == sizeof(header);
+    ::close(fd);
+    if (!sparse) GTEST_SKIP() << "this filesystem refuses a 1 TB sparse file";
+
+    const Status s = PlaceIndex(Kind("kmeans")).Load(index_path, map);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.code(), StatusCode::kBadInput);
+    EXPECT_NE(s.message().find(std::to_string(kTerabyte)), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("exceeds the limit"), std::string::npos) << s.message();
+
+    auto built = LoadOrBuildIndex(map, map_path, Kind("kmeans"), false);
+    ASSERT_TRUE(built.ok()) << built.status().ToString();
+    EXPECT_EQ(built->kind(), "kmeans");
 }
 
 }  // namespace

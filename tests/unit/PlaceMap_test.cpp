@@ -1,17 +1,24 @@
-// Reference map file: round trip, corruption / truncation / dimension errors, atomic writes.
+// Reference map file: round trip, corruption / truncation / dimension errors, atomic writes,
+// the size cap (sparse terabyte files), and places that are invalid though correctly checksummed.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <thread>
 
-#include "common/map/AtomicFile.hpp"
+#include "common/core/AtomicFile.hpp"
+#include "common/core/Checksum.hpp"
 #include "common/map/PlaceMap.hpp"
 
 namespace fs = std::filesystem;
@@ -57,6 +64,50 @@ void ExpectSameMap(const PlaceMap& a, const PlaceMap& b) {
         EXPECT_EQ(p.stamp, q.stamp);
         EXPECT_EQ(p.condition, q.condition);
     }
+}
+
+constexpr uint64_t kTerabyte = 1ull << 40;
+
+// Byte offset of place `index` in the file SavePlaceMap writes for map (layout: docs/map.md).
+size_t PlaceOffset(const PlaceMap& map, size_t index) {
+    size_t offset = 40 + 2 + map.model_fingerprint.size();
+    for (size_t i = 0; i < index; ++i)
+        offset += 4 * map.descriptor_dim + 12 * 8 + 4 + 8 + 2 + map.places[i].run.size() + 2 +
+                  map.places[i].condition.size();
+    return offset;
+}
+
+// Overwrites bytes at offset and recomputes the trailing CRC-32C, so only the content is wrong.
+void Patch(std::vector<char>& bytes, size_t offset, const void* value, size_t n) {
+    std::memcpy(bytes.data() + offset, value, n);
+    const uint32_t crc = Crc32c(bytes.data(), bytes.size() - 4);
+    std::memcpy(bytes.data() + bytes.size() - 4, &crc, 4);
+}
+
+// A valid-looking map header (version 1) that declares file_size bytes.
+std::vector<char> MapHeader(uint32_t dim, uint64_t count, uint64_t file_size) {
+    std::vector<char> h(42, 0);  // fixed header + an empty fingerprint
+    std::memcpy(h.data(), "CORALMAP", 8);
+    const uint32_t version = 1;
+    const int64_t created = 1700000000;
+    std::memcpy(h.data() + 8, &version, 4);
+    std::memcpy(h.data() + 12, &dim, 4);
+    std::memcpy(h.data() + 16, &count, 8);
+    std::memcpy(h.data() + 24, &created, 8);
+    std::memcpy(h.data() + 32, &file_size, 8);
+    return h;
+}
+
+// A file of `size` bytes holding `head` and then a hole (no disk used); false if refused.
+bool MakeSparseFile(const std::string& path, const std::vector<char>& head, uint64_t size) {
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) return false;
+    const bool ok = ::ftruncate(fd, static_cast<off_t>(size)) == 0 &&
+                    (head.empty() || ::pwrite(fd, head.data(), head.size(), 0) ==
+                                         static_cast<ssize_t>(head.size()));
+    ::close(fd);
+    if (!ok) std::remove(path.c_str());
+    return ok;
 }
 
 class PlaceMapTest : public ::testing::Test {
@@ -221,6 +272,177 @@ TEST_F(PlaceMapTest, KilledWriterLeavesOldFileIntact) {
         }
     }
     EXPECT_TRUE(killed_mid_write) << "every write finished before the kill; nothing was tested";
+}
+
+// A sparse 1 TB file with a valid header (its declared size matches) is refused by the cap after
+// reading only the header; the message names the size and the cap.
+TEST_F(PlaceMapTest, SparseTerabyteMapIsRefusedByTheCap) {
+    if (!MakeSparseFile(path_, MapHeader(256, 1000, kTerabyte), kTerabyte))
+        GTEST_SKIP() << "this filesystem refuses a 1 TB sparse file";
+    auto loaded = LoadPlaceMap(path_);
+    ASSERT_FALSE(loaded.ok());
+    EXPECT_EQ(loaded.status().code(), StatusCode::kBadInput);
+    const std::string& m = loaded.status().message();
+    EXPECT_NE(m.find(path_), std::string::npos) << m;
+    EXPECT_NE(m.find(std::to_string(kTerabyte)), std::string::npos) << m;
+    EXPECT_NE(m.find("exceeds the limit of " + std::to_string(kDefaultMaxMapBytes) + " bytes"),
+              std::string::npos)
+        << m;
+}
+
+// With a cap above the file (2 TB) every header check passes and the loader must read the file:
+// the cap is the defence, which is why it must stay below memory. What the loader must still do
+// is fail with a status, not std::bad_alloc: checked in a child whose address space is limited.
+TEST_F(PlaceMapTest, OutOfMemoryWhileLoadingIsAStatus) {
+    if (!MakeSparseFile(path_, MapHeader(256, 1000, kTerabyte), kTerabyte))
+        GTEST_SKIP() << "this filesystem refuses a 1 TB sparse file";
+    long pages = 0;
+    std::ifstream("/proc/self/statm") >> pages;
+    ASSERT_GT(pages, 0);
+    const rlim_t limit = static_cast<rlim_t>(pages) * ::sysconf(_SC_PAGESIZE) + (1ull << 30);
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+        // The child must never return into gtest: an escaping exception would run the rest of
+        // the suite in it.
+        try {
+            const rlimit rl{limit, limit};
+            if (::setrlimit(RLIMIT_AS, &rl) != 0) ::_exit(3);
+            auto loaded = LoadPlaceMap(path_, 0, 2 * kTerabyte);
+            if (loaded.ok()) ::_exit(1);
+            const bool named = loaded.status().code() == StatusCode::kBadInput &&
+                               loaded.status().message().find("memory") != std::string::npos &&
+                               loaded.status().message().find(path_) != std::string::npos;
+            ::_exit(named ? 0 : 2);
+        } catch (...) {
+            ::_exit(4);
+        }
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    ASSERT_TRUE(WIFEXITED(status)) << "the loader died (signal " << WTERMSIG(status) << ")";
+    EXPECT_EQ(WEXITSTATUS(status), 0)
+        << "1: loaded; 2: status without 'memory' and the path; 3: setrlimit failed; "
+           "4: the loader threw (std::bad_alloc)";
+}
+
+// A sparse 1 TB file of zeros: refused by its magic, whatever the cap, without allocating 1 TB.
+TEST_F(PlaceMapTest, SparseTerabyteGarbageIsRefusedByItsMagic) {
+    if (!MakeSparseFile(path_, {}, kTerabyte))
+        GTEST_SKIP() << "this filesystem refuses a 1 TB sparse file";
+    for (uint64_t cap : {kDefaultMaxMapBytes, 2 * kTerabyte}) {
+        auto loaded = LoadPlaceMap(path_, 0, cap);
+        ASSERT_FALSE(loaded.ok());
+        EXPECT_EQ(loaded.status().code(), StatusCode::kBadInput);
+        EXPECT_NE(loaded.status().message().find("bad magic"), std::string::npos)
+            << loaded.status().message();
+    }
+}
+
+TEST_F(PlaceMapTest, MapLargerThanTheCapIsRefusedNamingTheCap) {
+    ASSERT_TRUE(SavePlaceMap(MakeMap(20, 32, 9), path_).ok());
+    const uint64_t size = fs::file_size(path_);
+    auto loaded = LoadPlaceMap(path_, 32, size - 1);
+    ASSERT_FALSE(loaded.ok());
+    EXPECT_EQ(loaded.status().code(), StatusCode::kBadInput);
+    const std::string& m = loaded.status().message();
+    EXPECT_NE(m.find(std::to_string(size) + " bytes"), std::string::npos) << m;
+    EXPECT_NE(m.find("exceeds the limit of " + std::to_string(size - 1) + " bytes"),
+              std::string::npos)
+        << m;
+    EXPECT_TRUE(LoadPlaceMap(path_, 32, size).ok());
+}
+
+// A correctly checksummed file whose place 3 holds a NaN: refused by the loader, as by the saver.
+TEST_F(PlaceMapTest, NonFiniteDescriptorInFileIsRejected) {
+    const PlaceMap map = MakeMap(6, 32, 10);
+    ASSERT_TRUE(SavePlaceMap(map, path_).ok());
+    std::vector<char> bytes = ReadBytes();
+    const float nan = std::nanf("");
+    Patch(bytes, PlaceOffset(map, 3) + 5 * sizeof(float), &nan, sizeof(nan));
+    WriteBytes(bytes);
+    auto loaded = LoadPlaceMap(path_);
+    ASSERT_FALSE(loaded.ok());
+    EXPECT_EQ(loaded.status().code(), StatusCode::kBadInput);
+    const std::string& m = loaded.status().message();
+    EXPECT_NE(m.find("place 3"), std::string::npos) << m;
+    EXPECT_NE(m.find("non-finite"), std::string::npos) << m;
+    EXPECT_NE(m.find(path_), std::string::npos) << m;
+
+    const float inf = INFINITY;
+    bytes = ReadBytes();
+    Patch(bytes, PlaceOffset(map, 3) + 5 * sizeof(float), &inf, sizeof(inf));
+    WriteBytes(bytes);
+    EXPECT_NE(LoadPlaceMap(path_).status().message().find("non-finite"), std::string::npos);
+}
+
+// Poses in the file: a scaled rotation, a reflection and a NaN translation are all refused.
+TEST_F(PlaceMapTest, InvalidPoseInFileIsRejected) {
+    const PlaceMap map = MakeMap(6, 32, 11);
+    ASSERT_TRUE(SavePlaceMap(map, path_).ok());
+    const std::vector<char> good = ReadBytes();
+    const size_t pose_at = PlaceOffset(map, 4) + 32 * sizeof(float);  // f64[12], row-major 3x4
+    using Pose34 = Eigen::Matrix<double, 3, 4>;
+    struct Case {
+        const char* what;
+        std::function<void(Pose34&)> edit;
+        const char* expect;
+    };
+    const std::vector<Case> cases = {
+        {"scaled", [](Pose34& m) { m.leftCols<3>() *= 1.01; }, "not orthonormal"},
+        {"reflected", [](Pose34& m) { m.row(2) *= -1.0; }, "determinant"},
+        {"nan translation", [](Pose34& m) { m(1, 3) = std::nan(""); }, "non-finite pose"},
+    };
+    for (const Case& c : cases) {
+        Eigen::Matrix<double, 3, 4, Eigen::RowMajor> pose;
+        std::memcpy(pose.data(), good.data() + pose_at, sizeof(double) * 12);
+        Pose34 edited = pose;
+        c.edit(edited);
+        pose = edited;
+        std::vector<char> bad = good;
+        Patch(bad, pose_at, pose.data(), sizeof(double) * 12);
+        WriteBytes(bad);
+        auto loaded = LoadPlaceMap(path_);
+        ASSERT_FALSE(loaded.ok()) << c.what;
+        EXPECT_EQ(loaded.status().code(), StatusCode::kBadInput) << c.what;
+        const std::string& m = loaded.status().message();
+        EXPECT_NE(m.find("place 4"), std::string::npos) << c.what << ": " << m;
+        EXPECT_NE(m.find(c.expect), std::string::npos) << c.what << ": " << m;
+    }
+}
+
+TEST_F(PlaceMapTest, SaveRejectsInvalidPosesAndKeepsTheOldFile) {
+    const PlaceMap old_map = MakeMap(4, 16, 12);
+    ASSERT_TRUE(SavePlaceMap(old_map, path_).ok());
+    PlaceMap scaled = MakeMap(5, 16, 13);
+    scaled.places[2].T_world_lidar.linear() *= 1.1;
+    Status s = SavePlaceMap(scaled, path_);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.code(), StatusCode::kBadInput);
+    EXPECT_NE(s.message().find("place 2"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("not orthonormal"), std::string::npos) << s.message();
+
+    PlaceMap reflected = MakeMap(5, 16, 14);
+    reflected.places[1].T_world_lidar.linear() = Eigen::Vector3d(1, 1, -1).asDiagonal();
+    s = SavePlaceMap(reflected, path_);
+    EXPECT_NE(s.message().find("place 1"), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("determinant"), std::string::npos) << s.message();
+
+    PlaceMap nan_descriptor = MakeMap(5, 16, 15);
+    nan_descriptor.places[0].descriptor[7] = std::nanf("");
+    s = SavePlaceMap(nan_descriptor, path_);
+    EXPECT_NE(s.message().find("place 0 has a non-finite descriptor"), std::string::npos)
+        << s.message();
+
+    // Rounding well inside the tolerance is a valid pose.
+    PlaceMap rounded = MakeMap(5, 16, 16);
+    rounded.places[3].T_world_lidar.matrix()(0, 0) += 1e-9;
+    EXPECT_TRUE(ValidatePlace(rounded.places[3], 16, 3).ok());
+
+    auto loaded = LoadPlaceMap(path_, 16);
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    ExpectSameMap(old_map, *loaded);
+    EXPECT_TRUE(TempFiles().empty());
 }
 
 }  // namespace

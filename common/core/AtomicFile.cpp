@@ -1,13 +1,16 @@
-#include "common/map/AtomicFile.hpp"
+#include "common/core/AtomicFile.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
-#include <sys/stat.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <climits>
 #include <cstring>
 
-#include "common/map/Checksum.hpp"
+#include "common/core/Checksum.hpp"
 
 namespace coral {
 namespace {
@@ -20,6 +23,38 @@ std::string DirName(const std::string& path) {
     const auto slash = path.find_last_of('/');
     if (slash == std::string::npos) return ".";
     return slash == 0 ? "/" : path.substr(0, slash);
+}
+
+std::string BaseName(const std::string& path) {
+    const auto slash = path.find_last_of('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// The pid of "<base>.tmp.<pid>", or -1 when name is not a temp file of base.
+pid_t TempFilePid(const std::string& name, const std::string& prefix) {
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) return -1;
+    const std::string digits = name.substr(prefix.size());
+    if (digits.size() > 10 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+        return -1;
+    const long long pid = std::stoll(digits);
+    return pid > 0 && pid <= INT_MAX ? static_cast<pid_t>(pid) : -1;
+}
+
+// Best effort: a failure here must not stop the write, the stale file only wastes space.
+void RemoveStaleTempFiles(const std::string& path) {
+    const std::string dir = DirName(path);
+    const std::string prefix = BaseName(path) + ".tmp.";
+    DIR* d = ::opendir(dir.c_str());
+    if (!d) return;
+    const pid_t self = ::getpid();
+    while (const dirent* e = ::readdir(d)) {
+        const pid_t pid = TempFilePid(e->d_name, prefix);
+        if (pid < 0 || pid == self) continue;
+        // ESRCH: no such process. EPERM means it exists (another user's): leave its file alone.
+        if (::kill(pid, 0) != 0 && errno == ESRCH) ::unlinkat(::dirfd(d), e->d_name, 0);
+    }
+    ::closedir(d);
 }
 
 }  // namespace
@@ -37,6 +72,7 @@ void AtomicFileWriter::Abandon() {
 Status AtomicFileWriter::Open(const std::string& path) {
     Abandon();
     path_ = path;
+    RemoveStaleTempFiles(path);
     temp_path_ = path + ".tmp." + std::to_string(::getpid());
     fd_ = ::open(temp_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (fd_ < 0) return Status::BadInput("cannot create " + temp_path_ + ": " + Errno());
@@ -103,33 +139,12 @@ Status AtomicFileWriter::Commit() {
     return Status::Ok();
 }
 
-Result<std::vector<char>> ReadWholeFile(const std::string& path) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) {
-        if (errno == ENOENT) return Status::NotFound(path + ": no such file");
-        return Status::BadInput("cannot open " + path + ": " + Errno());
-    }
-    struct stat st {};
-    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-        ::close(fd);
-        return Status::BadInput(path + " is not a regular file");
-    }
-    std::vector<char> bytes(static_cast<size_t>(st.st_size));
-    size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) {
-            const std::string why = Errno();
-            ::close(fd);
-            return Status::BadInput("reading " + path + ": " + why);
-        }
-        if (n == 0) break;
-        done += static_cast<size_t>(n);
-    }
-    ::close(fd);
-    bytes.resize(done);
-    return bytes;
+Status WriteFileAtomically(const std::string& path, const void* data, size_t size) {
+    AtomicFileWriter out;
+    Status s = out.Open(path);
+    if (s.ok()) s = out.Write(data, size);
+    if (s.ok()) s = out.Commit();
+    return s;
 }
 
 }  // namespace coral

@@ -1,10 +1,12 @@
-#include "common/map/Checksum.hpp"
+#include "common/core/Checksum.hpp"
 
 #include <array>
 #include <cstring>
 
 namespace coral {
 namespace {
+
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the slicing tables assume little-endian");
 
 using Tables = std::array<std::array<uint32_t, 256>, 8>;
 
@@ -36,7 +38,7 @@ uint32_t Crc32c(const void* data, size_t size, uint32_t crc) {
         uint32_t lo, hi;
         std::memcpy(&lo, p, 4);
         std::memcpy(&hi, p + 4, 4);
-        lo ^= crc;  // little-endian hosts only (checked in PlaceMap.cpp)
+        lo ^= crc;  // little-endian hosts only (asserted above)
         crc = t[7][lo & 0xFF] ^ t[6][(lo >> 8) & 0xFF] ^ t[5][(lo >> 16) & 0xFF] ^ t[4][lo >> 24] ^
               t[3][hi & 0xFF] ^ t[2][(hi >> 8) & 0xFF] ^ t[1][(hi >> 16) & 0xFF] ^ t[0][hi >> 24];
         p += 8;

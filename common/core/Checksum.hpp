@@ -1,5 +1,6 @@
 #pragma once
-// CRC-32C (Castagnoli), software slicing-by-8: the checksum of map and index files.
+// CRC-32C (Castagnoli), software slicing-by-8: the checksum of map and index files (and any
+// other file format that wants one).
 #include <cstddef>
 #include <cstdint>
 

@@ -2,7 +2,8 @@
 // Crash-safe file replacement: write to a temp file in the same folder, fsync it, rename it over
 // the target, fsync the folder. Until Commit() the old file is untouched; a writer destroyed
 // without Commit() (error, exception) removes its temp file. A killed process leaves at most a
-// stale "<path>.tmp.<pid>" beside an intact old file.
+// stale "<path>.tmp.<pid>" beside an intact old file; the next Open() for the same path removes
+// the stale temp files whose process no longer exists, so repeated crashes do not fill the disk.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -19,6 +20,8 @@ class AtomicFileWriter {
     AtomicFileWriter(const AtomicFileWriter&) = delete;
     AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
 
+    // Creates "<path>.tmp.<pid>", first removing "<path>.tmp.<other pid>" files left by processes
+    // that are gone (kill(pid, 0) fails with ESRCH; a live or foreign-owned pid's file stays).
     Status Open(const std::string& path);
     // Buffered; every byte also goes into the running CRC-32C (see crc()).
     Status Write(const void* data, size_t size);
@@ -40,7 +43,9 @@ class AtomicFileWriter {
     uint64_t bytes_ = 0;
 };
 
-// Whole-file read; errors name the path and the OS reason.
-Result<std::vector<char>> ReadWholeFile(const std::string& path);
+// Writes size bytes to path with an AtomicFileWriter (temp file, fsync, rename, folder fsync).
+Status WriteFileAtomically(const std::string& path, const void* data, size_t size);
+
+// Reading: common/core/InputFile.hpp (bounded, header-first).
 
 }  // namespace coral
