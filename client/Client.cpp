@@ -36,6 +36,15 @@ std::string DefaultClientId() {
     return id;
 }
 
+// t + d, or the clock's largest time point where that would overflow (a "wait forever").
+SteadyClock::time_point SaturatingAdd(SteadyClock::time_point t, std::chrono::milliseconds d) {
+    if (d.count() <= 0) return t;
+    const auto room =
+        std::chrono::duration_cast<std::chrono::milliseconds>(SteadyClock::time_point::max() - t);
+    if (d >= room) return SteadyClock::time_point::max();
+    return t + d;
+}
+
 double MsBetween(SteadyClock::time_point a, SteadyClock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
 }
@@ -154,6 +163,7 @@ struct Client::Impl {
         s.latency_count = m.latency().count();
         s.requests_total = m.requests_total();
         s.rejected_total = m.rejected_total();
+        s.max_deadline_ms = m.max_deadline_ms();
         s.received = SteadyClock::now();
         {
             std::lock_guard<std::mutex> lock(mutex);
@@ -222,7 +232,7 @@ struct Client::Impl {
             prepare(request);
             auto& pending = pending_map[id];
             pending.sent = SteadyClock::now();
-            pending.deadline = pending.sent + timeout;
+            pending.deadline = SaturatingAdd(pending.sent, timeout);
             future = pending.promise.get_future();
         }
         request.request_id(id);
@@ -343,7 +353,8 @@ bool Client::WaitForServer(std::chrono::milliseconds timeout) {
         if (s.recognize_writer->MatchedReaders() > 0 && s.recognize_reader->MatchedWriters() > 0 &&
             s.map_writer->MatchedReaders() > 0 && s.map_reader->MatchedWriters() > 0 &&
             s.scan_writer->MatchedReaders() > 0 && s.camera_writer->MatchedReaders() > 0) {
-            return true;
+            std::lock_guard<std::mutex> lock(s.mutex);
+            if (s.latest_status) return true;
         }
         if (SteadyClock::now() >= until) return false;
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -427,7 +438,14 @@ coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& ima
 
 std::future<RecognizeResult> Client::Recognize(const std::string& robot, int k,
                                                std::chrono::milliseconds timeout) {
-    const auto deadline_ms = static_cast<uint32_t>(std::clamp<int64_t>(timeout.count(), 1, 60000));
+    int64_t server_max = 60000;  // the server default, until its ServerStatus says otherwise
+    {
+        std::lock_guard<std::mutex> lock(impl_->mutex);
+        if (impl_->latest_status && impl_->latest_status->max_deadline_ms > 0)
+            server_max = impl_->latest_status->max_deadline_ms;
+    }
+    const auto deadline_ms =
+        static_cast<uint32_t>(std::clamp<int64_t>(timeout.count(), 1, server_max));
     return impl_->SendRecognize(robot, static_cast<uint32_t>(std::max(k, 0)), deadline_ms, timeout);
 }
 

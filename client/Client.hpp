@@ -73,6 +73,7 @@ struct ServerStatusInfo {
     float p50_ms = 0.f, p90_ms = 0.f, p99_ms = 0.f, max_ms = 0.f;
     uint32_t latency_count = 0;
     uint64_t requests_total = 0, rejected_total = 0;
+    uint32_t max_deadline_ms = 0;  // the server's queue.max_deadline_ms
     std::chrono::steady_clock::time_point received;
 };
 
@@ -85,7 +86,8 @@ class Client {
     Client& operator=(const Client&) = delete;
 
     const std::string& client_id() const;
-    // True once a server's request readers and reply writers are matched (or false at timeout).
+    // True once a server's request readers and reply writers are matched and its first
+    // ServerStatus has arrived (or false at timeout).
     bool WaitForServer(std::chrono::milliseconds timeout);
 
     // Sensor data for robot `robot`. Later Recognize calls on this client wait until the
@@ -103,7 +105,9 @@ class Client {
                                 const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
 
     // Top-k places for the robot's current observation. The future always becomes ready: with
-    // the server's reply, or with TIMEOUT (replied = false) once `timeout` has passed.
+    // the server's reply, or with TIMEOUT (replied = false) once `timeout` has passed (any
+    // timeout, milliseconds::max() included). The request's server-side deadline is the timeout,
+    // capped at the server's max_deadline_ms (from its ServerStatus; 60 s before one arrived).
     std::future<RecognizeResult> Recognize(const std::string& robot, int k,
                                            std::chrono::milliseconds timeout);
     std::future<MapResult> LoadMap(const std::string& path, std::chrono::milliseconds timeout);

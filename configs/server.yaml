@@ -15,6 +15,7 @@ dds:
 model: models/coral-lite.coral
 model_threads: 0                 # libtorch intra-op threads; 0 = its default (all cores)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
+map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
 allowed_map_dirs: [maps]
 map_operations: [load, save, add_current, info]
 index:
@@ -33,8 +34,11 @@ queue:
   map_op_capacity: 16
 sessions:
   max_robots: 16
+  max_per_participant: 8         # robot ids one DDS participant may publish for
+  probation_s: 10                # when full, a newcomer displaces a session that answered no query
   timeout_s: 60
   ingest_threads: 1
+  ingest_queue_per_robot: 32     # a robot publishing faster than integration drops its own oldest
   ingest_queue_per_thread: 64
 status_period_s: 1.0
 log_level: info

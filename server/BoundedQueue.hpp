@@ -24,6 +24,18 @@ class BoundedQueue {
         return true;
     }
 
+    // Pushes past the capacity (an item that was admitted once and comes back, such as a
+    // request that waited for its robot's scan); false only when closed.
+    bool PushAgain(T& item) {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (closed_) return false;
+            items_.push_back(std::move(item));
+        }
+        ready_.notify_one();
+        return true;
+    }
+
     // Blocks until at least one item is there (or the queue is closed), then takes up to n.
     // An empty result means closed and drained.
     std::vector<T> PopBatch(size_t n) {

@@ -1,12 +1,16 @@
 #pragma once
 // Threads that integrate incoming scans and camera frames off the DDS receive threads. Work for
 // one robot always goes to the same thread, so its scans are integrated in arrival order. Each
-// thread's queue is bounded: when a robot publishes faster than scans can be integrated, the
-// oldest pending item is dropped and counted (sensor data, not a request: nobody awaits a reply).
+// robot has its own bounded queue inside its thread's lane and the lane serves its robots in
+// turn, so a robot that publishes faster than it can be integrated only ever drops its own
+// oldest items (counted, and reported to waiters through on_drop); a lane-wide bound drops from
+// the robot with the longest queue. A task that throws is logged and counted; the thread goes on.
 #include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -16,16 +20,18 @@ namespace coral::server {
 
 class IngestPool {
   public:
-    IngestPool(int threads, int queue_per_thread);
+    IngestPool(int threads, int queue_per_robot, int queue_per_thread);
     ~IngestPool();
 
-    // Queues `run` for the robot's thread. When the lane is full the oldest task is dropped and
-    // its `on_drop` runs instead (so waiters learn of it); returns false in that case.
+    // Queues `run` for the robot's thread. When the robot's queue (or the lane) is full, the
+    // oldest task of that robot (or of the lane's longest queue) is dropped and its `on_drop`
+    // runs instead, on the calling thread; returns false in that case.
     bool Post(const std::string& robot_id, std::function<void()> run,
               std::function<void()> on_drop);
     // Stops the threads after the queued tasks have run.
     void Stop();
     int64_t dropped() const { return dropped_.load(); }
+    int64_t failed() const { return failed_.load(); }  // tasks that threw
     size_t pending() const;
 
   private:
@@ -36,15 +42,20 @@ class IngestPool {
     struct Lane {
         std::mutex mutex;
         std::condition_variable ready;
-        std::deque<Task> tasks;
+        std::map<std::string, std::deque<Task>> robots;  // non-empty queues only
+        std::deque<std::string> turn;                    // robots with work, in serving order
+        size_t total = 0;
         bool stop = false;
         std::thread thread;
     };
     void Run(Lane& lane);
+    static Task PopOldest(Lane& lane, const std::string& robot);
 
+    const size_t queue_per_robot_;
     const size_t queue_per_thread_;
     std::vector<std::unique_ptr<Lane>> lanes_;
     std::atomic<int64_t> dropped_{0};
+    std::atomic<int64_t> failed_{0};
 };
 
 }  // namespace coral::server

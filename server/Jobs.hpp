@@ -23,7 +23,10 @@ struct RecognizeJob {
     eprosima::fastrtps::rtps::SampleIdentity identity;
     SteadyClock::time_point received;
     SteadyClock::time_point deadline;  // work must start before this
-    bool answered = false;             // set by the worker once the reply went out
+    // Read-your-writes: the longest the request may wait (parked, not holding a worker) for
+    // the robot's named scan / frame; set when a worker first sees it.
+    SteadyClock::time_point sync_until{};
+    bool answered = false;  // set by the worker once the reply went out
 };
 
 struct MatchResult {

@@ -3,13 +3,19 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <system_error>
+
+#include "server/Guard.hpp"
 
 namespace coral::server {
 
-MapManager::MapManager(const IndexConfig& index, std::string model_fingerprint, int descriptor_dim)
+MapManager::MapManager(const IndexConfig& index, std::string model_fingerprint, int descriptor_dim,
+                       uint64_t max_file_bytes, ThreadStarter start_thread)
     : index_config_(index),
       model_fingerprint_(std::move(model_fingerprint)),
-      descriptor_dim_(descriptor_dim) {}
+      descriptor_dim_(descriptor_dim),
+      max_file_bytes_(max_file_bytes),
+      start_thread_(std::move(start_thread)) {}
 
 MapManager::~MapManager() { WaitForLoad(); }
 
@@ -45,8 +51,9 @@ Result<std::shared_ptr<ServedMap>> MapManager::Prepare(PlaceMap map,
     if (!map.places.empty()) {
         // A FLANN index saved beside the map file (by build-map or SAVE) is reused when it
         // matches; otherwise it is built here, off the serving path.
-        Result<PlaceIndex> index = path.empty() ? Result<PlaceIndex>(PlaceIndex(index_config_))
-                                                : LoadOrBuildIndex(map, path, index_config_, false);
+        Result<PlaceIndex> index =
+            path.empty() ? Result<PlaceIndex>(PlaceIndex(index_config_))
+                         : LoadOrBuildIndex(map, path, index_config_, false, max_file_bytes_);
         if (!index.ok())
             return Status::Internal("cannot index map " + path + ": " + index.status().message());
         next->index = std::move(index).value();
@@ -66,9 +73,19 @@ void MapManager::Swap(std::shared_ptr<ServedMap> next) {
 
 Status MapManager::Load(const std::string& path) {
     const auto start = std::chrono::steady_clock::now();
-    Result<PlaceMap> map = LoadPlaceMap(path);
-    if (!map.ok()) return map.status();
-    auto prepared = Prepare(std::move(map).value(), path);
+    Result<PlaceMap> map = Status::Internal("map load of " + path + " failed");
+    // The loaders return statuses; an exception (out of memory building the index, ...) is
+    // turned into one here, so a failed load always keeps the old map.
+    Result<std::shared_ptr<ServedMap>> prepared = Status::Internal("not prepared");
+    try {
+        map = LoadPlaceMap(path, descriptor_dim_, max_file_bytes_);
+        if (!map.ok()) return map.status();
+        prepared = Prepare(std::move(map).value(), path);
+    } catch (const std::bad_alloc&) {
+        return Status::Internal("map " + path + ": out of memory while loading");
+    } catch (const std::exception& e) {
+        return Status::Internal("map " + path + ": " + e.what());
+    }
     if (!prepared.ok()) return prepared.status();
     std::lock_guard<std::mutex> lock(swap_mutex_);
     const size_t places = (*prepared)->map.places.size();
@@ -85,17 +102,25 @@ Status MapManager::LoadAsync(const std::string& path, std::function<void(const S
     if (loading_) return Status::Overloaded("another map load is in progress");
     if (loader_.joinable()) loader_.join();  // the previous load has finished
     loading_ = true;
-    loader_ = std::thread([this, path, done = std::move(done)] {
-        Status status = Load(path);
-        if (!status.ok())
-            spdlog::warn("map load of {} refused, keeping the old map: {}", path,
-                         status.ToString());
-        {
-            std::lock_guard<std::mutex> guard(load_mutex_);
-            loading_ = false;
-        }
-        done(status);
-    });
+    try {
+        loader_ = start_thread_([this, path, done = std::move(done)] {
+            Status status = Status::Internal("map load of " + path + " failed unexpectedly");
+            RunGuarded("map load", [&] { status = Load(path); });
+            if (!status.ok())
+                RunGuarded("logging a refused load", [&] {
+                    spdlog::warn("map load of {} refused, keeping the old map: {}", path,
+                                 status.ToString());
+                });
+            {
+                std::lock_guard<std::mutex> guard(load_mutex_);
+                loading_ = false;
+            }
+            RunGuarded("map load reply", [&] { done(status); });
+        });
+    } catch (const std::system_error& e) {
+        loading_ = false;
+        return Status::Internal(std::string("cannot start the map load thread: ") + e.what());
+    }
     return Status::Ok();
 }
 
@@ -105,6 +130,10 @@ bool MapManager::loading() const {
 }
 
 Status MapManager::Save(const std::string& path) const {
+    if (loading())
+        return Status::Overloaded(
+            "a map LOAD is in progress; SAVE would write the map it is "
+            "about to replace: retry when the LOAD has replied");
     auto map = Current();
     if (!map) return Status::NoMap("no map is loaded, nothing to save");
     if (Status s = SavePlaceMap(map->map, path); !s.ok()) return s;
@@ -117,7 +146,13 @@ Result<int> MapManager::AddPlace(Place place) {
         return Status::BadInput("descriptor has " + std::to_string(place.descriptor.size()) +
                                 " values, expected " + std::to_string(descriptor_dim_));
     }
+    // Under swap_mutex_: a LOAD swaps under it too, and clears loading_ only after its swap, so
+    // a place added here is never overwritten by a LOAD that was running.
     std::lock_guard<std::mutex> lock(swap_mutex_);
+    if (loading())
+        return Status::Overloaded(
+            "a map LOAD is in progress; the place would be lost when the "
+            "loaded map replaces this one: retry when the LOAD has replied");
     auto old = Current();
     PlaceMap map;
     if (old) {

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "server/Guard.hpp"
+
 namespace coral::server {
 
 const char* ToString(MapOp op) {
@@ -81,14 +83,13 @@ void MapService::Work() {
         if (batch.empty()) return;
         const MapJob& job = batch.front();
         MapOutcome outcome;
-        try {
-            outcome = Serve(job);
-        } catch (const std::exception& e) {
-            outcome = Info(Status::Internal(std::string("unexpected error: ") + e.what()));
-        }
+        if (!RunGuarded("map request", [&] { outcome = Serve(job); }))
+            outcome =
+                Info(Status::Internal("unexpected error serving the map request (see the "
+                                      "server log); the map is unchanged"));
         // A started LOAD answers from its own thread when done (status OK here means started).
         if (job.op == MapOp::kLoad && outcome.status.ok()) continue;
-        Answer(job, std::move(outcome));
+        RunGuarded("map reply", [&] { Answer(job, std::move(outcome)); });
     }
 }
 
@@ -116,8 +117,10 @@ MapOutcome MapService::Serve(const MapJob& job) {
         }
         case MapOp::kAddCurrent: {
             auto session = sessions_.Find(job.robot_id);
-            if (!session)
+            if (!session) {
+                if (auto refusal = sessions_.RefusalOf(job.robot_id)) return Info(*refusal);
                 return Info(Status::NotReady("no scans from robot '" + job.robot_id + "' yet"));
+            }
             auto observation = session->Build();
             if (!observation.ok()) return Info(observation.status());
             auto descriptors = model_->Embed({&observation.value()});

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "common/eval/OpenSet.hpp"
+#include "server/Guard.hpp"
 
 namespace coral::server {
 
@@ -34,6 +35,7 @@ Recognizer::Recognizer(const RecognizerConfig& config, std::shared_ptr<const Des
       queue_(static_cast<size_t>(std::max(1, config.capacity))) {
     for (int i = 0; i < std::max(1, config.worker_threads); ++i)
         workers_.emplace_back([this] { Work(); });
+    parker_ = std::thread([this] { ParkLoop(); });
 }
 
 Recognizer::~Recognizer() { Stop(); }
@@ -50,12 +52,99 @@ void Recognizer::Submit(RecognizeJob job) {
 
 void Recognizer::Stop() {
     if (stopped_.exchange(true)) return;
-    for (auto& job : queue_.Close()) {
+    {
+        std::lock_guard<std::mutex> lock(park_mutex_);
+        park_stop_ = true;
+    }
+    park_cv_.notify_all();
+    if (parker_.joinable()) parker_.join();
+    std::vector<RecognizeJob> rest = queue_.Close();
+    for (auto& worker : workers_) worker.join();
+    // Parked jobs re-queued by a worker after Close are answered here too.
+    std::vector<RecognizeJob> parked;
+    {
+        std::lock_guard<std::mutex> lock(park_mutex_);
+        parked.swap(parked_);
+    }
+    for (auto& job : parked) rest.push_back(std::move(job));
+    for (auto& job : rest) {
         RecognizeOutcome outcome;
         outcome.status = Status::Internal("server is shutting down");
         Answer(job, std::move(outcome));
     }
-    for (auto& worker : workers_) worker.join();
+}
+
+void Recognizer::Wake() {
+    {
+        std::lock_guard<std::mutex> lock(park_mutex_);
+        if (parked_.empty()) return;
+        woken_ = true;
+    }
+    park_cv_.notify_one();
+}
+
+size_t Recognizer::parked() const {
+    std::lock_guard<std::mutex> lock(park_mutex_);
+    return parked_.size();
+}
+
+void Recognizer::Park(RecognizeJob& job) {
+    {
+        std::lock_guard<std::mutex> lock(park_mutex_);
+        if (!park_stop_ && parked_.size() < queue_.capacity()) {
+            parked_.push_back(std::move(job));
+            woken_ = true;  // look once more: the data may have arrived meanwhile
+            park_cv_.notify_one();
+            return;
+        }
+    }
+    RecognizeOutcome outcome;
+    outcome.status = park_stop_ ? Status::Internal("server is shutting down")
+                                : Status::Overloaded(
+                                      "too many requests are waiting for their "
+                                      "robots' scans; retry later");
+    Answer(job, std::move(outcome));
+}
+
+void Recognizer::ParkLoop() {
+    std::unique_lock<std::mutex> lock(park_mutex_);
+    while (!park_stop_) {
+        auto next = SteadyClock::now() + std::chrono::seconds(1);
+        for (const auto& job : parked_) next = std::min(next, job.sync_until);
+        park_cv_.wait_until(lock, next, [&] { return park_stop_ || woken_; });
+        if (park_stop_) break;
+        woken_ = false;
+        // Back to the queue: what is no longer pending and what waited long enough (the
+        // worker then answers it). The check takes session locks, never the park lock's users.
+        std::vector<RecognizeJob> jobs;
+        jobs.swap(parked_);
+        lock.unlock();
+        std::vector<RecognizeJob> keep;
+        const auto now = SteadyClock::now();
+        for (auto& job : jobs) {
+            std::shared_ptr<Session> session;
+            const bool pending = RunGuardedResult(
+                [&] { return now < job.sync_until && !CheckSync(job, session).done; }, false);
+            if (pending) {
+                keep.push_back(std::move(job));
+            } else if (!queue_.PushAgain(job)) {
+                keep.push_back(std::move(job));  // closed: Stop answers it
+            }
+        }
+        lock.lock();
+        for (auto& job : keep) parked_.push_back(std::move(job));
+    }
+}
+
+SyncCheck Recognizer::CheckSync(const RecognizeJob& job, std::shared_ptr<Session>& session) const {
+    session = sessions_.Find(job.robot_id);
+    if (!session) {
+        if (auto refusal = sessions_.RefusalOf(job.robot_id)) return {true, *refusal};
+        const bool sync = job.min_scan_stamp > 0 || job.min_camera_stamp > 0;
+        if (sync) return {false, Status::Ok()};  // its first scan may be on the way
+        return {true, Status::NotReady("no scans from robot '" + job.robot_id + "' yet")};
+    }
+    return session->Check(job.min_scan_stamp, job.min_camera_stamp);
 }
 
 void Recognizer::Answer(const RecognizeJob& job, RecognizeOutcome outcome) {
@@ -68,19 +157,17 @@ void Recognizer::Work() {
         std::vector<RecognizeJob> batch =
             queue_.PopBatch(static_cast<size_t>(std::max(1, config_.max_batch)));
         if (batch.empty()) return;  // closed
-        try {
-            Serve(batch);
-        } catch (const std::exception& e) {
-            // Serve answers every job before it can throw past the network call; this is the
-            // last guard so that no request goes unanswered.
-            spdlog::error("recognition batch failed: {}", e.what());
-            for (auto& job : batch) {
-                if (!job.answered)
-                    Answer(job, {Status::Internal(std::string("unexpected error: ") + e.what()),
+        // The last guard, so that no request goes unanswered and the worker lives on.
+        if (RunGuarded("recognition batch", [&] { Serve(batch); })) continue;
+        for (auto& job : batch) {
+            if (!job.answered)
+                RunGuarded("answering a failed batch", [&] {
+                    Answer(job, {Status::Internal("unexpected error while serving the request "
+                                                  "(see the server log)"),
                                  {},
                                  0,
                                  {}});
-            }
+                });
         }
     }
 }
@@ -91,6 +178,7 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
         RecognizeJob* job;
         PlaceObservation observation;
         TimingBreakdown timing;
+        std::shared_ptr<Session> session;
     };
     std::vector<Pending> ready;
     auto map = maps_.Current();
@@ -107,23 +195,35 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             continue;
         }
         // Read-your-writes: the robot's own scan (even its first, creating the session) may
-        // still be in flight on the scan topic; wait for it at most sync_wait_ms.
-        const bool sync = job.min_scan_stamp > 0 || job.min_camera_stamp > 0;
-        const auto until = std::min(
-            job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
-        auto session =
-            sync ? sessions_.WaitFind(job.robot_id, until) : sessions_.Find(job.robot_id);
-        if (!session) {
-            fail(Status::NotReady("no scans from robot '" + job.robot_id + "' yet"));
+        // still be on the way; such a request is parked (no worker waits) for at most
+        // sync_wait_ms. A robot without a session whose data was refused is told why at once.
+        if (job.sync_until == SteadyClock::time_point{}) {
+            job.sync_until = std::min(
+                job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
+        }
+        std::shared_ptr<Session> session;
+        const SyncCheck sync = CheckSync(job, session);
+        if (!sync.done) {
+            if (SteadyClock::now() < job.sync_until) {
+                Park(job);
+                job.answered = true;  // the parked copy is answered later
+                continue;
+            }
+            if (!session) {
+                fail(Status::NotReady("no scans from robot '" + job.robot_id + "' yet"));
+                continue;
+            }
+            const SessionStats stats = session->stats();
+            fail(Status::NotReady("robot '" + job.robot_id + "': scan " +
+                                  std::to_string(job.min_scan_stamp) + " / camera " +
+                                  std::to_string(job.min_camera_stamp) +
+                                  " ns not received in time (latest integrated " +
+                                  std::to_string(stats.last_scan_stamp) + " / " +
+                                  std::to_string(stats.last_camera_stamp) + ")"));
             continue;
         }
-        if (sync && !session->WaitFor(job.min_scan_stamp, job.min_camera_stamp, until)) {
-            const SessionStats stats = session->stats();
-            fail(Status::NotReady(
-                "robot '" + job.robot_id + "': scan " + std::to_string(job.min_scan_stamp) +
-                " / camera " + std::to_string(job.min_camera_stamp) +
-                " ns not received in time (latest " + std::to_string(stats.last_scan_stamp) +
-                " / " + std::to_string(stats.last_camera_stamp) + ")"));
+        if (!sync.status.ok()) {
+            fail(sync.status);
             continue;
         }
         if (!map || map->map.places.empty()) {
@@ -138,7 +238,7 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             fail(observation.status());
             continue;
         }
-        ready.push_back({&job, std::move(observation).value(), timing});
+        ready.push_back({&job, std::move(observation).value(), timing, session});
     }
     if (ready.empty()) return;
 
@@ -179,8 +279,10 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                 outcome.matches.push_back(std::move(r));
             }
         }
+        const bool served = outcome.status.ok();
         Answer(job, std::move(outcome));
         job.answered = true;
+        if (served) ready[i].session->MarkQueried();
     }
 }
 

@@ -2,9 +2,16 @@
 // The worker pool answering recognise requests: a bounded queue (full = OVERLOADED reply) and
 // workers that each pop up to max_batch requests, build their observations, embed them in one
 // network call and search the current map. Every request gets exactly one reply.
+//
+// A read-your-writes request whose robot's scan / frame is still on the way never blocks a
+// worker: it is parked (at most `capacity` of them) and put back in the queue when the ingest
+// side reports progress (Wake) or its sync_wait_ms ends. Requests for robots whose data was
+// refused are answered at once with the reason.
 #include <atomic>
+#include <condition_variable>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -35,13 +42,20 @@ class Recognizer {
     void Submit(RecognizeJob job);
     // Stops the workers; queued jobs are answered with INTERNAL ("server is shutting down").
     void Stop();
+    // Something was integrated, refused or dropped: parked requests are looked at again.
+    void Wake();
     size_t depth() const { return queue_.size(); }
+    size_t parked() const;
     size_t capacity() const { return queue_.capacity(); }
 
   private:
     void Work();
     void Serve(std::vector<RecognizeJob>& batch);
     void Answer(const RecognizeJob& job, RecognizeOutcome outcome);
+    void Park(RecognizeJob& job);
+    void ParkLoop();
+    // Pending while the wanted data is neither there nor lost; else the status to go on with.
+    SyncCheck CheckSync(const RecognizeJob& job, std::shared_ptr<Session>& session) const;
 
     const RecognizerConfig config_;
     std::shared_ptr<const DescriptorModel> model_;
@@ -51,6 +65,13 @@ class Recognizer {
     BoundedQueue<RecognizeJob> queue_;
     std::vector<std::thread> workers_;
     std::atomic<bool> stopped_{false};
+
+    mutable std::mutex park_mutex_;
+    std::condition_variable park_cv_;
+    std::vector<RecognizeJob> parked_;
+    bool woken_ = false;
+    bool park_stop_ = false;
+    std::thread parker_;
 };
 
 // (confidence 0..1, accepted) of a match with the model's calibration (common/eval OpenSet:

@@ -9,6 +9,7 @@
 #include "idl/convert/StatusConvert.hpp"
 #include "idl/dds/Participant.hpp"
 #include "idl/dds/Topics.hpp"
+#include "server/Guard.hpp"
 #include "server/IngestPool.hpp"
 #include "server/LatencyWindow.hpp"
 #include "server/MapService.hpp"
@@ -58,7 +59,8 @@ struct Server::Impl {
     SessionTable sessions;
     MapManager maps;
     LatencyWindow latency{60.0};
-    std::atomic<uint64_t> requests_total{0}, rejected_total{0}, scans_total{0}, scans_refused{0};
+    std::atomic<uint64_t> requests_total{0}, rejected_total{0}, scans_total{0}, scans_refused{0},
+        sessions_refused{0};
     std::atomic<uint64_t> log_refused{0}, log_full{0}, log_dropped{0};
 
     std::unique_ptr<dds::Participant> participant;
@@ -82,8 +84,10 @@ struct Server::Impl {
          ObservationSourceFactory sources)
         : config(c),
           model(std::move(m)),
-          sessions(c.sessions.max_robots, std::move(sources)),
-          maps(c.index, model->info().fingerprint, model->info().descriptor_dim) {}
+          sessions(SessionLimits{c.sessions.max_robots, c.sessions.max_per_participant,
+                                 c.sessions.probation_s},
+                   std::move(sources)),
+          maps(c.index, model->info().fingerprint, model->info().descriptor_dim, c.map_max_bytes) {}
 
     void ReplyRecognize(const RecognizeJob& job, const RecognizeOutcome& outcome) {
         msg::RecognizeReply reply;
@@ -93,7 +97,8 @@ struct Server::Impl {
             code == StatusCode::kBadInput) {
             ++rejected_total;
         }
-        latency.Add(outcome.timing.total_ms);
+        // Latency figures are of served requests; rejections have their own counter.
+        if (code == StatusCode::kOk) latency.Add(outcome.timing.total_ms);
         if (!recognize_reply->WriteReply(reply, job.identity)) {
             spdlog::error("cannot write the reply to {} request {}", job.client_id, job.request_id);
         }
@@ -118,87 +123,103 @@ struct Server::Impl {
         }
     }
 
-    void OnScan(const msg::ScanWithPose& m) {
+    // Ingest task of an admitted scan: the full conversion, then integration. The session's
+    // waiters learn of a refusal through MarkLost.
+    void OnScan(const msg::ScanWithPose& m, Session& session, TimestampNs stamp) {
         auto scan = ScanFromMsg(m);
-        std::shared_ptr<Session> session =
-            ValidateId(m.robot_id(), "robot_id").ok() ? sessions.Find(m.robot_id()) : nullptr;
-        if (!scan.ok()) {
-            ++scans_refused;
-            if (ShouldLog(log_refused))
-                spdlog::warn("scan from '{}' refused: {}", m.robot_id(), scan.status().message());
-            if (session)
-                session->MarkDropped(true, msgconv::TimeFromMsg(m.header().stamp()),
-                                     scan.status().message());
-            return;
-        }
-        if (!session) session = sessions.GetOrCreate(scan->robot_id);
-        if (!session) {
-            ++scans_refused;
-            if (ShouldLog(log_full)) {
-                spdlog::warn("scan from '{}' refused: {} robots have sessions already (max_robots)",
-                             scan->robot_id, config.sessions.max_robots);
-            }
-            return;
-        }
-        const PoseCovariance* cov = scan->covariance ? &*scan->covariance : nullptr;
-        Status added = session->AddScan(scan->cloud, scan->T_world_lidar, scan->stamp, cov);
+        Status added = scan.ok() ? session.AddScan(scan->cloud, scan->T_world_lidar, scan->stamp,
+                                                   scan->covariance ? &*scan->covariance : nullptr)
+                                 : scan.status();
+        if (!scan.ok()) session.MarkLost(true, stamp, scan.status());
         if (added.ok()) {
             ++scans_total;
         } else {
             ++scans_refused;
             if (ShouldLog(log_refused))
-                spdlog::warn("scan from '{}' not integrated: {}", scan->robot_id, added.message());
+                spdlog::warn("scan from '{}' not integrated: {}", session.robot_id(),
+                             added.message());
         }
     }
 
-    void OnCamera(const msg::CameraFrame& m) {
+    void OnCamera(const msg::CameraFrame& m, Session& session, TimestampNs stamp) {
         auto frame = CameraFromMsg(m);
-        std::shared_ptr<Session> session =
-            ValidateId(m.robot_id(), "robot_id").ok() ? sessions.Find(m.robot_id()) : nullptr;
-        if (!frame.ok()) {
-            if (ShouldLog(log_refused))
-                spdlog::warn("camera frame from '{}' refused: {}", m.robot_id(),
-                             frame.status().message());
-            if (session)
-                session->MarkDropped(false, msgconv::TimeFromMsg(m.header().stamp()),
-                                     frame.status().message());
-            return;
-        }
-        if (!session) session = sessions.GetOrCreate(frame->robot_id);
-        if (!session) {
-            if (ShouldLog(log_full))
-                spdlog::warn("camera frame from '{}' refused: max_robots reached", frame->robot_id);
-            return;
-        }
-        Status set = session->SetCamera(frame->image, frame->intrinsics, frame->T_lidar_camera,
-                                        frame->stamp);
+        Status set = frame.ok() ? session.SetCamera(frame->image, frame->intrinsics,
+                                                    frame->T_lidar_camera, frame->stamp)
+                                : frame.status();
+        if (!frame.ok()) session.MarkLost(false, stamp, frame.status());
         if (!set.ok() && ShouldLog(log_refused))
-            spdlog::warn("camera frame from '{}' refused: {}", frame->robot_id, set.message());
+            spdlog::warn("camera frame from '{}' refused: {}", session.robot_id(), set.message());
     }
 
-    // Sensor data is integrated on the ingest threads, never on the DDS receive threads.
+    // A sensor message refused before queueing: counted and logged; the robot's session hears
+    // of it only when this participant owns it (so nobody can fail another robot's requests).
+    void RefuseSensor(const std::string& robot, const std::string& owner, bool is_scan,
+                      TimestampNs stamp, const Status& why) {
+        if (is_scan) ++scans_refused;
+        if (ShouldLog(log_refused))
+            spdlog::warn("{} from '{}' (participant {}) refused: {}",
+                         is_scan ? "scan" : "camera frame", robot.substr(0, 64), owner,
+                         why.message());
+        if (auto session = sessions.Find(robot); session && session->owner() == owner) {
+            session->MarkLost(is_scan, stamp, why);
+            recognizer->Wake();
+        }
+    }
+
+    // On the DDS receive thread: cheap checks and admission, then the robot's ingest queue.
     template <typename Msg>
-    void Ingest(Msg&& m, bool is_scan) {
-        auto shared = std::make_shared<Msg>(std::move(m));
-        const std::string robot = shared->robot_id();
-        const TimestampNs stamp = msgconv::TimeFromMsg(shared->header().stamp());
+    void Ingest(Msg&& m, const dds::SampleInfo& info) {
+        constexpr bool is_scan = std::is_same_v<std::decay_t<Msg>, msg::ScanWithPose>;
+        const TimestampNs stamp = msgconv::TimeFromMsg(m.header().stamp());
+        const std::string owner = dds::ParticipantOf(info.sample_identity.writer_guid());
+        Status valid;
+        if constexpr (is_scan)
+            valid = CheckScanMsg(m);
+        else
+            valid = CheckCameraMsg(m);
+        if (!valid.ok()) {
+            RefuseSensor(m.robot_id(), owner, is_scan, stamp, valid);
+            return;
+        }
+        auto admitted = sessions.Admit(m.robot_id(), owner);
+        if (!admitted.ok()) {
+            if (is_scan) ++scans_refused;
+            ++sessions_refused;
+            if (ShouldLog(log_full))
+                spdlog::warn("{} from '{}' refused: {}", is_scan ? "scan" : "camera frame",
+                             m.robot_id(), admitted.status().message());
+            return;
+        }
+        std::shared_ptr<Session> session = std::move(admitted).value();
+        auto shared = std::make_shared<std::decay_t<Msg>>(std::move(m));
         ingest->Post(
-            robot,
-            [this, shared, is_scan] {
-                if constexpr (std::is_same_v<Msg, msg::ScanWithPose>)
-                    OnScan(*shared);
-                else
-                    OnCamera(*shared);
+            session->robot_id(),
+            [this, shared, session, stamp] {
+                const bool done = RunGuarded(is_scan ? "scan integration" : "camera frame", [&] {
+                    if constexpr (is_scan)
+                        OnScan(*shared, *session, stamp);
+                    else
+                        OnCamera(*shared, *session, stamp);
+                });
+                if (!done) {
+                    if (is_scan) ++scans_refused;
+                    session->MarkLost(is_scan, stamp,
+                                      Status::Internal("integrating it failed unexpectedly (see "
+                                                       "the server log)"));
+                }
+                recognizer->Wake();
             },
-            [this, robot, stamp, is_scan] {
+            [this, session, stamp] {
                 if (ShouldLog(log_dropped)) {
                     spdlog::warn(
-                        "{} from '{}' dropped: the ingest queue is full (robots publish faster "
-                        "than scans are integrated; raise sessions.ingest_threads)",
-                        is_scan ? "scan" : "camera frame", robot);
+                        "{} from '{}' dropped: its ingest queue is full (the robot publishes "
+                        "faster than its data is integrated; raise sessions.ingest_threads)",
+                        is_scan ? "scan" : "camera frame", session->robot_id());
                 }
-                if (auto session = sessions.Find(robot))
-                    session->MarkDropped(is_scan, stamp, "server ingest queue full");
+                session->MarkLost(is_scan, stamp,
+                                  Status::Overloaded("the server's ingest queue for this robot "
+                                                     "was full"));
+                recognizer->Wake();
             });
     }
 
@@ -258,6 +279,7 @@ struct Server::Impl {
         s.latency(stats);
         s.requests_total(requests_total.load());
         s.rejected_total(rejected_total.load());
+        s.max_deadline_ms(static_cast<uint32_t>(config.queue.max_deadline_ms));
         status_writer->Write(s);
     }
 
@@ -266,12 +288,15 @@ struct Server::Impl {
         std::unique_lock<std::mutex> lock(stop_mutex);
         while (!stopping) {
             lock.unlock();
-            PublishStatus();
-            const auto idle_since =
-                SteadyClock::now() - std::chrono::duration_cast<SteadyClock::duration>(
-                                         std::chrono::duration<double>(config.sessions.timeout_s));
-            for (const auto& robot : sessions.ExpireIdle(idle_since))
-                spdlog::info("session of robot {} expired", robot);
+            RunGuarded("status publication", [&] { PublishStatus(); });
+            RunGuarded("session expiry", [&] {
+                const auto idle_since =
+                    SteadyClock::now() -
+                    std::chrono::duration_cast<SteadyClock::duration>(
+                        std::chrono::duration<double>(config.sessions.timeout_s));
+                for (const auto& robot : sessions.ExpireIdle(idle_since))
+                    spdlog::info("session of robot {} expired", robot);
+            });
             lock.lock();
             stop_cv.wait_for(lock, period, [&] { return stopping; });
         }
@@ -297,6 +322,7 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
         s.participant->CreateWriter<msg::ServerStatusPubSubType>(topics.status, status_qos);
 
     s.ingest = std::make_unique<IngestPool>(config.sessions.ingest_threads,
+                                            config.sessions.ingest_queue_per_robot,
                                             config.sessions.ingest_queue_per_thread);
     RecognizerConfig rc;
     rc.worker_threads = config.queue.worker_threads;
@@ -311,12 +337,19 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
         AllowOperations(config.map_operations), config.queue.map_op_capacity,
         [&s](const MapJob& j, const MapOutcome& o) { s.ReplyMap(j, o); });
 
+    // A publisher that leaves the domain releases its robots' sessions (kept, unbound), so a
+    // restarted robot process (a new participant) can go on with its id.
+    auto released = [&s](const eprosima::fastrtps::rtps::GUID_t& writer) {
+        s.sessions.ReleaseOwner(dds::ParticipantOf(writer));
+    };
     s.scan_reader = s.participant->CreateReader<msg::ScanWithPosePubSubType>(
         topics.scan, dds::ReliableReaderQos(16),
-        [&s](msg::ScanWithPose&& m, const dds::SampleInfo&) { s.Ingest(std::move(m), true); });
+        [&s](msg::ScanWithPose&& m, const dds::SampleInfo& info) { s.Ingest(std::move(m), info); },
+        released);
     s.camera_reader = s.participant->CreateReader<msg::CameraFramePubSubType>(
         topics.camera, dds::ReliableReaderQos(16),
-        [&s](msg::CameraFrame&& m, const dds::SampleInfo&) { s.Ingest(std::move(m), false); });
+        [&s](msg::CameraFrame&& m, const dds::SampleInfo& info) { s.Ingest(std::move(m), info); },
+        released);
     s.recognize_reader = s.participant->CreateReader<msg::RecognizeRequestPubSubType>(
         topics.recognize_request, dds::ReliableReaderQos(256),
         [&s](msg::RecognizeRequest&& m, const dds::SampleInfo& info) {
@@ -370,6 +403,7 @@ ServerCounters Server::counters() const {
     c.scans_total = impl_->scans_total.load();
     c.scans_refused = impl_->scans_refused.load();
     c.scans_dropped = impl_->ingest ? static_cast<uint64_t>(impl_->ingest->dropped()) : 0;
+    c.sessions_refused = impl_->sessions_refused.load();
     return c;
 }
 

@@ -13,11 +13,12 @@
 namespace coral::server {
 
 struct ServerCounters {
-    uint64_t requests_total = 0;  // recognise requests received
-    uint64_t rejected_total = 0;  // OVERLOADED + TIMEOUT + BAD_INPUT replies
-    uint64_t scans_total = 0;     // scans integrated
-    uint64_t scans_refused = 0;   // scans that failed validation or integration
-    uint64_t scans_dropped = 0;   // dropped because ingest fell behind
+    uint64_t requests_total = 0;    // recognise requests received
+    uint64_t rejected_total = 0;    // OVERLOADED + TIMEOUT + BAD_INPUT replies
+    uint64_t scans_total = 0;       // scans integrated
+    uint64_t scans_refused = 0;     // scans that failed validation or integration
+    uint64_t scans_dropped = 0;     // scans and frames dropped because ingest fell behind
+    uint64_t sessions_refused = 0;  // sensor messages refused by admission (limits, binding)
 };
 
 class Server {

@@ -5,6 +5,7 @@
 
 #include "common/elevation/ObservationBuilder.hpp"
 #include "common/map/PlaceIndex.hpp"
+#include "common/map/PlaceMap.hpp"
 #include "idl/dds/DdsConfig.hpp"
 
 namespace coral::server {
@@ -21,9 +22,13 @@ struct QueueConfig {
 
 struct SessionConfig {
     int max_robots = 16;               // sessions beyond this are refused (scans dropped, logged)
+    int max_per_participant = 8;       // robot ids one DDS participant may publish for
+    double probation_s = 10.0;         // a full table lets a newcomer displace a session that
+                                       // answered no query in this long (the quietest one)
     double timeout_s = 60.0;           // a session with no scan or camera for this long expires
     int ingest_threads = 1;            // threads integrating scans (robots hashed to threads)
-    int ingest_queue_per_thread = 64;  // pending scans/frames per ingest thread; oldest dropped
+    int ingest_queue_per_robot = 32;   // pending scans+frames per robot; its oldest dropped
+    int ingest_queue_per_thread = 64;  // pending per ingest thread; the longest queue drops
 };
 
 struct ServerConfig {
@@ -34,7 +39,8 @@ struct ServerConfig {
     std::string model_path;
     int model_threads = 0;  // libtorch intra-op threads (0 = libtorch's default)
     std::string map_path;   // loaded at start-up (not subject to allowed_map_dirs)
-    std::vector<std::string> allowed_map_dirs;  // LOAD/SAVE paths must lie inside one of these
+    uint64_t map_max_bytes = kDefaultMaxMapBytes;  // largest map / index file a LOAD reads
+    std::vector<std::string> allowed_map_dirs;     // LOAD/SAVE paths must lie inside one of these
     // Map operations remote clients may request; the authorisation hook enforces this list.
     std::vector<std::string> map_operations = {"load", "save", "add_current", "info"};
     IndexConfig index;

@@ -93,8 +93,12 @@ void ReadQueue(const YAML::Node& n, QueueConfig& c) {
 
 void ReadSessions(const YAML::Node& n, SessionConfig& c) {
     CheckKeys(n, "sessions",
-              {"max_robots", "timeout_s", "ingest_threads", "ingest_queue_per_thread"});
+              {"max_robots", "max_per_participant", "probation_s", "timeout_s", "ingest_threads",
+               "ingest_queue_per_robot", "ingest_queue_per_thread"});
     Read(n, "max_robots", "sessions", c.max_robots);
+    Read(n, "max_per_participant", "sessions", c.max_per_participant);
+    Read(n, "probation_s", "sessions", c.probation_s);
+    Read(n, "ingest_queue_per_robot", "sessions", c.ingest_queue_per_robot);
     Read(n, "timeout_s", "sessions", c.timeout_s);
     Read(n, "ingest_threads", "sessions", c.ingest_threads);
     Read(n, "ingest_queue_per_thread", "sessions", c.ingest_queue_per_thread);
@@ -121,6 +125,12 @@ Status ValidateServerConfig(const ServerConfig& c) {
         return bad("sessions.ingest_threads must lie in 1..64");
     if (c.sessions.ingest_queue_per_thread < 1)
         return bad("sessions.ingest_queue_per_thread must be at least 1");
+    if (c.sessions.ingest_queue_per_robot < 1)
+        return bad("sessions.ingest_queue_per_robot must be at least 1");
+    if (c.sessions.max_per_participant < 1)
+        return bad("sessions.max_per_participant must be at least 1");
+    if (!(c.sessions.probation_s >= 0)) return bad("sessions.probation_s must be >= 0");
+    if (c.map_max_bytes < 1024) return bad("map_max_bytes must be at least 1024");
     if (!(c.status_period_s > 0)) return bad("status_period_s must be positive");
     for (const auto& op : c.map_operations) {
         if (op != "load" && op != "save" && op != "add_current" && op != "info") {
@@ -146,14 +156,15 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
     try {
         const YAML::Node root = YAML::LoadFile(path);
         CheckKeys(root, "",
-                  {"server_id", "dds", "model", "model_threads", "map", "allowed_map_dirs",
-                   "map_operations", "index", "elevation", "queue", "sessions", "status_period_s",
-                   "log_level"});
+                  {"server_id", "dds", "model", "model_threads", "map", "map_max_bytes",
+                   "allowed_map_dirs", "map_operations", "index", "elevation", "queue", "sessions",
+                   "status_period_s", "log_level"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
         Read(root, "model_threads", "", c.model_threads);
         Read(root, "map", "", c.map_path);
+        Read(root, "map_max_bytes", "", c.map_max_bytes);
         Read(root, "allowed_map_dirs", "", c.allowed_map_dirs);
         Read(root, "map_operations", "", c.map_operations);
         ReadIndex(root["index"], c.index);

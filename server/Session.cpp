@@ -4,8 +4,12 @@
 
 namespace coral::server {
 
-Session::Session(std::string robot_id, std::unique_ptr<ObservationSource> source)
-    : robot_id_(std::move(robot_id)), source_(std::move(source)), last_seen_(SteadyClock::now()) {}
+Session::Session(std::string robot_id, std::string owner, std::unique_ptr<ObservationSource> source)
+    : robot_id_(std::move(robot_id)),
+      created_(SteadyClock::now()),
+      source_(std::move(source)),
+      owner_(std::move(owner)),
+      last_seen_(created_) {}
 
 Status Session::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
                         TimestampNs stamp, const PoseCovariance* covariance) {
@@ -13,14 +17,13 @@ Status Session::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_worl
     Status status = source_->AddScan(cloud, T_world_lidar, stamp, covariance);
     if (status.ok()) {
         ++stats_.scans;
-        stats_.last_scan_stamp = stamp;
+        stats_.last_scan_stamp = std::max(stats_.last_scan_stamp, stamp);
     } else {
         ++stats_.scans_rejected;
         stats_.last_error = "scan at " + std::to_string(stamp) + " ns refused: " + status.message();
+        if (stamp >= lost_scan_.stamp) lost_scan_ = {stamp, status};
     }
-    handled_scan_stamp_ = std::max(handled_scan_stamp_, stamp);
     last_seen_ = SteadyClock::now();
-    changed_.notify_all();
     return status;
 }
 
@@ -30,32 +33,60 @@ Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsi
     Status status = source_->SetCamera(image, intrinsics, T_lidar_camera, stamp);
     if (status.ok()) {
         ++stats_.cameras;
-        stats_.last_camera_stamp = stamp;
+        stats_.last_camera_stamp = std::max(stats_.last_camera_stamp, stamp);
     } else {
         stats_.last_error =
             "camera frame at " + std::to_string(stamp) + " ns refused: " + status.message();
+        if (stamp >= lost_camera_.stamp) lost_camera_ = {stamp, status};
     }
-    handled_camera_stamp_ = std::max(handled_camera_stamp_, stamp);
     last_seen_ = SteadyClock::now();
-    changed_.notify_all();
     return status;
 }
 
-void Session::MarkDropped(bool is_scan, TimestampNs stamp, const std::string& why) {
+void Session::MarkLost(bool is_scan, TimestampNs stamp, const Status& why) {
     std::lock_guard<std::mutex> lock(mutex_);
-    TimestampNs& handled = is_scan ? handled_scan_stamp_ : handled_camera_stamp_;
-    handled = std::max(handled, stamp);
-    stats_.last_error = std::string(is_scan ? "scan" : "camera frame") + " at " +
-                        std::to_string(stamp) + " ns dropped: " + why;
-    changed_.notify_all();
+    Lost& lost = is_scan ? lost_scan_ : lost_camera_;
+    if (stamp >= lost.stamp) lost = {stamp, why};
+    if (is_scan) {
+        if (why.code() == StatusCode::kOverloaded)
+            ++stats_.scans_dropped;
+        else
+            ++stats_.scans_rejected;
+    }
+    stats_.last_error =
+        std::string(is_scan ? "scan" : "camera frame") + " at " + std::to_string(stamp) + " ns " +
+        (why.code() == StatusCode::kOverloaded ? "dropped: " : "refused: ") + why.message();
+    last_seen_ = SteadyClock::now();
 }
 
-bool Session::WaitFor(TimestampNs min_scan, TimestampNs min_camera,
-                      SteadyClock::time_point until) const {
-    std::unique_lock<std::mutex> lock(mutex_);
-    return changed_.wait_until(lock, until, [&] {
-        return handled_scan_stamp_ >= min_scan && handled_camera_stamp_ >= min_camera;
-    });
+SyncCheck Session::CheckOne(const char* what, TimestampNs min, TimestampNs integrated,
+                            const Lost& lost) const {
+    if (min <= 0 || integrated >= min) return {true, Status::Ok()};
+    if (lost.stamp >= min) {
+        // The newest data at or after the wanted stamp never made it: say why, with its code
+        // (OVERLOADED for a full ingest queue, BAD_INPUT for a refused message, ...).
+        return {true, Status(lost.why.code(), "robot '" + robot_id_ + "': " + what + " at " +
+                                                  std::to_string(lost.stamp) + " ns was " +
+                                                  (lost.why.code() == StatusCode::kOverloaded
+                                                       ? "dropped, not integrated: "
+                                                       : "refused: ") +
+                                                  lost.why.message())};
+    }
+    return {false, Status::Ok()};
+}
+
+SyncCheck Session::Check(TimestampNs min_scan, TimestampNs min_camera) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    SyncCheck scan = CheckOne("scan", min_scan, stats_.last_scan_stamp, lost_scan_);
+    if (scan.done && !scan.status.ok()) return scan;
+    SyncCheck camera = CheckOne("camera frame", min_camera, stats_.last_camera_stamp, lost_camera_);
+    if (camera.done && !camera.status.ok()) return camera;
+    return {scan.done && camera.done, Status::Ok()};
+}
+
+void Session::MarkQueried() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.queries;
 }
 
 Result<PlaceObservation> Session::Build() const {
@@ -75,6 +106,16 @@ SessionStats Session::stats() const {
 SteadyClock::time_point Session::last_seen() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return last_seen_;
+}
+
+std::string Session::owner() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return owner_;
+}
+
+void Session::set_owner(std::string owner) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    owner_ = std::move(owner);
 }
 
 }  // namespace coral::server

@@ -1,8 +1,9 @@
 #pragma once
 // One robot's state on the server: its observation source (accumulated elevation map and latest
-// camera frame) and the stamps a read-your-writes request may wait for. Thread-safe.
+// camera frame), the participant that owns it, and what a read-your-writes request needs to know
+// about the stamps it names: integrated, still on the way, or lost (dropped by a full ingest
+// queue or refused, with the reason). Thread-safe.
 #include <chrono>
-#include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -15,39 +16,65 @@ using SteadyClock = std::chrono::steady_clock;
 
 struct SessionStats {
     int64_t scans = 0;           // integrated
-    int64_t scans_rejected = 0;  // refused by the source (stamp order, pose jump, ...)
+    int64_t scans_rejected = 0;  // refused (conversion, stamp order, pose jump, ...)
+    int64_t scans_dropped = 0;   // dropped before integration (ingest queue full)
     int64_t cameras = 0;
+    int64_t queries = 0;  // recognise requests answered OK
     TimestampNs last_scan_stamp = 0;
     TimestampNs last_camera_stamp = 0;
-    std::string last_error;  // why the last scan or frame was refused
+    std::string last_error;  // why the last scan or frame was refused or dropped
+};
+
+// Where the data a request waits for stands: pending (keep waiting), or done with the status
+// to answer with (OK: integrated; otherwise why it never will be).
+struct SyncCheck {
+    bool done = false;
+    Status status;
 };
 
 class Session {
   public:
-    Session(std::string robot_id, std::unique_ptr<ObservationSource> source);
+    Session(std::string robot_id, std::string owner, std::unique_ptr<ObservationSource> source);
 
     const std::string& robot_id() const { return robot_id_; }
     Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
                    TimestampNs stamp, const PoseCovariance* covariance);
     Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                      const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
-    // Records that a scan (or camera frame) with this stamp was dropped before integration.
-    void MarkDropped(bool is_scan, TimestampNs stamp, const std::string& why);
-    // Waits until a scan with stamp >= min_scan and a frame with stamp >= min_camera (0 = any)
-    // were handled (integrated or refused), or until `until`. True when both were reached.
-    bool WaitFor(TimestampNs min_scan, TimestampNs min_camera, SteadyClock::time_point until) const;
+    // A scan (or camera frame) with this stamp will never be integrated: dropped by a full
+    // ingest queue (status OVERLOADED) or refused before integration (BAD_INPUT, ...).
+    void MarkLost(bool is_scan, TimestampNs stamp, const Status& why);
+    // Whether a scan with stamp >= min_scan and a frame with stamp >= min_camera (0 = any)
+    // were integrated, are still pending, or were lost.
+    SyncCheck Check(TimestampNs min_scan, TimestampNs min_camera) const;
+    // Records a completed query; a session that has answered one is never displaced by a
+    // newcomer (SessionTable).
+    void MarkQueried();
     Result<PlaceObservation> Build() const;
     SessionStats stats() const;
     SteadyClock::time_point last_seen() const;
+    SteadyClock::time_point created() const { return created_; }
+
+    // The participant (DDS GUID prefix) whose sensor data this session accepts; "" = unbound
+    // (the owner left the domain; the next publisher binds it).
+    std::string owner() const;
+    void set_owner(std::string owner);
 
   private:
+    struct Lost {
+        TimestampNs stamp = 0;
+        Status why;
+    };
+    SyncCheck CheckOne(const char* what, TimestampNs min, TimestampNs integrated,
+                       const Lost& lost) const;
+
     const std::string robot_id_;
+    const SteadyClock::time_point created_;
     std::unique_ptr<ObservationSource> source_;
     mutable std::mutex mutex_;
-    mutable std::condition_variable changed_;
+    std::string owner_;
     SessionStats stats_;
-    TimestampNs handled_scan_stamp_ = 0;  // newest stamp seen, even when refused
-    TimestampNs handled_camera_stamp_ = 0;
+    Lost lost_scan_, lost_camera_;  // the newest (by stamp) lost scan / frame
     SteadyClock::time_point last_seen_;
 };
 

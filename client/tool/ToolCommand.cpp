@@ -120,7 +120,8 @@ nlohmann::json ToJson(const ServerStatusInfo& s) {
               {"max", s.max_ms},
               {"count", s.latency_count}}},
             {"requests_total", s.requests_total},
-            {"rejected_total", s.rejected_total}};
+            {"rejected_total", s.rejected_total},
+            {"max_deadline_ms", s.max_deadline_ms}};
 }
 
 }  // namespace coral::clienttool

@@ -85,29 +85,44 @@ int BytesPerPixel(const std::string& encoding) {
     return type < 0 ? 0 : static_cast<int>(CV_ELEM_SIZE(type));
 }
 
-Result<cv::Mat> ImageFromMsg(const sensor_msgs::msg::Image& msg) {
+Status CheckImageMsg(const sensor_msgs::msg::Image& msg) {
     const int type = CvTypeOf(msg.encoding());
     if (type < 0) {
-        return Status::BadInput("unknown image encoding '" + msg.encoding() +
-                                "' (expected mono8, mono16, rgb8, bgr8, rgba8 or bgra8)");
+        return Status::BadInput(
+            "image.encoding '" + msg.encoding().substr(0, 32) +
+            "' is unknown (expected mono8, mono16, rgb8, bgr8, rgba8 or bgra8)");
     }
     if (msg.width() == 0 || msg.height() == 0) {
         return Status::BadInput("image has zero size (" + std::to_string(msg.width()) + "x" +
                                 std::to_string(msg.height()) + ")");
     }
-    if (msg.width() > 16384 || msg.height() > 16384) {
-        return Status::BadInput("image is larger than 16384 pixels on a side");
+    if (msg.width() > kMaxImageSide || msg.height() > kMaxImageSide) {
+        return Status::BadInput("image is " + std::to_string(msg.width()) + "x" +
+                                std::to_string(msg.height()) + ", larger than " +
+                                std::to_string(kMaxImageSide) + " pixels on a side");
     }
     const uint64_t row_bytes = uint64_t{msg.width()} * CV_ELEM_SIZE(type);
     if (msg.step() < row_bytes) {
-        return Status::BadInput("image step " + std::to_string(msg.step()) +
+        return Status::BadInput("image.step " + std::to_string(msg.step()) +
                                 " is shorter than a row (" + std::to_string(row_bytes) + " bytes)");
+    }
+    // cv::Mat needs rows that start on whole channel values (OpenCV throws otherwise).
+    if (msg.step() % CV_ELEM_SIZE1(type) != 0) {
+        return Status::BadInput("image.step " + std::to_string(msg.step()) +
+                                " is not a multiple of the " + std::to_string(CV_ELEM_SIZE1(type)) +
+                                "-byte channel size of " + msg.encoding());
     }
     const uint64_t needed = uint64_t{msg.height()} * msg.step();
     if (msg.data().size() < needed) {
-        return Status::BadInput("image data is " + std::to_string(msg.data().size()) +
+        return Status::BadInput("image.data is " + std::to_string(msg.data().size()) +
                                 " bytes, expected height*step = " + std::to_string(needed));
     }
+    return Status::Ok();
+}
+
+Result<cv::Mat> ImageFromMsg(const sensor_msgs::msg::Image& msg) {
+    if (Status s = CheckImageMsg(msg); !s.ok()) return s;
+    const int type = CvTypeOf(msg.encoding());
     const bool big_endian_host = false;  // x86 / ARM little endian
     cv::Mat view(static_cast<int>(msg.height()), static_cast<int>(msg.width()), type,
                  const_cast<uint8_t*>(msg.data().data()), msg.step());
@@ -181,18 +196,27 @@ int PointFieldSize(uint8_t datatype) {
     }
 }
 
-Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
+namespace {
+
+struct CloudLayout {
     struct Field {
         int offset = -1;
         uint8_t type = 0;
     };
-    Field fx, fy, fz, fi;
+    Field x, y, z, i;
+};
+
+Result<CloudLayout> CloudLayoutOf(const sensor_msgs::msg::PointCloud2& msg) {
+    CloudLayout l;
+    if (msg.fields().size() > kMaxPointFields)
+        return Status::BadInput("cloud.fields has " + std::to_string(msg.fields().size()) +
+                                " entries, at most " + std::to_string(kMaxPointFields));
     for (const auto& f : msg.fields()) {
-        Field* dst = f.name() == "x"                                ? &fx
-                     : f.name() == "y"                              ? &fy
-                     : f.name() == "z"                              ? &fz
-                     : (f.name() == "intensity" || f.name() == "i") ? &fi
-                                                                    : nullptr;
+        CloudLayout::Field* dst = f.name() == "x"                                ? &l.x
+                                  : f.name() == "y"                              ? &l.y
+                                  : f.name() == "z"                              ? &l.z
+                                  : (f.name() == "intensity" || f.name() == "i") ? &l.i
+                                                                                 : nullptr;
         if (!dst) continue;
         const int size = PointFieldSize(f.datatype());
         if (size == 0)
@@ -206,7 +230,7 @@ Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
         dst->offset = static_cast<int>(f.offset());
         dst->type = f.datatype();
     }
-    for (auto [field, name] : {std::pair{&fx, "x"}, {&fy, "y"}, {&fz, "z"}}) {
+    for (auto [field, name] : {std::pair{&l.x, "x"}, {&l.y, "y"}, {&l.z, "z"}}) {
         if (field->offset < 0)
             return Status::BadInput(std::string("point cloud has no '") + name + "' field");
         if (field->type != kFloat32 && field->type != kFloat64) {
@@ -215,17 +239,34 @@ Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
         }
     }
     if (msg.is_bigendian()) return Status::BadInput("big-endian point clouds are not supported");
-    if (msg.point_step() == 0) return Status::BadInput("point_step is 0");
+    if (msg.point_step() == 0) return Status::BadInput("cloud.point_step is 0");
+    const uint64_t points = uint64_t{msg.width()} * msg.height();
+    if (points > kMaxCloudPoints)
+        return Status::BadInput("cloud has " + std::to_string(points) + " points (width*height), " +
+                                "at most " + std::to_string(kMaxCloudPoints));
     const uint64_t row_need = uint64_t{msg.width()} * msg.point_step();
     if (msg.row_step() < row_need) {
-        return Status::BadInput("row_step " + std::to_string(msg.row_step()) +
+        return Status::BadInput("cloud.row_step " + std::to_string(msg.row_step()) +
                                 " is shorter than width*point_step = " + std::to_string(row_need));
     }
     const uint64_t needed = uint64_t{msg.height()} * msg.row_step();
     if (msg.data().size() < needed) {
-        return Status::BadInput("point cloud data is " + std::to_string(msg.data().size()) +
+        return Status::BadInput("cloud.data is " + std::to_string(msg.data().size()) +
                                 " bytes, expected height*row_step = " + std::to_string(needed));
     }
+    return l;
+}
+
+}  // namespace
+
+Status CheckCloudMsg(const sensor_msgs::msg::PointCloud2& msg) {
+    return CloudLayoutOf(msg).status();
+}
+
+Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
+    Result<CloudLayout> layout = CloudLayoutOf(msg);
+    if (!layout.ok()) return layout.status();
+    const CloudLayout::Field fx = layout->x, fy = layout->y, fz = layout->z, fi = layout->i;
     LidarCloud cloud;
     cloud.reserve(uint64_t{msg.width()} * msg.height());
     const uint8_t* base = msg.data().data();
@@ -287,6 +328,9 @@ Result<CameraIntrinsics> IntrinsicsFromMsg(const sensor_msgs::msg::CameraInfo& m
     if (out.K(2, 0) != 0 || out.K(2, 1) != 0 || out.K(2, 2) != 1) {
         return Status::BadInput("camera matrix K must have last row 0 0 1");
     }
+    if (msg.d().size() > kMaxDistortion)
+        return Status::BadInput("camera_info.d has " + std::to_string(msg.d().size()) +
+                                " coefficients, at most " + std::to_string(kMaxDistortion));
     for (double d : msg.d()) {
         if (!std::isfinite(d)) return Status::BadInput("distortion has a non-finite coefficient");
     }

@@ -2,6 +2,8 @@
 // A DDS participant with typed writers and readers, so server and client code never repeat the
 // Fast DDS entity boilerplate. Writers and readers must be destroyed before their Participant.
 #include <fastrtps/rtps/common/WriteParams.h>
+#include <spdlog/spdlog.h>
+
 #include <atomic>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -17,6 +19,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -62,12 +65,26 @@ class Writer {
     eprosima::fastdds::dds::DataWriter* writer_;
 };
 
+// The participant part of a writer's GUID, as text: who published a sample.
+inline std::string ParticipantOf(const eprosima::fastrtps::rtps::GUID_t& writer) {
+    std::ostringstream out;
+    out << writer.guidPrefix;
+    return out.str();
+}
+
+// A reader whose callback runs on a Fast DDS receive thread. The callback is guarded: an
+// exception it throws is logged and the next sample is taken (an exception escaping into Fast
+// DDS would end the process).
 template <typename PubSub>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
   public:
     using Msg = typename PubSub::type;
     using Callback = std::function<void(Msg&& msg, const SampleInfo& info)>;
-    explicit Reader(Callback cb) : callback_(std::move(cb)) {}
+    // Called with the writer's GUID when a matched writer goes away (its participant left or
+    // was lost), on a Fast DDS thread; set before samples can arrive.
+    using UnmatchedCallback = std::function<void(const eprosima::fastrtps::rtps::GUID_t& writer)>;
+    explicit Reader(Callback cb, UnmatchedCallback unmatched = nullptr)
+        : callback_(std::move(cb)), unmatched_(std::move(unmatched)) {}
     ~Reader() override {
         if (reader_) {
             reader_->set_listener(nullptr);
@@ -86,9 +103,17 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
         Msg msg;
         SampleInfo info;
-        while (reader->take_next_sample(&msg, &info) ==
-               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-            if (info.valid_data) callback_(std::move(msg), info);
+        for (;;) {
+            try {
+                if (reader->take_next_sample(&msg, &info) !=
+                    eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK)
+                    return;
+                if (info.valid_data) callback_(std::move(msg), info);
+            } catch (const std::exception& e) {
+                Log(e.what());
+            } catch (...) {
+                Log("a non-standard exception");
+            }
             msg = Msg();
         }
     }
@@ -96,10 +121,27 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
         eprosima::fastdds::dds::DataReader*,
         const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
         matched_ = s.current_count;
+        if (s.current_count_change < 0 && unmatched_) {
+            try {
+                unmatched_(eprosima::fastrtps::rtps::iHandle2GUID(s.last_publication_handle));
+            } catch (const std::exception& e) {
+                Log(e.what());
+            } catch (...) {
+                Log("a non-standard exception");
+            }
+        }
     }
 
   private:
+    static void Log(const char* what) noexcept {
+        try {
+            spdlog::error("DDS reader callback failed (sample skipped, reader keeps serving): {}",
+                          what);
+        } catch (...) {
+        }
+    }
     Callback callback_;
+    UnmatchedCallback unmatched_;
     eprosima::fastdds::dds::Subscriber* sub_ = nullptr;
     eprosima::fastdds::dds::DataReader* reader_ = nullptr;
     std::atomic<int> matched_{0};
@@ -123,11 +165,12 @@ class Participant {
     }
 
     template <typename PubSub>
-    std::unique_ptr<Reader<PubSub>> CreateReader(const std::string& topic,
-                                                 const eprosima::fastdds::dds::DataReaderQos& qos,
-                                                 typename Reader<PubSub>::Callback callback) {
+    std::unique_ptr<Reader<PubSub>> CreateReader(
+        const std::string& topic, const eprosima::fastdds::dds::DataReaderQos& qos,
+        typename Reader<PubSub>::Callback callback,
+        typename Reader<PubSub>::UnmatchedCallback unmatched = nullptr) {
         auto* t = GetTopic<PubSub>(topic);
-        auto reader = std::make_unique<Reader<PubSub>>(std::move(callback));
+        auto reader = std::make_unique<Reader<PubSub>>(std::move(callback), std::move(unmatched));
         auto* r = subscriber_->create_datareader(t, qos, reader.get());
         if (!r) throw std::runtime_error("cannot create DDS reader on topic " + topic);
         reader->Attach(subscriber_, r);

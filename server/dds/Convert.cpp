@@ -8,17 +8,44 @@
 
 namespace coral::server {
 
-Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
-    ScanInput in;
+Status CheckScanMsg(const coral::msg::ScanWithPose& msg) {
     if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
-    in.robot_id = msg.robot_id();
-    in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
-    if (in.stamp <= 0) return Status::BadInput("scan stamp must be positive");
-    auto pose = msgconv::PoseFromMsg(msg.T_world_lidar());
-    if (!pose.ok()) return Status::BadInput("T_world_lidar: " + pose.status().message());
-    in.T_world_lidar = *pose;
+    if (msgconv::TimeFromMsg(msg.header().stamp()) <= 0)
+        return Status::BadInput("header.stamp of the scan must be positive");
+    if (auto pose = msgconv::PoseFromMsg(msg.T_world_lidar()); !pose.ok())
+        return Status::BadInput("T_world_lidar: " + pose.status().message());
     if (msg.has_covariance()) {
         if (Status s = ValidateCovariance(msg.pose_covariance()); !s.ok()) return s;
+    }
+    return msgconv::CheckCloudMsg(msg.cloud());
+}
+
+Status CheckCameraMsg(const coral::msg::CameraFrame& msg) {
+    if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
+    if (msgconv::TimeFromMsg(msg.header().stamp()) <= 0)
+        return Status::BadInput("header.stamp of the camera frame must be positive");
+    if (Status s = msgconv::CheckImageMsg(msg.image()); !s.ok()) return s;
+    auto intrinsics = msgconv::IntrinsicsFromMsg(msg.camera_info());
+    if (!intrinsics.ok()) return intrinsics.status();
+    if (intrinsics->width != static_cast<int>(msg.image().width()) ||
+        intrinsics->height != static_cast<int>(msg.image().height())) {
+        return Status::BadInput("camera info is for " + std::to_string(intrinsics->width) + "x" +
+                                std::to_string(intrinsics->height) + " but the image is " +
+                                std::to_string(msg.image().width()) + "x" +
+                                std::to_string(msg.image().height()));
+    }
+    if (auto pose = msgconv::PoseFromMsg(msg.T_lidar_camera()); !pose.ok())
+        return Status::BadInput("T_lidar_camera: " + pose.status().message());
+    return Status::Ok();
+}
+
+Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
+    if (Status s = CheckScanMsg(msg); !s.ok()) return s;
+    ScanInput in;
+    in.robot_id = msg.robot_id();
+    in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
+    in.T_world_lidar = *msgconv::PoseFromMsg(msg.T_world_lidar());
+    if (msg.has_covariance()) {
         PoseCovariance cov;
         for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = msg.pose_covariance()[i];
         in.covariance = cov;
@@ -31,22 +58,14 @@ Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
 }
 
 Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg) {
+    if (Status s = CheckCameraMsg(msg); !s.ok()) return s;
     CameraInput in;
-    if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
     in.robot_id = msg.robot_id();
     in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
-    if (in.stamp <= 0) return Status::BadInput("camera stamp must be positive");
     auto image = msgconv::ImageFromMsg(msg.image());
     if (!image.ok()) return image.status();
-    auto intrinsics = msgconv::IntrinsicsFromMsg(msg.camera_info());
-    if (!intrinsics.ok()) return intrinsics.status();
-    if (intrinsics->width != image->cols || intrinsics->height != image->rows) {
-        return Status::BadInput("camera info is for " + std::to_string(intrinsics->width) + "x" +
-                                std::to_string(intrinsics->height) + " but the image is " +
-                                std::to_string(image->cols) + "x" + std::to_string(image->rows));
-    }
-    auto pose = msgconv::PoseFromMsg(msg.T_lidar_camera());
-    if (!pose.ok()) return Status::BadInput("T_lidar_camera: " + pose.status().message());
+    in.intrinsics = *msgconv::IntrinsicsFromMsg(msg.camera_info());
+    in.T_lidar_camera = *msgconv::PoseFromMsg(msg.T_lidar_camera());
     const std::string& enc = msg.image().encoding();
     cv::Mat bgr;
     if (enc == "bgr8")
@@ -67,8 +86,6 @@ Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg) {
         return Status::BadInput("unsupported camera encoding " + enc);
     }
     in.image = bgr;
-    in.intrinsics = std::move(intrinsics).value();
-    in.T_lidar_camera = *pose;
     return in;
 }
 

@@ -25,6 +25,12 @@ struct CameraInput {
     TimestampNs stamp = 0;
 };
 
+// Cheap checks of a sensor message (id, stamp, pose, covariance, the cloud's or image's layout,
+// the camera info), no copy of the data: run on the DDS thread before a message is queued, so
+// malformed messages never occupy an ingest queue. The *FromMsg conversions run them too.
+Status CheckScanMsg(const coral::msg::ScanWithPose& msg);
+Status CheckCameraMsg(const coral::msg::CameraFrame& msg);
+
 Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg);
 // Any supported encoding becomes BGR8; the camera info must describe the image's size.
 Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg);

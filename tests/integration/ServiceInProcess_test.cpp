@@ -11,6 +11,7 @@
 #include "client/Client.hpp"
 #include "common/map/PlaceMap.hpp"
 #include "server/Server.hpp"
+#include "tests/integration/InProcessDoubles.hpp"
 #include "tests/unit/ServerDoubles.hpp"
 
 namespace coral {
@@ -19,59 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 constexpr int kDomain = 61;
-constexpr int kDim = 4;
 
-// Descriptor = scaled position, so the nearest place in descriptor space is the nearest place.
-Descriptor DescriptorAt(const Eigen::Vector3d& p) {
-    return {static_cast<float>(p.x() * 0.01), static_cast<float>(p.y() * 0.01),
-            static_cast<float>(p.z() * 0.01), 1.f};
-}
-
-class FakeModel : public DescriptorModel {
-  public:
-    explicit FakeModel(std::chrono::milliseconds per_batch) : per_batch_(per_batch) {
-        info_.descriptor_dim = kDim;
-        info_.fingerprint = "fake-model-1";
-    }
-    const ModelInfo& info() const override { return info_; }
-    // (Overrides DescriptorModel::Save where the interface has it.)
-    Status Save(const std::string&) const { return Status::Internal("a test double is not saved"); }
-    Result<std::vector<Descriptor>> Embed(
-        const std::vector<const PlaceObservation*>& batch) const override {
-        std::this_thread::sleep_for(per_batch_);
-        std::vector<Descriptor> out;
-        for (const auto* obs : batch) out.push_back(DescriptorAt(obs->T_world_lidar.translation()));
-        return out;
-    }
-
-  private:
-    ModelInfo info_;
-    std::chrono::milliseconds per_batch_;
-};
-
+using testing::At;
+using testing::FakeModel;
+using testing::LineMap;
 using FakeSource = testing::PoseOnlySource;
-
-Eigen::Isometry3d At(double x, double y) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.translation() << x, y, 0;
-    return T;
-}
-
-// Places every 10 m along x (offset_y moves the whole map sideways).
-PlaceMap LineMap(int n, double offset_y, const std::string& fingerprint = "fake-model-1") {
-    PlaceMap map;
-    map.descriptor_dim = kDim;
-    map.model_fingerprint = fingerprint;
-    for (int i = 0; i < n; ++i) {
-        Place p;
-        p.T_world_lidar = At(10.0 * i, offset_y);
-        p.descriptor = DescriptorAt(p.T_world_lidar.translation());
-        p.run = "line";
-        p.frame = i;
-        map.places.push_back(p);
-    }
-    return map;
-}
 
 class ServiceInProcess : public ::testing::Test {
   protected:

@@ -120,6 +120,32 @@ TEST(ImageConvert, RejectsStepShorterThanRow) {
     ExpectBadInput(msgconv::ImageFromMsg(msg).status(), "step");
 }
 
+// Issue 12 item 1: a 1x1 mono16 frame with step 3 made cv::Mat throw ("Step must be a multiple
+// of esz1") on the server's ingest thread, which ended the process.
+TEST(ImageConvert, RejectsStepThatSplitsAChannelValue) {
+    sensor_msgs::msg::Image msg;
+    msg.encoding("mono16");
+    msg.width(1);
+    msg.height(1);
+    msg.step(3);
+    msg.data().assign(3, 0);
+    ExpectBadInput(msgconv::CheckImageMsg(msg), "not a multiple");
+    ExpectBadInput(msgconv::ImageFromMsg(msg).status(), "image.step 3");
+    msg.step(4);
+    msg.data().assign(4, 0);
+    EXPECT_TRUE(msgconv::ImageFromMsg(msg).ok());  // padding in whole channel values is fine
+    msg.encoding("rgb8");                          // 1-byte channels: any step >= the row
+    msg.step(5);
+    msg.data().assign(5, 0);
+    EXPECT_TRUE(msgconv::ImageFromMsg(msg).ok());
+}
+
+TEST(ImageConvert, RejectsHugeSides) {
+    auto msg = ValidImageMsg();
+    msg.width(msgconv::kMaxImageSide + 1);
+    ExpectBadInput(msgconv::CheckImageMsg(msg), "larger than");
+}
+
 LidarCloud MakeCloud(int n) {
     LidarCloud cloud;
     for (int i = 0; i < n; ++i) cloud.push_back({0.5f * i, -0.25f * i, 0.1f * i, 0.01f * i});
@@ -306,6 +332,22 @@ TEST(IntrinsicsConvert, RejectsNonFiniteAndBadMatrices) {
     bad = msg;
     bad.width(0);
     ExpectBadInput(msgconv::IntrinsicsFromMsg(bad).status(), "zero");
+    bad = msg;
+    bad.d().assign(100000, 0.0);  // a sequence as long as the message allows
+    ExpectBadInput(msgconv::IntrinsicsFromMsg(bad).status(), "camera_info.d");
+}
+
+TEST(CloudConvert, CheckRefusesAHugeDeclaredPointCountWithoutReading) {
+    sensor_msgs::msg::PointCloud2 msg;
+    msgconv::CloudToMsg(MakeCloud(3), msg);
+    msg.width(0xFFFFFFFFu);
+    msg.height(0xFFFFFFFFu);
+    ExpectBadInput(msgconv::CheckCloudMsg(msg), "points");
+    EXPECT_TRUE([] {
+        sensor_msgs::msg::PointCloud2 ok;
+        msgconv::CloudToMsg(MakeCloud(3), ok);
+        return msgconv::CheckCloudMsg(ok).ok();
+    }());
 }
 
 TEST(PoseConvert, RoundTrip) {

@@ -29,7 +29,8 @@ map_operations: [info]
 index: {kind: linear}
 elevation: {image: {rows: 64, cols: 64}}
 queue: {worker_threads: 2, max_batch: 8, capacity: 5}
-sessions: {max_robots: 3, timeout_s: 2.5}
+sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3}
+map_max_bytes: 1048576
 status_period_s: 0.5
 log_level: debug
 )"));
@@ -49,6 +50,10 @@ log_level: debug
     EXPECT_EQ(c->queue.capacity, 5);
     EXPECT_EQ(c->sessions.max_robots, 3);
     EXPECT_DOUBLE_EQ(c->sessions.timeout_s, 2.5);
+    EXPECT_EQ(c->sessions.max_per_participant, 2);
+    EXPECT_DOUBLE_EQ(c->sessions.probation_s, 4.0);
+    EXPECT_EQ(c->sessions.ingest_queue_per_robot, 3);
+    EXPECT_EQ(c->map_max_bytes, 1048576u);
     EXPECT_TRUE(ValidateServerConfig(*c).ok());
 }
 
@@ -74,6 +79,18 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     bad.model_path = "m.pt";
     bad.map_operations = {"delete"};
     EXPECT_FALSE(ValidateServerConfig(bad).ok());
+    bad = ServerConfig();
+    bad.model_path = "m.pt";
+    bad.sessions.max_per_participant = 0;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("max_per_participant"), std::string::npos);
+    bad = ServerConfig();
+    bad.model_path = "m.pt";
+    bad.sessions.ingest_queue_per_robot = 0;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("ingest_queue_per_robot"),
+              std::string::npos);
+    c = LoadServerConfig(Write("map_max_bytes: -5\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("map_max_bytes"), std::string::npos);
 }
 
 }  // namespace

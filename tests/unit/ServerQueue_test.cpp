@@ -1,5 +1,6 @@
 // BoundedQueue (OVERLOADED instead of silent drops, batches) and IngestPool (per-robot order,
-// dropped items reported).
+// per-robot bounds so a flood drops only its own items, dropped items reported, throwing tasks
+// survived).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -51,7 +52,7 @@ TEST(IngestPool, KeepsOrderPerRobot) {
     std::mutex m;
     std::map<std::string, std::vector<int>> seen;
     {
-        IngestPool pool(2, 1000);
+        IngestPool pool(2, 1000, 1000);
         for (int i = 0; i < 200; ++i) {
             for (const char* robot : {"r1", "r2", "r3"}) {
                 pool.Post(
@@ -72,7 +73,7 @@ TEST(IngestPool, KeepsOrderPerRobot) {
 }
 
 TEST(IngestPool, DropsTheOldestAndRunsItsDropHandler) {
-    IngestPool pool(1, 2);
+    IngestPool pool(1, 2, 64);
     std::mutex m;
     std::condition_variable cv;
     bool release = false;
@@ -103,6 +104,120 @@ TEST(IngestPool, DropsTheOldestAndRunsItsDropHandler) {
     cv.notify_all();
     pool.Stop();
     EXPECT_EQ(ran.load(), 2);
+}
+
+// Blocks the pool's only lane until released, so that posts pile up behind it.
+class LaneBlocker {
+  public:
+    explicit LaneBlocker(IngestPool& pool) {
+        pool.Post(
+            "blocker",
+            [this] {
+                std::unique_lock<std::mutex> lock(m_);
+                cv_.wait(lock, [&] { return release_; });
+            },
+            [] {});
+        while (pool.pending() != 0) std::this_thread::yield();
+    }
+    void Release() {
+        {
+            std::lock_guard<std::mutex> lock(m_);
+            release_ = true;
+        }
+        cv_.notify_all();
+    }
+    ~LaneBlocker() { Release(); }
+
+  private:
+    std::mutex m_;
+    std::condition_variable cv_;
+    bool release_ = false;
+};
+
+// Issue 12 item 4: a full lane used to drop the oldest task whoever it belonged to, so one
+// robot's flood pushed out another robot's scan.
+TEST(IngestPool, AFloodingRobotDropsOnlyItsOwnTasks) {
+    IngestPool pool(1, 4, 64);
+    LaneBlocker blocker(pool);
+    std::atomic<int> real_ran{0}, real_dropped{0}, flood_dropped{0};
+    ASSERT_TRUE(pool.Post(
+        "real", [&] { ++real_ran; }, [&] { ++real_dropped; }));
+    for (int i = 0; i < 500; ++i)
+        pool.Post(
+            "flood", [] {}, [&] { ++flood_dropped; });
+    EXPECT_EQ(real_dropped.load(), 0);
+    EXPECT_EQ(flood_dropped.load(), 496);  // the flood keeps its newest 4
+    blocker.Release();
+    pool.Stop();
+    EXPECT_EQ(real_ran.load(), 1);
+}
+
+TEST(IngestPool, AFullLaneDropsFromTheLongestQueue) {
+    IngestPool pool(1, 100, 10);
+    LaneBlocker blocker(pool);
+    std::atomic<int> a_dropped{0}, b_dropped{0};
+    for (int i = 0; i < 8; ++i)
+        pool.Post(
+            "a", [] {}, [&] { ++a_dropped; });
+    for (int i = 0; i < 2; ++i)
+        pool.Post(
+            "b", [] {}, [&] { ++b_dropped; });
+    // The lane holds 10; one more from b drops a's oldest (a has the longest queue).
+    EXPECT_FALSE(pool.Post(
+        "b", [] {}, [&] { ++b_dropped; }));
+    EXPECT_EQ(a_dropped.load(), 1);
+    EXPECT_EQ(b_dropped.load(), 0);
+    EXPECT_EQ(pool.pending(), 10u);
+}
+
+TEST(IngestPool, RobotsTakeTurns) {
+    IngestPool pool(1, 100, 100);
+    std::vector<std::string> order;
+    std::mutex m;
+    {
+        LaneBlocker blocker(pool);
+        for (int i = 0; i < 3; ++i) {
+            for (const char* robot : {"a", "b"}) {
+                pool.Post(
+                    robot,
+                    [&, robot] {
+                        std::lock_guard<std::mutex> lock(m);
+                        order.push_back(robot);
+                    },
+                    [] {});
+            }
+        }
+        // a posted all three first in each round, but a's three never run back to back.
+    }
+    pool.Stop();
+    ASSERT_EQ(order.size(), 6u);
+    for (size_t i = 1; i < order.size(); ++i) EXPECT_NE(order[i], order[i - 1]) << i;
+}
+
+// Issue 12 item 1: an exception in an ingest task used to reach std::terminate.
+TEST(IngestPool, ATaskThatThrowsIsCountedAndTheLaneGoesOn) {
+    IngestPool pool(1, 8, 8);
+    std::atomic<int> ran{0};
+    pool.Post(
+        "r", [] { throw std::runtime_error("bad scan"); }, [] {});
+    pool.Post(
+        "r", [] { throw 42; }, [] {});
+    pool.Post(
+        "r", [&] { ++ran; }, [] {});
+    pool.Stop();
+    EXPECT_EQ(ran.load(), 1);
+    EXPECT_EQ(pool.failed(), 2);
+}
+
+TEST(BoundedQueue, PushAgainGoesPastTheCapacityButNotPastClose) {
+    BoundedQueue<int> q(1);
+    int a = 1, b = 2, c = 3;
+    ASSERT_TRUE(q.TryPush(a));
+    EXPECT_FALSE(q.TryPush(b));
+    EXPECT_TRUE(q.PushAgain(b));
+    EXPECT_EQ(q.size(), 2u);
+    q.Close();
+    EXPECT_FALSE(q.PushAgain(c));
 }
 
 }  // namespace

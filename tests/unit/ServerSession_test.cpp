@@ -1,5 +1,7 @@
-// Session and SessionTable with an observation source double: stamps a read-your-writes request
-// waits for, refused scans, max robots and expiry.
+// Session and SessionTable with an observation source double: what a read-your-writes request
+// learns about the stamps it waits for (integrated, pending, dropped, refused), admission
+// (max robots, per-participant limit, binding of a robot id to its participant, displacement of
+// sessions that never answered a query), remembered refusals and expiry.
 #include <gtest/gtest.h>
 
 #include <thread>
@@ -18,8 +20,16 @@ ObservationSourceFactory Fakes() {
 
 LidarCloud OnePoint() { return {LidarPoint{1.f, 2.f, 3.f, 0.f}}; }
 
+SessionLimits Limits(int max_robots, int per_participant, double probation_s = 3600) {
+    SessionLimits l;
+    l.max_robots = max_robots;
+    l.max_per_participant = per_participant;
+    l.probation_s = probation_s;
+    return l;
+}
+
 TEST(Session, BuildsAfterAScanAndCountsRefusals) {
-    Session s("r1", std::make_unique<FakeSource>());
+    Session s("r1", "p1", std::make_unique<FakeSource>());
     EXPECT_EQ(s.Build().status().code(), StatusCode::kNotReady);
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.translation() << 5, 6, 0;
@@ -34,36 +44,117 @@ TEST(Session, BuildsAfterAScanAndCountsRefusals) {
     EXPECT_NE(s.stats().last_error.find("refused"), std::string::npos);
 }
 
-TEST(Session, WaitForReturnsOnceTheStampArrives) {
-    Session s("r1", std::make_unique<FakeSource>());
-    std::thread producer(
-        [&] { s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 200, nullptr); });
-    EXPECT_TRUE(s.WaitFor(200, 0, SteadyClock::now() + std::chrono::seconds(10)));
-    producer.join();
-    // A stamp that never comes: false at the deadline.
-    EXPECT_FALSE(s.WaitFor(300, 0, SteadyClock::now() + std::chrono::milliseconds(20)));
+TEST(Session, CheckIsPendingUntilTheStampIsIntegrated) {
+    Session s("r1", "p1", std::make_unique<FakeSource>());
+    EXPECT_TRUE(s.Check(0, 0).done);  // nothing named: ready
+    EXPECT_FALSE(s.Check(200, 0).done);
+    ASSERT_TRUE(s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 200, nullptr).ok());
+    SyncCheck c = s.Check(200, 0);
+    EXPECT_TRUE(c.done);
+    EXPECT_TRUE(c.status.ok());
+    EXPECT_FALSE(s.Check(300, 0).done);
+    EXPECT_FALSE(s.Check(0, 300).done);  // no camera frame yet
 }
 
-TEST(Session, DroppedStampReleasesWaiters) {
-    Session s("r1", std::make_unique<FakeSource>());
-    std::thread dropper([&] { s.MarkDropped(true, 500, "queue full"); });
-    EXPECT_TRUE(s.WaitFor(500, 0, SteadyClock::now() + std::chrono::seconds(10)));
-    dropper.join();
-    EXPECT_NE(s.stats().last_error.find("dropped"), std::string::npos);
+// Issue 12 item 4: a dropped scan used to count as handled, so the request was answered OK
+// from the map without it.
+TEST(Session, ADroppedScanFailsTheRequestThatWaitsForIt) {
+    Session s("r1", "p1", std::make_unique<FakeSource>());
+    ASSERT_TRUE(s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
+    s.MarkLost(true, 500, Status::Overloaded("the server's ingest queue for this robot was full"));
+    SyncCheck c = s.Check(500, 0);
+    EXPECT_TRUE(c.done);
+    EXPECT_EQ(c.status.code(), StatusCode::kOverloaded);
+    EXPECT_NE(c.status.message().find("dropped"), std::string::npos) << c.status.message();
+    EXPECT_NE(c.status.message().find("500"), std::string::npos);
+    EXPECT_EQ(s.stats().scans_dropped, 1);
+    // A later scan that is integrated answers a later request normally.
+    ASSERT_TRUE(s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 600, nullptr).ok());
+    EXPECT_TRUE(s.Check(600, 0).status.ok());
+}
+
+TEST(Session, ARefusedFrameFailsTheRequestWithItsReason) {
+    Session s("r1", "p1", std::make_unique<FakeSource>());
+    s.MarkLost(false, 700, Status::BadInput("image.step 3 is not a multiple of 2"));
+    SyncCheck c = s.Check(0, 700);
+    EXPECT_TRUE(c.done);
+    EXPECT_EQ(c.status.code(), StatusCode::kBadInput);
+    EXPECT_NE(c.status.message().find("image.step"), std::string::npos);
 }
 
 TEST(SessionTable, LimitsRobotsAndExpiresIdleOnes) {
-    SessionTable table(2, Fakes());
-    auto a = table.GetOrCreate("a");
-    auto b = table.GetOrCreate("b");
-    ASSERT_TRUE(a && b);
-    EXPECT_EQ(table.GetOrCreate("a"), a);
-    EXPECT_EQ(table.GetOrCreate("c"), nullptr);
+    SessionTable table(Limits(2, 10), Fakes());
+    auto a = table.Admit("a", "p1");
+    auto b = table.Admit("b", "p1");
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(table.Admit("a", "p1").value(), a.value());
+    auto c = table.Admit("c", "p1");
+    EXPECT_EQ(c.status().code(), StatusCode::kOverloaded);
+    EXPECT_NE(c.status().message().find("max_robots"), std::string::npos);
     EXPECT_EQ(table.size(), 2u);
     auto expired = table.ExpireIdle(SteadyClock::now() + std::chrono::seconds(1));
     EXPECT_EQ(expired.size(), 2u);
     EXPECT_EQ(table.size(), 0u);
-    EXPECT_NE(table.GetOrCreate("c"), nullptr);
+    EXPECT_TRUE(table.Admit("c", "p1").ok());
+}
+
+// Issue 12 item 3: 300 invented ids from one participant used to take every slot.
+TEST(SessionTable, OneParticipantHoldsAtMostItsShare) {
+    SessionTable table(Limits(16, 4), Fakes());
+    int admitted = 0;
+    for (int i = 0; i < 300; ++i) admitted += table.Admit("fake" + std::to_string(i), "p-bad").ok();
+    EXPECT_EQ(admitted, 4);
+    auto refusal = table.RefusalOf("fake100");
+    ASSERT_TRUE(refusal.has_value());
+    EXPECT_NE(refusal->message().find("max_per_participant"), std::string::npos);
+    EXPECT_TRUE(table.Admit("real", "p-real").ok());
+    EXPECT_FALSE(table.RefusalOf("real").has_value());
+}
+
+TEST(SessionTable, ARobotIdIsBoundToItsParticipantUntilItLeaves) {
+    SessionTable table(Limits(16, 4), Fakes());
+    auto mine = table.Admit("r1", "p1");
+    ASSERT_TRUE(mine.ok());
+    auto stolen = table.Admit("r1", "p2");
+    EXPECT_EQ(stolen.status().code(), StatusCode::kDenied);
+    EXPECT_NE(stolen.status().message().find("another participant"), std::string::npos);
+    EXPECT_FALSE(table.RefusalOf("r1").has_value());  // r1 has its session
+    table.ReleaseOwner("p1");  // p1 left the domain; the robot restarts as p2
+    auto back = table.Admit("r1", "p2");
+    ASSERT_TRUE(back.ok());
+    EXPECT_EQ(back.value(), mine.value());  // the same session, its map kept
+    EXPECT_EQ(table.Admit("r1", "p1").status().code(), StatusCode::kDenied);
+}
+
+TEST(SessionTable, ANewcomerDisplacesTheQuietestNeverQueriedSessionAfterProbation) {
+    SessionTable table(Limits(2, 4, /*probation_s=*/0.0), Fakes());
+    auto asked = table.Admit("asked", "p1");
+    ASSERT_TRUE(asked.ok());
+    (*asked)->MarkQueried();
+    ASSERT_TRUE(table.Admit("silent", "p2").ok());
+    auto newcomer = table.Admit("newcomer", "p3");
+    ASSERT_TRUE(newcomer.ok()) << newcomer.status().ToString();
+    EXPECT_NE(table.Find("asked"), nullptr);  // answered a query: kept
+    EXPECT_EQ(table.Find("silent"), nullptr);
+    auto why = table.RefusalOf("silent");
+    ASSERT_TRUE(why.has_value());
+    EXPECT_NE(why->message().find("lost its session"), std::string::npos);
+}
+
+TEST(SessionTable, NoDisplacementDuringProbation) {
+    SessionTable table(Limits(1, 4, /*probation_s=*/3600), Fakes());
+    ASSERT_TRUE(table.Admit("young", "p1").ok());
+    EXPECT_EQ(table.Admit("other", "p2").status().code(), StatusCode::kOverloaded);
+    EXPECT_NE(table.Find("young"), nullptr);
+}
+
+TEST(SessionTable, RemembersABoundedNumberOfRefusals) {
+    SessionTable table(Limits(1, 1), Fakes());
+    ASSERT_TRUE(table.Admit("keeper", "p0").ok());
+    for (int i = 0; i < 5000; ++i)
+        table.Admit("x" + std::to_string(i), "p" + std::to_string(i + 1));
+    EXPECT_TRUE(table.RefusalOf("x4999").has_value());
+    EXPECT_FALSE(table.RefusalOf("x0").has_value());  // forgotten (bounded list)
 }
 
 }  // namespace

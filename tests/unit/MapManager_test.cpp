@@ -1,0 +1,109 @@
+// MapManager: a LOAD whose thread cannot start leaves the manager able to load (issue 12 item 2:
+// loading_ stayed set and every later LOAD was OVERLOADED), and ADD / SAVE during a LOAD are
+// refused rather than lost (item 5).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <future>
+#include <system_error>
+
+#include "server/MapManager.hpp"
+
+namespace coral::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+PlaceMap SmallMap(int n) {
+    PlaceMap map;
+    map.descriptor_dim = 4;
+    map.model_fingerprint = "fp";
+    for (int i = 0; i < n; ++i) {
+        Place p;
+        p.descriptor = {float(i), 0.f, 0.f, 1.f};
+        p.T_world_lidar.translation() << 10.0 * i, 0, 0;
+        p.run = "line";
+        p.frame = i;
+        map.places.push_back(p);
+    }
+    return map;
+}
+
+IndexConfig Linear() {
+    IndexConfig c;
+    c.kind = "linear";
+    return c;
+}
+
+class MapManagerTest : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        dir_ = fs::temp_directory_path() / ("coral_mapmanager_" + std::to_string(::getpid()));
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    std::string Write(const std::string& name, int n) {
+        const std::string path = (dir_ / name).string();
+        EXPECT_TRUE(SavePlaceMap(SmallMap(n), path).ok());
+        return path;
+    }
+    fs::path dir_;
+};
+
+TEST_F(MapManagerTest, AFailedThreadStartLeavesNoLoadRunning) {
+    const std::string path = Write("a.map", 5);
+    int starts = 0;
+    MapManager maps(Linear(), "fp", 4, kDefaultMaxMapBytes,
+                    [&](std::function<void()> body) -> std::thread {
+                        if (++starts == 1)
+                            throw std::system_error(
+                                std::make_error_code(std::errc::resource_unavailable_try_again),
+                                "no more threads");
+                        return std::thread(std::move(body));
+                    });
+    Status first = maps.LoadAsync(path, [](const Status&) {});
+    EXPECT_EQ(first.code(), StatusCode::kInternal) << first.ToString();
+    EXPECT_NE(first.message().find("thread"), std::string::npos);
+    EXPECT_FALSE(maps.loading());
+    std::promise<Status> done;
+    ASSERT_TRUE(maps.LoadAsync(path, [&](const Status& s) { done.set_value(s); }).ok());
+    EXPECT_TRUE(done.get_future().get().ok());
+    maps.WaitForLoad();
+    ASSERT_NE(maps.Current(), nullptr);
+    EXPECT_EQ(maps.Current()->map.places.size(), 5u);
+}
+
+TEST_F(MapManagerTest, AddAndSaveDuringALoadAreRefused) {
+    const std::string big = Write("big.map", 1000);
+    std::promise<void> release;
+    std::shared_future<void> released = release.get_future().share();
+    // The load thread waits until the test has tried ADD and SAVE, so the timing is certain.
+    MapManager slow(Linear(), "fp", 4, kDefaultMaxMapBytes,
+                    [released](std::function<void()> body) -> std::thread {
+                        return std::thread([released, body] {
+                            released.wait();
+                            body();
+                        });
+                    });
+    ASSERT_TRUE(slow.Load(Write("small2.map", 3)).ok());
+    std::promise<Status> done;
+    ASSERT_TRUE(slow.LoadAsync(big, [&](const Status& s) { done.set_value(s); }).ok());
+    Place p;
+    p.descriptor = {9.f, 9.f, 9.f, 1.f};
+    auto added = slow.AddPlace(p);
+    EXPECT_EQ(added.status().code(), StatusCode::kOverloaded);
+    EXPECT_NE(added.status().message().find("LOAD"), std::string::npos);
+    EXPECT_EQ(slow.Save((dir_ / "out.map").string()).code(), StatusCode::kOverloaded);
+    EXPECT_FALSE(fs::exists(dir_ / "out.map"));
+    release.set_value();
+    EXPECT_TRUE(done.get_future().get().ok());
+    slow.WaitForLoad();
+    EXPECT_EQ(slow.Current()->map.places.size(), 1000u);
+    auto after = slow.AddPlace(p);
+    ASSERT_TRUE(after.ok()) << after.status().ToString();
+    EXPECT_EQ(*after, 1000);
+    EXPECT_TRUE(slow.Save((dir_ / "out.map").string()).ok());
+}
+
+}  // namespace
+}  // namespace coral::server
