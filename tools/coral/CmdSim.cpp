@@ -28,6 +28,7 @@ struct SimArgs {
     double spacing_m = 2.0;
     double odom_drift = 0.01;
     double route_length_m = 0.0;
+    std::string route = "loop";
     bool no_images = false;
     bool force = false;
     int threads = 0;
@@ -70,6 +71,10 @@ int RunSim(const SimArgs& a) {
     o.trajectory.odom_drift = a.odom_drift;
     o.traffic.density = a.traffic;
     o.reverse = a.reverse;
+    if (a.route == "tour")
+        o.trajectory.route_mode = coral::sim::RouteMode::kTour;
+    else if (a.route != "loop")
+        return fail("--route must be loop or tour, not '" + a.route + "'");
     if (a.route_length_m < 0.0) return fail("--route-length must be >= 0 (0 = automatic)");
     if (a.route_length_m > 0.0)
         o.world.route_length_m = a.route_length_m;
@@ -134,6 +139,10 @@ coral::tools::Registration reg{
         sub->add_option("--camera-hfov", args->hfov_deg, "Camera horizontal field of view [deg]")
             ->capture_default_str();
         sub->add_flag("--reverse", args->reverse, "Every second run drives the route backwards");
+        sub->add_option("--route", args->route,
+                        "loop: laps of a closed loop round a group of blocks; tour: one long "
+                        "drive through the town's inner streets that passes them several times "
+                        "in both directions (like KITTI 08) [default: loop]");
         sub->add_option("--traffic", args->traffic, "Traffic density (0 = none, 1 = normal)")
             ->capture_default_str();
         sub->add_option("--spacing", args->spacing_m, "Mean distance between frames [m]")
@@ -143,8 +152,9 @@ coral::tools::Registration reg{
                         "the distance travelled)")
             ->capture_default_str();
         sub->add_option("--route-length", args->route_length_m,
-                        "Longest route [m] (0 = 0.8 x frames x spacing, so runs close the loop and "
-                        "revisit their start)");
+                        "Longest loop [m] (0 = 0.8 x frames x spacing, so runs close the loop and "
+                        "revisit their start; with --route tour 0.12 x, which sizes the town "
+                        "the tour drives through)");
         sub->add_flag("--no-images", args->no_images, "Write LiDAR scans and poses only");
         sub->add_flag(
             "--small", args->small,

@@ -39,6 +39,7 @@ nlohmann::json DescribeDataset(const SimOptions& o, const Town& town) {
                       {"traffic_density", o.traffic.density},
                       {"odom_drift", o.trajectory.odom_drift},
                       {"route_length_m", town.RouteLength()},
+                      {"route_mode", ToString(o.trajectory.route_mode)},
                       {"terrain_amplitude_m", o.world.terrain_amplitude_m},
                       {"lookalike_fraction", o.world.lookalike_fraction},
                       {"open_fraction", o.world.open_fraction}};
@@ -114,7 +115,11 @@ SimOptions SmallTestOptions() {
 
 double EffectiveRouteLength(const SimOptions& o) {
     if (o.world.route_length_m > 0.0) return o.world.route_length_m;
-    return std::max(250.0, 0.8 * o.trajectory.frames * o.trajectory.frame_spacing_m);
+    const double run_m = o.trajectory.frames * o.trajectory.frame_spacing_m;
+    // A tour drives the inner streets of a town sized by this loop length (the inner streets
+    // are about 3.4x the loop): an eighth of the run makes it pass each street about 2.4 times.
+    if (o.trajectory.route_mode == RouteMode::kTour) return std::max(250.0, 0.12 * run_m);
+    return std::max(250.0, 0.8 * run_m);
 }
 
 std::string RunName(int index) {

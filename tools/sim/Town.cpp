@@ -89,6 +89,8 @@ class TownBuilder {
         const int n = inner_ + 2 * margin;
         nx_ = ny_ = n;
         first_ = margin;
+        t_.inner_first = first_;
+        t_.inner_cells = inner_;
         auto lines = [this](int count) {
             std::vector<double> v(count + 1, 0.0);
             for (int i = 1; i <= count; ++i) v[i] = v[i - 1] + rng_.Uniform(45.0, 95.0);

@@ -49,7 +49,10 @@ struct Town {
     std::vector<double> xs, ys;          // street centre lines (grid)
     std::vector<BlockKind> blocks;       // (xs.size()-1) x (ys.size()-1), index i + j * nx
     std::vector<Eigen::Vector2d> route;  // closed loop corners, counter-clockwise
-    std::vector<SimObject> objects;      // index = id (0 and 1 are placeholders)
+    // The inner region of the grid (the loop lies in it; built-up margin blocks around it):
+    // cells inner_first .. inner_first + inner_cells - 1 on both axes. Tours drive its streets.
+    int inner_first = 0, inner_cells = 0;
+    std::vector<SimObject> objects;  // index = id (0 and 1 are placeholders)
     // Boxes of the static solids (id, box): buildings, roof structures, walls, props.
     struct BoxPart {
         int32_t id;

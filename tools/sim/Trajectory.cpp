@@ -4,13 +4,18 @@
 #include <cmath>
 
 #include "tools/sim/Random.hpp"
+#include "tools/sim/Tour.hpp"
 
 namespace coral::sim {
 
-Route::Route(const Town& town, double radius) {
-    const auto& c = town.route;
+const char* ToString(RouteMode mode) { return mode == RouteMode::kTour ? "tour" : "loop"; }
+
+Route::Route(const Town& town, double radius) : Route(town.route, /*closed=*/true, radius) {}
+
+Route::Route(const std::vector<Eigen::Vector2d>& c, bool closed, double radius) : closed_(closed) {
     const size_t n = c.size();
-    for (size_t k = 0; k < n; ++k) {
+    if (!closed) p_.push_back(c.front());
+    for (size_t k = closed ? 0 : 1; k < (closed ? n : n - 1); ++k) {
         const Eigen::Vector2d p0 = c[(k + n - 1) % n], p1 = c[k], p2 = c[(k + 1) % n];
         const Eigen::Vector2d d_in = (p1 - p0).normalized(), d_out = (p2 - p1).normalized();
         const double r = std::min({radius, 0.45 * (p1 - p0).norm(), 0.45 * (p2 - p1).norm()});
@@ -20,17 +25,22 @@ Route::Route(const Town& town, double radius) {
             const double u = i / 12.0;
             p_.push_back((1 - u) * (1 - u) * a + 2 * u * (1 - u) * p1 + u * u * b);
         }
+        corner_index_.push_back(p_.size() - 7);
     }
-    p_.push_back(p_.front());
+    p_.push_back(closed ? p_.front() : c.back());
     s_.assign(p_.size(), 0.0);
     for (size_t k = 1; k < p_.size(); ++k) s_[k] = s_[k - 1] + (p_[k] - p_[k - 1]).norm();
-    for (size_t k = 0; k < n; ++k) corner_s_.push_back(s_[k * 13 + 6]);
+    for (size_t k : corner_index_) corner_s_.push_back(s_[k]);
 }
 
 Eigen::Vector2d Route::At(double s, Eigen::Vector2d* tangent) const {
     const double L = length();
-    s = std::fmod(s, L);
-    if (s < 0) s += L;
+    if (closed_) {
+        s = std::fmod(s, L);
+        if (s < 0) s += L;
+    } else {
+        s = std::clamp(s, 0.0, L);
+    }
     size_t k = static_cast<size_t>(std::upper_bound(s_.begin(), s_.end(), s) - s_.begin());
     k = std::clamp<size_t>(k, 1, s_.size() - 1);
     // Skip zero-length pieces.
@@ -44,6 +54,10 @@ double Route::DistanceToCorner(double s) const {
     const double L = length();
     double best = L;
     for (double c : corner_s_) {
+        if (!closed_) {
+            best = std::min(best, std::abs(s - c));
+            continue;
+        }
         double d = std::abs(std::fmod(s - c + 10 * L, L));
         best = std::min({best, d, L - d});
     }
@@ -78,7 +92,11 @@ Eigen::Isometry3d PoseAt(const Town& town, const Route& route, double s, bool re
 }  // namespace
 
 RunTrajectory PlanRun(const Town& town, const TrajectoryOptions& o, int run_index, bool reverse) {
-    const Route route(town);
+    // A tour is long enough for every frame at the fastest speed (plus the random start).
+    const double tour_m = o.frames * o.frame_spacing_m * (1.0 + o.speed_variation) + 50.0;
+    const Route route = o.route_mode == RouteMode::kTour
+                            ? Route(PlanTour(town, tour_m), /*closed=*/false)
+                            : Route(town);
     Rng r(Hash(town.options.seed, 0x72756eull, static_cast<uint64_t>(run_index)));
     const double lane = o.lane_offset_m + r.Uniform(-o.lane_jitter_m, o.lane_jitter_m);
     const double ph1 = r.Uniform(0, 6.283), ph2 = r.Uniform(0, 6.283), ph3 = r.Uniform(0, 6.283);

@@ -1,6 +1,7 @@
 #pragma once
-// Runs along the town's closed route: lane offset, speed changes, terrain-following attitude,
-// optional reverse direction, and a drifting odometry estimate beside the ground truth.
+// Runs along the town's closed route (loop mode) or a long tour through its streets (tour mode,
+// tools/sim/Tour.hpp): lane offset, speed changes, terrain-following attitude, optional reverse
+// direction, and a drifting odometry estimate beside the ground truth.
 #include <Eigen/Geometry>
 #include <vector>
 
@@ -8,7 +9,14 @@
 
 namespace coral::sim {
 
+enum class RouteMode {
+    kLoop,  // laps of the closed loop around a group of blocks
+    kTour,  // one long tour through the inner streets, revisiting them both ways
+};
+const char* ToString(RouteMode mode);  // "loop", "tour"
+
 struct TrajectoryOptions {
+    RouteMode route_mode = RouteMode::kLoop;
     int frames = 300;
     double frame_spacing_m = 2.0;  // mean distance between frames (frames at a fixed interval)
     double cruise_speed_mps = 8.0;
@@ -25,19 +33,25 @@ struct RunTrajectory {
     std::vector<Eigen::Isometry3d> T_world_lidar_odom;  // drifting estimate (starts at truth)
 };
 
-// The route as a dense closed polyline with rounded corners (centre line of the streets).
+// The route as a dense polyline with rounded corners (centre line of the streets): the town's
+// closed loop, or an open polyline through given corners.
 class Route {
   public:
     explicit Route(const Town& town, double corner_radius_m = 7.0);
+    Route(const std::vector<Eigen::Vector2d>& corners, bool closed, double corner_radius_m = 7.0);
     double length() const { return s_.back(); }
-    // Position and unit tangent at arc length s (wraps around); reverse flips the direction.
+    bool closed() const { return closed_; }
+    // Position and unit tangent at arc length s (wraps around a closed route, clamped to an
+    // open one).
     Eigen::Vector2d At(double s, Eigen::Vector2d* tangent = nullptr) const;
     // Distance from s to the nearest corner along the route.
     double DistanceToCorner(double s) const;
 
   private:
+    bool closed_ = true;
     std::vector<Eigen::Vector2d> p_;
     std::vector<double> s_;
+    std::vector<size_t> corner_index_;
     std::vector<double> corner_s_;
 };
 
