@@ -66,6 +66,7 @@ ProtocolResult EvaluateKitti(const std::vector<EvalRun>& runs, const std::vector
     ProtocolResult out;
     out.protocol = "kitti";
     const auto by_run = ItemsByRun(runs.size(), items);
+    std::map<std::string, std::vector<RecallResult>> by_direction;
     for (size_t r = 0; r < runs.size(); ++r) {
         std::vector<int> db, queries;
         for (int i : by_run[r])
@@ -73,8 +74,41 @@ ProtocolResult EvaluateKitti(const std::vector<EvalRun>& runs, const std::vector
         if (db.empty() || queries.empty()) continue;
         out.pairs.push_back(EvaluatePair(static_cast<int>(r), static_cast<int>(r), db, queries,
                                          items, rank, config, &out.open_set));
+        // The same queries split by the direction of their revisit; those without a true place
+        // go with both (they are the negatives of each direction's open-set curve).
+        std::map<std::string, std::vector<int>> split;
+        std::map<std::string, int> revisits;
+        const double r2 = config.recall.positive_radius_m * config.recall.positive_radius_m;
+        for (int q : queries) {
+            int nearest = -1;
+            double best = r2;
+            for (int i : db) {
+                const double d2 = (items[i].xy - items[q].xy).squaredNorm();
+                if (d2 <= best) {
+                    best = d2;
+                    nearest = i;
+                }
+            }
+            if (nearest < 0) {
+                split["same"].push_back(q);
+                split["reverse"].push_back(q);
+            } else {
+                const char* direction =
+                    items[q].heading.dot(items[nearest].heading) >= 0 ? "same" : "reverse";
+                split[direction].push_back(q);
+                ++revisits[direction];
+            }
+        }
+        for (const auto& [direction, qs] : split)
+            if (revisits[direction] > 0)
+                by_direction[direction].push_back(
+                    EvaluatePair(static_cast<int>(r), static_cast<int>(r), db, qs, items, rank,
+                                 config, &out.open_set_per_direction[direction])
+                        .recall);
     }
     Summarise(runs, out);
+    out.per_direction.clear();
+    for (const auto& [d, v] : by_direction) out.per_direction[d] = MeanRecall(v);
     return out;
 }
 

@@ -4,7 +4,10 @@
 //    queries = the other; recall averaged over pairs, broken down by the query run's condition
 //    and by direction ("same": both runs driven the same way, "reverse": opposite ways);
 //  - kitti (paper Sec. IV-A): per run, the first database_s seconds are the database and the
-//    rest the queries; averaged over runs.
+//    rest the queries; averaged over runs, and broken down by the direction of the revisit
+//    ("same": the query heads within 90 degrees of its nearest true database place, else
+//    "reverse"); each direction's open-set samples also hold the queries with no true place
+//    (the negatives), so precision per direction is meaningful.
 // The descriptor is hidden behind a RankFn so learned descriptors and Scan Context share it.
 #include <functional>
 #include <map>
@@ -25,8 +28,9 @@ struct EvalRun {
 struct EvalItem {
     int run = 0;  // index into the runs
     int frame = 0;
-    Eigen::Vector2d xy{0, 0};  // ground-truth horizontal position [m]
-    double time_s = 0.0;       // since the run's first frame [s]
+    Eigen::Vector2d xy{0, 0};       // ground-truth horizontal position [m]
+    double time_s = 0.0;            // since the run's first frame [s]
+    Eigen::Vector2d heading{1, 0};  // horizontal forward direction (unit) of the LiDAR
 };
 
 // For each query item, database matches (Match::place indexes `db`), best first, k long.
@@ -51,6 +55,8 @@ struct ProtocolResult {
     std::map<std::string, RecallResult> per_condition;
     std::map<std::string, RecallResult> per_direction;
     std::vector<OpenSetSample> open_set;  // top-1 outcome of every query, skipped ones included
+    // kitti: per revisit direction, its queries' and the no-true-place queries' outcomes.
+    std::map<std::string, std::vector<OpenSetSample>> open_set_per_direction;
 };
 
 ProtocolResult EvaluateCrossRun(const std::vector<EvalRun>& runs,

@@ -142,7 +142,7 @@ TEST(Protocol, KittiSplitsEachRunAt170Seconds) {
     size_t db_size = 0, query_count = 0;
     const RankFn rank = [&](const std::vector<int>& db, const std::vector<int>& queries, int) {
         db_size = db.size();
-        query_count = queries.size();
+        query_count = std::max(query_count, queries.size());  // later calls: direction subsets
         for (int i : db) EXPECT_LT(items[i].time_s, 170.0);
         std::vector<std::vector<Match>> out;
         for (int q : queries) out.push_back({{items[q].frame % 20, 0.1f}});  // the same place
@@ -156,6 +156,42 @@ TEST(Protocol, KittiSplitsEachRunAt170Seconds) {
     EXPECT_EQ(r.overall.num_skipped, 3);
     EXPECT_DOUBLE_EQ(r.overall.recall_at_1(), 1.0);
     EXPECT_EQ(r.per_direction.count("same"), 1u);
+    EXPECT_EQ(r.per_direction.count("reverse"), 0u);  // no query drives the other way
+}
+
+// Long self-revisiting runs (coral sim --route tour): the kitti protocol reports revisits the
+// same way and the other way separately, and each direction's open-set samples include the
+// queries with no true place (its negatives).
+TEST(Protocol, KittiSplitsRevisitsByDirection) {
+    const std::vector<EvalRun> runs = {{"00", "unknown", "forward"}};
+    std::vector<EvalItem> items;
+    for (int i = 0; i < 10; ++i) items.push_back({0, i, {i * 100.0, 0}, i * 10.0, {1, 0}});
+    for (int i = 0; i < 10; ++i)  // later: x = 0..900 again, even ones heading back (-x)
+        items.push_back({0, 10 + i, {i * 100.0, 0}, 200.0 + i, {i % 2 ? 1.0 : -1.0, 0}});
+    items.push_back({0, 20, {5000.0, 0}, 300.0, {1, 0}});  // no true place
+    const RankFn rank = [&](const std::vector<int>&, const std::vector<int>& queries, int) {
+        std::vector<std::vector<Match>> out;
+        for (int q : queries) {
+            // Same-direction queries find their place; reversed ones a wrong one.
+            const bool same = items[q].heading.x() > 0;
+            const int place = items[q].frame >= 20 ? 0 : (same ? items[q].frame - 10 : 9);
+            out.push_back({{place, same ? 0.1f : 0.5f}});
+        }
+        return out;
+    };
+    ProtocolConfig config;
+    config.kitti_database_s = 150.0;
+    const ProtocolResult r = EvaluateKitti(runs, items, rank, config);
+    EXPECT_EQ(r.overall.num_queries, 10);
+    EXPECT_DOUBLE_EQ(r.overall.recall_at_1(), 0.5);
+    ASSERT_EQ(r.per_direction.count("same"), 1u);
+    ASSERT_EQ(r.per_direction.count("reverse"), 1u);
+    EXPECT_EQ(r.per_direction.at("same").num_queries, 5);
+    EXPECT_DOUBLE_EQ(r.per_direction.at("same").recall_at_1(), 1.0);
+    EXPECT_DOUBLE_EQ(r.per_direction.at("reverse").recall_at_1(), 0.0);
+    ASSERT_EQ(r.open_set_per_direction.at("same").size(), 6u);  // 5 revisits + 1 negative
+    EXPECT_EQ(r.open_set_per_direction.at("reverse").size(), 6u);
+    EXPECT_EQ(r.open_set.size(), 11u);
 }
 
 }  // namespace

@@ -105,7 +105,8 @@ int RunEval(const EvalOptions& o) {
         const TimestampNs t0 = frames.empty() ? 0 : frames.front().second.first;
         for (const auto& [frame, pose] : frames)
             items.push_back({static_cast<int>(r), frame, pose.second.translation().head<2>(),
-                             1e-9 * static_cast<double>(pose.first - t0)});
+                             1e-9 * static_cast<double>(pose.first - t0),
+                             pose.second.linear().col(0).head<2>().normalized()});
     }
 
     // Exact search for learned descriptors (evaluation must not depend on FLANN's approximation).
@@ -156,6 +157,9 @@ int RunEval(const EvalOptions& o) {
             timing.descriptors > 0 ? timing.observation_ms / timing.descriptors : 0.0;
     const OpenSetResult open_set = ComputeOpenSet(result.open_set, o.target_precision);
     j["open_set"] = OpenSetJson(open_set);
+    for (const auto& [direction, samples] : result.open_set_per_direction)
+        j["open_set_per_direction"][direction] =
+            OpenSetJson(ComputeOpenSet(samples, o.target_precision));
     if (learned) {
         const Calibration cal = Calibrate(result.open_set, o.target_precision);
         j["calibration"] = CalibrationJson(cal);
@@ -199,6 +203,13 @@ int RunEval(const EvalOptions& o) {
     for (const auto& [name, r] : result.per_direction)
         std::printf("  %-8s direction: recall@1 %.4f, recall@1%% %.4f\n", name.c_str(),
                     r.recall_at_1(), r.recall_at_1pct);
+    for (const auto& [name, samples] : result.open_set_per_direction) {
+        const OpenSetResult os = ComputeOpenSet(samples, o.target_precision);
+        std::printf(
+            "  %-8s revisits: max F1 %.3f, recall at %.0f%% precision %s\n", name.c_str(),
+            os.max_f1, 100.0 * o.target_precision,
+            os.reaches_target ? std::to_string(os.recall_at_target).c_str() : "not reached");
+    }
     for (const auto& [name, r] : result.per_condition)
         std::printf("  query %-10s recall@1 %.4f, recall@1%% %.4f\n", name.c_str(), r.recall_at_1(),
                     r.recall_at_1pct);
