@@ -1,5 +1,7 @@
 #include "common/eval/RunDescriptors.hpp"
 
+#include "common/elevation/HalfTurn.hpp"
+
 #include <chrono>
 
 namespace coral {
@@ -58,18 +60,33 @@ Result<std::vector<DescribedFrame>> DescribeRun(const Dataset& dataset, const Ru
     std::vector<DescribedFrame> out;
     std::vector<PlaceObservation> pending;
     DescribeTiming t;
-    const auto flush = [&]() -> Status {
-        if (pending.empty()) return Status::Ok();
+    // Embeds `observations` into the `field` of the last observations.size() frames of out.
+    const auto embed = [&](const std::vector<PlaceObservation>& observations,
+                           Descriptor DescribedFrame::*field) -> Status {
         std::vector<const PlaceObservation*> batch;
-        for (const auto& o : pending) batch.push_back(&o);
+        for (const auto& o : observations) batch.push_back(&o);
         const auto t0 = Clock::now();
         Result<std::vector<Descriptor>> d = model.Embed(batch);
         t.embed_ms += Ms(t0, Clock::now());
         if (!d.ok())
             return Status(d.status().code(), "run " + run.name + ": " + d.status().message());
-        const size_t first = out.size() - pending.size();
-        for (size_t i = 0; i < d->size(); ++i) out[first + i].descriptor = std::move((*d)[i]);
-        t.descriptors += static_cast<int>(d->size());
+        const size_t first = out.size() - observations.size();
+        for (size_t i = 0; i < d->size(); ++i) out[first + i].*field = std::move((*d)[i]);
+        return Status::Ok();
+    };
+    const auto flush = [&]() -> Status {
+        if (pending.empty()) return Status::Ok();
+        if (Status s = embed(pending, &DescribedFrame::descriptor); !s.ok()) return s;
+        t.descriptors += static_cast<int>(pending.size());
+        if (options.half_turn) {
+            std::vector<PlaceObservation> turned;
+            for (const auto& o : pending) {
+                Result<PlaceObservation> h = HalfTurn(o);
+                if (!h.ok()) return h.status();
+                turned.push_back(std::move(h).value());
+            }
+            if (Status s = embed(turned, &DescribedFrame::turned); !s.ok()) return s;
+        }
         pending.clear();
         return Status::Ok();
     };
@@ -100,7 +117,7 @@ Result<std::vector<DescribedFrame>> DescribeRun(const Dataset& dataset, const Ru
             if (!obs.ok())
                 return Status(obs.status().code(), Where(run, i) + obs.status().message());
             t.observation_ms += Ms(t0, Clock::now());
-            out.push_back({i, frame->stamp, frame->T_world_lidar, {}});
+            out.push_back({i, frame->stamp, frame->T_world_lidar, {}, {}});
             pending.push_back(std::move(obs).value());
             if (static_cast<int>(pending.size()) >= std::max(options.batch, 1))
                 if (Status s = flush(); !s.ok()) return s;

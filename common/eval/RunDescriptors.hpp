@@ -30,6 +30,7 @@ struct DescribedFrame {
     TimestampNs stamp = 0;
     Eigen::Isometry3d T_world_lidar = Eigen::Isometry3d::Identity();  // ground truth
     Descriptor descriptor;
+    Descriptor turned;  // of the half-turned observation (DescribeOptions::half_turn), else empty
 };
 
 struct DescribeOptions {
@@ -37,6 +38,7 @@ struct DescribeOptions {
     ObservationConfig observation;  // image rows / cols are taken from the model
     int batch = 8;                  // observations per Embed call
     bool odometry_poses = false;    // fuse scans at the drifting odometry (as a robot would)
+    bool half_turn = false;  // also embed each observation turned by 180 deg (common/elevation)
 };
 
 struct DescribeTiming {

@@ -1,6 +1,7 @@
 // coral eval: recall of a descriptor on dataset runs (cross-run or kitti protocol), open-set
 // precision-recall of the top-1 decision, optional calibration stored in the model file, and
 // recall@N plots. Descriptors: the model's (coral / ele-only / vis-only) or Scan Context.
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -25,7 +26,26 @@ struct EvalOptions {
     double kitti_database_s = 170.0;
     double target_precision = 0.99;
     bool calibrate = false;
+    bool half_turn = false;
 };
+
+// Top k of the union of two result lists for one query (a place in both keeps its smaller
+// distance): the query matched as driven and turned by 180 degrees.
+std::vector<Match> MergeBest(std::vector<Match> a, const std::vector<Match>& b, size_t k) {
+    std::map<int, float> best;
+    for (const Match& m : a) best[m.place] = m.distance;
+    for (const Match& m : b) {
+        auto it = best.find(m.place);
+        if (it == best.end() || m.distance < it->second) best[m.place] = m.distance;
+    }
+    a.clear();
+    for (const auto& [place, distance] : best) a.push_back({place, distance});
+    std::sort(a.begin(), a.end(), [](const Match& x, const Match& y) {
+        return x.distance < y.distance || (x.distance == y.distance && x.place < y.place);
+    });
+    if (a.size() > k) a.resize(k);
+    return a;
+}
 
 int Fail(const Status& s) {
     std::cerr << "error: " << s.ToString() << "\n";
@@ -49,6 +69,8 @@ int RunEval(const EvalOptions& o) {
     const bool learned = o.descriptor != "scancontext";
     if (learned && o.inputs.model.empty())
         return Fail(Status::BadInput("--descriptor " + o.descriptor + " needs --model"));
+    if (o.half_turn && !learned)
+        return Fail(Status::BadInput("--half-turn applies to learned descriptors"));
     if (o.calibrate && !learned)
         return Fail(Status::BadInput(
             "--calibrate stores the threshold in a model file; scancontext has none"));
@@ -63,12 +85,13 @@ int RunEval(const EvalOptions& o) {
     if (o.protocol == "cross-run" && runs.size() < 2)
         return Fail(Status::BadInput(
             "the cross-run protocol needs at least two runs (use --protocol kitti)"));
-    const DescribeOptions& d = in->describe;
+    DescribeOptions d = in->describe;
+    d.half_turn = o.half_turn;
     const Dataset& dataset = *in->dataset;
     const ScanContextConfig sc_config;
     std::vector<EvalRun> eval_runs;
     std::vector<EvalItem> items;
-    std::vector<Descriptor> descriptors;
+    std::vector<Descriptor> descriptors, turned;
     std::vector<ScanContext> scan_contexts;
     DescribeTiming timing;
     double sc_ms = 0;
@@ -86,6 +109,7 @@ int RunEval(const EvalOptions& o) {
             for (auto& f : *described) {
                 frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
                 descriptors.push_back(std::move(f.descriptor));
+                turned.push_back(std::move(f.turned));
             }
             timing.embed_ms += t.embed_ms;
             timing.observation_ms += t.observation_ms;
@@ -121,7 +145,15 @@ int RunEval(const EvalOptions& o) {
             PlaceIndex index(ic);
             if (Status s = index.Build(db_d, static_cast<int>(db_d.front().size())); !s.ok())
                 return out;
-            return index.QueryBatch(q_d, k);
+            out = index.QueryBatch(q_d, k);
+            if (o.half_turn) {
+                std::vector<Descriptor> q_t;
+                for (int i : queries) q_t.push_back(turned[i]);
+                const auto out_t = index.QueryBatch(q_t, k);
+                for (size_t q = 0; q < out.size(); ++q)
+                    out[q] = MergeBest(std::move(out[q]), out_t[q], static_cast<size_t>(k));
+            }
+            return out;
         }
         std::vector<ScanContext> db_sc;
         for (int i : db) db_sc.push_back(scan_contexts[i]);
@@ -147,6 +179,7 @@ int RunEval(const EvalOptions& o) {
     j["model"] = o.inputs.model;
     j["model_fingerprint"] = learned ? model->info().fingerprint : "";
     j["model_variant"] = learned ? model->info().variant : "";
+    j["half_turn"] = o.half_turn;
     j["positive_radius_m"] = o.radius_m;
     j["every_m"] = o.inputs.every_m;
     j["num_descriptors"] = timing.descriptors;
@@ -240,6 +273,9 @@ tools::Registration reg{
             ->check(CLI::IsMember({"coral", "ele-only", "vis-only", "scancontext"}));
         sub->add_option("--json", o->json, "Report to write")->required();
         sub->add_option("--plot", o->plot, "Also draw recall@N curves to this PNG");
+        sub->add_flag("--half-turn", o->half_turn,
+                      "Also match each query turned by 180 degrees (robot-centred windows; "
+                      "twice the network time per query): revisits driven the other way");
         sub->add_flag("--calibrate", o->calibrate,
                       "Store the distance at --target-precision and the confidence logistic in the "
                       "model file");
