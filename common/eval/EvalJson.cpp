@@ -18,6 +18,8 @@ nlohmann::json ProtocolJson(const ProtocolResult& result, const std::vector<Eval
     j["num_pairs"] = result.pairs.size();
     for (const auto& [name, r] : result.per_condition) j["per_condition"][name] = RecallJson(r);
     for (const auto& [name, r] : result.per_direction) j["per_direction"][name] = RecallJson(r);
+    for (const auto& [name, r] : result.per_revisit_direction)
+        j["per_revisit_direction"][name] = RecallJson(r);
     j["pairs"] = nlohmann::json::array();
     for (const PairRecall& p : result.pairs) {
         nlohmann::json pj = RecallJson(p.recall);

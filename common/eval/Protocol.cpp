@@ -21,6 +21,43 @@ PairRecall EvaluatePair(int db_run, int query_run, const std::vector<int>& db,
     return pr;
 }
 
+// The pair's queries split by the direction of their revisit: "same" when a true database place
+// heads within 90 degrees of the query, "reverse" when all its true places head the other way;
+// those without a true place go with both directions (the negatives of each direction's
+// open-set curve). A direction with no revisit in this pair adds nothing.
+void EvaluateRevisits(int db_run, int query_run, const std::vector<int>& db,
+                      const std::vector<int>& queries, const std::vector<EvalItem>& items,
+                      const RankFn& rank, const ProtocolConfig& config,
+                      std::map<std::string, std::vector<RecallResult>>& by_revisit,
+                      ProtocolResult& out) {
+    std::map<std::string, std::vector<int>> split;
+    std::map<std::string, int> revisits;
+    const double r2 = config.recall.positive_radius_m * config.recall.positive_radius_m;
+    for (int q : queries) {
+        // "same" when some true place was driven the query's way; "reverse" when every true
+        // place was driven the other way (only then must the descriptor match across directions).
+        bool same = false, reverse = false;
+        for (int i : db) {
+            if ((items[i].xy - items[q].xy).squaredNorm() > r2) continue;
+            (items[q].heading.dot(items[i].heading) >= 0 ? same : reverse) = true;
+        }
+        if (!same && !reverse) {
+            split["same"].push_back(q);
+            split["reverse"].push_back(q);
+        } else {
+            const char* direction = same ? "same" : "reverse";
+            split[direction].push_back(q);
+            ++revisits[direction];
+        }
+    }
+    for (const auto& [direction, qs] : split)
+        if (revisits[direction] > 0)
+            by_revisit[direction].push_back(EvaluatePair(db_run, query_run, db, qs, items, rank,
+                                                         config,
+                                                         &out.open_set_per_direction[direction])
+                                                .recall);
+}
+
 void Summarise(const std::vector<EvalRun>& runs, ProtocolResult& out) {
     std::vector<RecallResult> all;
     std::map<std::string, std::vector<RecallResult>> by_condition, by_direction;
@@ -51,13 +88,19 @@ ProtocolResult EvaluateCrossRun(const std::vector<EvalRun>& runs,
     ProtocolResult out;
     out.protocol = "cross-run";
     const auto by_run = ItemsByRun(runs.size(), items);
+    std::map<std::string, std::vector<RecallResult>> by_revisit;
     for (size_t d = 0; d < runs.size(); ++d)
         for (size_t q = 0; q < runs.size(); ++q)
-            if (d != q && !by_run[d].empty() && !by_run[q].empty())
+            if (d != q && !by_run[d].empty() && !by_run[q].empty()) {
                 out.pairs.push_back(EvaluatePair(static_cast<int>(d), static_cast<int>(q),
                                                  by_run[d], by_run[q], items, rank, config,
                                                  &out.open_set));
+                if (config.revisit_directions)
+                    EvaluateRevisits(static_cast<int>(d), static_cast<int>(q), by_run[d], by_run[q],
+                                     items, rank, config, by_revisit, out);
+            }
     Summarise(runs, out);
+    for (const auto& [d, v] : by_revisit) out.per_revisit_direction[d] = MeanRecall(v);
     return out;
 }
 
@@ -66,7 +109,7 @@ ProtocolResult EvaluateKitti(const std::vector<EvalRun>& runs, const std::vector
     ProtocolResult out;
     out.protocol = "kitti";
     const auto by_run = ItemsByRun(runs.size(), items);
-    std::map<std::string, std::vector<RecallResult>> by_direction;
+    std::map<std::string, std::vector<RecallResult>> by_revisit;
     for (size_t r = 0; r < runs.size(); ++r) {
         std::vector<int> db, queries;
         for (int i : by_run[r])
@@ -74,41 +117,11 @@ ProtocolResult EvaluateKitti(const std::vector<EvalRun>& runs, const std::vector
         if (db.empty() || queries.empty()) continue;
         out.pairs.push_back(EvaluatePair(static_cast<int>(r), static_cast<int>(r), db, queries,
                                          items, rank, config, &out.open_set));
-        // The same queries split by the direction of their revisit; those without a true place
-        // go with both (they are the negatives of each direction's open-set curve).
-        std::map<std::string, std::vector<int>> split;
-        std::map<std::string, int> revisits;
-        const double r2 = config.recall.positive_radius_m * config.recall.positive_radius_m;
-        for (int q : queries) {
-            int nearest = -1;
-            double best = r2;
-            for (int i : db) {
-                const double d2 = (items[i].xy - items[q].xy).squaredNorm();
-                if (d2 <= best) {
-                    best = d2;
-                    nearest = i;
-                }
-            }
-            if (nearest < 0) {
-                split["same"].push_back(q);
-                split["reverse"].push_back(q);
-            } else {
-                const char* direction =
-                    items[q].heading.dot(items[nearest].heading) >= 0 ? "same" : "reverse";
-                split[direction].push_back(q);
-                ++revisits[direction];
-            }
-        }
-        for (const auto& [direction, qs] : split)
-            if (revisits[direction] > 0)
-                by_direction[direction].push_back(
-                    EvaluatePair(static_cast<int>(r), static_cast<int>(r), db, qs, items, rank,
-                                 config, &out.open_set_per_direction[direction])
-                        .recall);
+        EvaluateRevisits(static_cast<int>(r), static_cast<int>(r), db, queries, items, rank, config,
+                         by_revisit, out);
     }
     Summarise(runs, out);
-    out.per_direction.clear();
-    for (const auto& [d, v] : by_direction) out.per_direction[d] = MeanRecall(v);
+    for (const auto& [d, v] : by_revisit) out.per_revisit_direction[d] = MeanRecall(v);
     return out;
 }
 

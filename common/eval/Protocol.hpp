@@ -4,10 +4,13 @@
 //    queries = the other; recall averaged over pairs, broken down by the query run's condition
 //    and by direction ("same": both runs driven the same way, "reverse": opposite ways);
 //  - kitti (paper Sec. IV-A): per run, the first database_s seconds are the database and the
-//    rest the queries; averaged over runs, and broken down by the direction of the revisit
-//    ("same": the query heads within 90 degrees of its nearest true database place, else
-//    "reverse"); each direction's open-set samples also hold the queries with no true place
-//    (the negatives), so precision per direction is meaningful.
+//    rest the queries; averaged over runs.
+// Both also break recall down by the direction of each revisit (per_revisit_direction: "same"
+// when a true database place heads within 90 degrees of the query, "reverse" when all of them
+// head the other way;
+// runs that pass streets both ways, coral sim --route tour, need this rather than the runs'
+// directions); each direction's open-set samples also hold the queries with no true place (the
+// negatives), so precision per direction is meaningful.
 // The descriptor is hidden behind a RankFn so learned descriptors and Scan Context share it.
 #include <functional>
 #include <map>
@@ -46,6 +49,7 @@ struct PairRecall {
 struct ProtocolConfig {
     RecallConfig recall;
     double kitti_database_s = 170.0;  // kitti protocol: database = the first this many seconds
+    bool revisit_directions = true;   // cross-run: also per_revisit_direction (kitti: always)
 };
 
 struct ProtocolResult {
@@ -53,9 +57,10 @@ struct ProtocolResult {
     RecallResult overall;
     std::vector<PairRecall> pairs;
     std::map<std::string, RecallResult> per_condition;
-    std::map<std::string, RecallResult> per_direction;
+    std::map<std::string, RecallResult> per_direction;          // by the runs' directions
+    std::map<std::string, RecallResult> per_revisit_direction;  // by each revisit's heading
     std::vector<OpenSetSample> open_set;  // top-1 outcome of every query, skipped ones included
-    // kitti: per revisit direction, its queries' and the no-true-place queries' outcomes.
+    // Per revisit direction: its queries' and the no-true-place queries' top-1 outcomes.
     std::map<std::string, std::vector<OpenSetSample>> open_set_per_direction;
 };
 

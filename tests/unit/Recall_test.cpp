@@ -103,7 +103,8 @@ TEST(Protocol, CrossRunPairsConditionsAndDirections) {
         {"A", "sun", "forward"}, {"B", "night", "forward"}, {"C", "snow", "reverse"}};
     std::vector<EvalItem> items;
     for (int r = 0; r < 3; ++r)
-        for (int i = 0; i < 10; ++i) items.push_back({r, i, {i * 100.0, 0}, i * 1.0});
+        for (int i = 0; i < 10; ++i)
+            items.push_back({r, i, {i * 100.0, 0}, i * 1.0, {r == 2 ? -1.0 : 1.0, 0}});
     int calls = 0;
     const RankFn rank = [&](const std::vector<int>& db, const std::vector<int>& queries, int k) {
         ++calls;
@@ -122,7 +123,7 @@ TEST(Protocol, CrossRunPairsConditionsAndDirections) {
         return out;
     };
     const ProtocolResult r = EvaluateCrossRun(runs, items, rank, ProtocolConfig{});
-    EXPECT_EQ(calls, 6);
+    EXPECT_EQ(calls, 12);  // each pair once, and once more for its one revisit direction
     ASSERT_EQ(r.pairs.size(), 6u);
     EXPECT_DOUBLE_EQ(r.overall.recall_at_1(), 4.0 / 6);
     EXPECT_EQ(r.overall.num_queries, 60);
@@ -131,6 +132,9 @@ TEST(Protocol, CrossRunPairsConditionsAndDirections) {
     EXPECT_DOUBLE_EQ(r.per_condition.at("snow").recall_at_1(), 0.0);
     EXPECT_DOUBLE_EQ(r.per_direction.at("same").recall_at_1(), 1.0);
     EXPECT_DOUBLE_EQ(r.per_direction.at("reverse").recall_at_1(), 0.5);
+    // Here every revisit's heading agrees with its runs' directions.
+    EXPECT_DOUBLE_EQ(r.per_revisit_direction.at("same").recall_at_1(), 1.0);
+    EXPECT_DOUBLE_EQ(r.per_revisit_direction.at("reverse").recall_at_1(), 0.5);
     EXPECT_EQ(r.open_set.size(), 60u);
 }
 
@@ -156,7 +160,8 @@ TEST(Protocol, KittiSplitsEachRunAt170Seconds) {
     EXPECT_EQ(r.overall.num_skipped, 3);
     EXPECT_DOUBLE_EQ(r.overall.recall_at_1(), 1.0);
     EXPECT_EQ(r.per_direction.count("same"), 1u);
-    EXPECT_EQ(r.per_direction.count("reverse"), 0u);  // no query drives the other way
+    EXPECT_EQ(r.per_revisit_direction.count("same"), 1u);
+    EXPECT_EQ(r.per_revisit_direction.count("reverse"), 0u);  // no query drives the other way
 }
 
 // Long self-revisiting runs (coral sim --route tour): the kitti protocol reports revisits the
@@ -184,11 +189,11 @@ TEST(Protocol, KittiSplitsRevisitsByDirection) {
     const ProtocolResult r = EvaluateKitti(runs, items, rank, config);
     EXPECT_EQ(r.overall.num_queries, 10);
     EXPECT_DOUBLE_EQ(r.overall.recall_at_1(), 0.5);
-    ASSERT_EQ(r.per_direction.count("same"), 1u);
-    ASSERT_EQ(r.per_direction.count("reverse"), 1u);
-    EXPECT_EQ(r.per_direction.at("same").num_queries, 5);
-    EXPECT_DOUBLE_EQ(r.per_direction.at("same").recall_at_1(), 1.0);
-    EXPECT_DOUBLE_EQ(r.per_direction.at("reverse").recall_at_1(), 0.0);
+    ASSERT_EQ(r.per_revisit_direction.count("same"), 1u);
+    ASSERT_EQ(r.per_revisit_direction.count("reverse"), 1u);
+    EXPECT_EQ(r.per_revisit_direction.at("same").num_queries, 5);
+    EXPECT_DOUBLE_EQ(r.per_revisit_direction.at("same").recall_at_1(), 1.0);
+    EXPECT_DOUBLE_EQ(r.per_revisit_direction.at("reverse").recall_at_1(), 0.0);
     ASSERT_EQ(r.open_set_per_direction.at("same").size(), 6u);  // 5 revisits + 1 negative
     EXPECT_EQ(r.open_set_per_direction.at("reverse").size(), 6u);
     EXPECT_EQ(r.open_set.size(), 11u);

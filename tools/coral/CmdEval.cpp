@@ -236,11 +236,13 @@ int RunEval(const EvalOptions& o) {
     for (const auto& [name, r] : result.per_direction)
         std::printf("  %-8s direction: recall@1 %.4f, recall@1%% %.4f\n", name.c_str(),
                     r.recall_at_1(), r.recall_at_1pct);
-    for (const auto& [name, samples] : result.open_set_per_direction) {
-        const OpenSetResult os = ComputeOpenSet(samples, o.target_precision);
+    for (const auto& [name, r] : result.per_revisit_direction) {
+        const OpenSetResult os =
+            ComputeOpenSet(result.open_set_per_direction.at(name), o.target_precision);
         std::printf(
-            "  %-8s revisits: max F1 %.3f, recall at %.0f%% precision %s\n", name.c_str(),
-            os.max_f1, 100.0 * o.target_precision,
+            "  %-8s revisits: recall@1 %.4f, recall@1%% %.4f, max F1 %.3f, recall at %.0f%% "
+            "precision %s\n",
+            name.c_str(), r.recall_at_1(), r.recall_at_1pct, os.max_f1, 100.0 * o.target_precision,
             os.reaches_target ? std::to_string(os.recall_at_target).c_str() : "not reached");
     }
     for (const auto& [name, r] : result.per_condition)
