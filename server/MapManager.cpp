@@ -73,12 +73,11 @@ void MapManager::Swap(std::shared_ptr<ServedMap> next) {
 
 Status MapManager::Load(const std::string& path) {
     const auto start = std::chrono::steady_clock::now();
-    Result<PlaceMap> map = Status::Internal("map load of " + path + " failed");
     // The loaders return statuses; an exception (out of memory building the index, ...) is
     // turned into one here, so a failed load always keeps the old map.
     Result<std::shared_ptr<ServedMap>> prepared = Status::Internal("not prepared");
     try {
-        map = LoadPlaceMap(path, descriptor_dim_, max_file_bytes_);
+        Result<PlaceMap> map = LoadPlaceMap(path, descriptor_dim_, max_file_bytes_);
         if (!map.ok()) return map.status();
         prepared = Prepare(std::move(map).value(), path);
     } catch (const std::bad_alloc&) {

@@ -83,11 +83,6 @@ void Recognizer::Wake() {
     park_cv_.notify_one();
 }
 
-size_t Recognizer::parked() const {
-    std::lock_guard<std::mutex> lock(park_mutex_);
-    return parked_.size();
-}
-
 void Recognizer::Park(RecognizeJob& job) {
     {
         std::lock_guard<std::mutex> lock(park_mutex_);

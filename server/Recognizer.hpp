@@ -45,7 +45,6 @@ class Recognizer {
     // Something was integrated, refused or dropped: parked requests are looked at again.
     void Wake();
     size_t depth() const { return queue_.size(); }
-    size_t parked() const;
     size_t capacity() const { return queue_.capacity(); }
 
   private:

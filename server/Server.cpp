@@ -2,8 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <sstream>
-
 #include "coralPubSubTypes.h"
 #include "idl/convert/MsgConvert.hpp"
 #include "idl/convert/StatusConvert.hpp"
@@ -27,12 +25,6 @@ namespace {
 bool ShouldLog(std::atomic<uint64_t>& count) {
     const uint64_t n = ++count;
     return (n & (n - 1)) == 0;
-}
-
-std::string GuidText(const eprosima::fastrtps::rtps::SampleIdentity& id) {
-    std::ostringstream out;
-    out << id.writer_guid();
-    return out.str();
 }
 
 MapOp MapOpFromMsg(msg::MapOperation op) {
@@ -243,7 +235,7 @@ struct Server::Impl {
         job.path = m.path();
         job.robot_id = m.robot_id();
         job.identity = info.sample_identity;
-        job.peer = GuidText(info.sample_identity);
+        job.peer = dds::GuidText(info.sample_identity.writer_guid());
         Status valid = ValidateMapRequest(m);
         if (!valid.ok()) {
             MapOutcome outcome;

@@ -44,7 +44,6 @@ class SessionTable {
     std::vector<std::string> ExpireIdle(SteadyClock::time_point before);
     std::vector<std::string> Robots() const;
     size_t size() const;
-    const SessionLimits& limits() const { return limits_; }
 
   private:
     Status Refuse(const std::string& robot_id, Status why);

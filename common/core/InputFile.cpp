@@ -104,23 +104,30 @@ Result<std::vector<char>> InputFile::ReadExact(uint64_t offset, size_t n) const 
     return bytes;
 }
 
-Result<std::vector<char>> ReadWholeFile(const std::string& path, uint64_t max_bytes) {
-    auto file = InputFile::Open(path);
-    if (!file.ok()) return file.status();
-    if (Status s = file->CheckSize(max_bytes); !s.ok()) return s;
-    return file->ReadExact(0, static_cast<size_t>(file->size()));
-}
+namespace {
 
-Result<std::string> ReadFileToString(const std::string& path, uint64_t max_bytes) {
+// The whole file into a std::vector<char> or std::string: size capped, allocation checked.
+template <typename Buffer>
+Result<Buffer> ReadAll(const std::string& path, uint64_t max_bytes) {
     auto file = InputFile::Open(path);
     if (!file.ok()) return file.status();
     if (Status s = file->CheckSize(max_bytes); !s.ok()) return s;
     const size_t n = static_cast<size_t>(file->size());
-    std::string bytes;
+    Buffer bytes;
     Status s = Allocate(bytes, n, path);
     if (s.ok()) s = file->ReadExact(0, bytes.data(), n);
     if (!s.ok()) return s;
     return bytes;
+}
+
+}  // namespace
+
+Result<std::vector<char>> ReadWholeFile(const std::string& path, uint64_t max_bytes) {
+    return ReadAll<std::vector<char>>(path, max_bytes);
+}
+
+Result<std::string> ReadFileToString(const std::string& path, uint64_t max_bytes) {
+    return ReadAll<std::string>(path, max_bytes);
 }
 
 }  // namespace coral

@@ -95,9 +95,8 @@ ProtocolResult EvaluateCrossRun(const std::vector<EvalRun>& runs,
                 out.pairs.push_back(EvaluatePair(static_cast<int>(d), static_cast<int>(q),
                                                  by_run[d], by_run[q], items, rank, config,
                                                  &out.open_set));
-                if (config.revisit_directions)
-                    EvaluateRevisits(static_cast<int>(d), static_cast<int>(q), by_run[d], by_run[q],
-                                     items, rank, config, by_revisit, out);
+                EvaluateRevisits(static_cast<int>(d), static_cast<int>(q), by_run[d], by_run[q],
+                                 items, rank, config, by_revisit, out);
             }
     Summarise(runs, out);
     for (const auto& [d, v] : by_revisit) out.per_revisit_direction[d] = MeanRecall(v);

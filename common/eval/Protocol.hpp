@@ -49,7 +49,6 @@ struct PairRecall {
 struct ProtocolConfig {
     RecallConfig recall;
     double kitti_database_s = 170.0;  // kitti protocol: database = the first this many seconds
-    bool revisit_directions = true;   // cross-run: also per_revisit_direction (kitti: always)
 };
 
 struct ProtocolResult {

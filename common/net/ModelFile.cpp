@@ -187,14 +187,6 @@ std::string Fingerprint(CoralVlad& net) {
     return FingerprintOf(NetConfigToYamlText(net->config), SerializeWeights(net));
 }
 
-Status WriteFileAtomically(const std::string& path, const std::string& bytes) {
-    return coral::WriteFileAtomically(path, bytes.data(), bytes.size());
-}
-
-Result<std::string> ReadWholeFile(const std::string& path, uint64_t max_bytes) {
-    return ReadFileToString(path, max_bytes);
-}
-
 namespace {
 
 struct CalibrationFields {

@@ -47,9 +47,4 @@ std::string Fingerprint(CoralVlad& net);
 // 64-bit FNV-1a.
 uint64_t Fnv1a64(const void* data, size_t size, uint64_t seed = 0xcbf29ce484222325ull);
 
-// For the training tools' files (checkpoints, sample caches, configs): coral::WriteFileAtomically
-// and coral::ReadFileToString (common/core), the read capped at max_bytes.
-Status WriteFileAtomically(const std::string& path, const std::string& bytes);
-Result<std::string> ReadWholeFile(const std::string& path, uint64_t max_bytes = kMaxModelBytes);
-
 }  // namespace coral::net

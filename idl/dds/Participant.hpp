@@ -65,11 +65,17 @@ class Writer {
     eprosima::fastdds::dds::DataWriter* writer_;
 };
 
+// A GUID (or its prefix) as Fast DDS prints it.
+template <typename Guid>
+std::string GuidText(const Guid& guid) {
+    std::ostringstream out;
+    out << guid;
+    return out.str();
+}
+
 // The participant part of a writer's GUID, as text: who published a sample.
 inline std::string ParticipantOf(const eprosima::fastrtps::rtps::GUID_t& writer) {
-    std::ostringstream out;
-    out << writer.guidPrefix;
-    return out.str();
+    return GuidText(writer.guidPrefix);
 }
 
 // A reader whose callback runs on a Fast DDS receive thread. The callback is guarded: an

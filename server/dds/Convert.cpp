@@ -8,49 +8,77 @@
 
 namespace coral::server {
 
-Status CheckScanMsg(const coral::msg::ScanWithPose& msg) {
-    if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
-    if (msgconv::TimeFromMsg(msg.header().stamp()) <= 0)
-        return Status::BadInput("header.stamp of the scan must be positive");
-    if (auto pose = msgconv::PoseFromMsg(msg.T_world_lidar()); !pose.ok())
-        return Status::BadInput("T_world_lidar: " + pose.status().message());
+namespace {
+
+// A sensor message's robot id and stamp.
+Status CheckSensorHeader(const std::string& robot_id, const builtin_interfaces::msg::Time& stamp,
+                         const char* what) {
+    if (Status s = ValidateId(robot_id, "robot_id"); !s.ok()) return s;
+    if (msgconv::TimeFromMsg(stamp) <= 0)
+        return Status::BadInput(std::string("header.stamp of the ") + what + " must be positive");
+    return Status::Ok();
+}
+
+// Everything of a scan but its cloud; the pose goes to *pose.
+Status CheckScanFields(const coral::msg::ScanWithPose& msg, Eigen::Isometry3d* pose) {
+    if (Status s = CheckSensorHeader(msg.robot_id(), msg.header().stamp(), "scan"); !s.ok())
+        return s;
+    auto T = msgconv::PoseFromMsg(msg.T_world_lidar());
+    if (!T.ok()) return Status::BadInput("T_world_lidar: " + T.status().message());
     if (msg.has_covariance()) {
         if (Status s = ValidateCovariance(msg.pose_covariance()); !s.ok()) return s;
     }
+    *pose = *T;
+    return Status::Ok();
+}
+
+// A camera frame's calibration: intrinsics for the image's size and the extrinsics.
+Status CheckCameraCalibration(const coral::msg::CameraFrame& msg, CameraIntrinsics* intrinsics,
+                              Eigen::Isometry3d* T_lidar_camera) {
+    auto k = msgconv::IntrinsicsFromMsg(msg.camera_info());
+    if (!k.ok()) return k.status();
+    if (k->width != static_cast<int>(msg.image().width()) ||
+        k->height != static_cast<int>(msg.image().height())) {
+        return Status::BadInput("camera info is for " + std::to_string(k->width) + "x" +
+                                std::to_string(k->height) + " but the image is " +
+                                std::to_string(msg.image().width()) + "x" +
+                                std::to_string(msg.image().height()));
+    }
+    auto T = msgconv::PoseFromMsg(msg.T_lidar_camera());
+    if (!T.ok()) return Status::BadInput("T_lidar_camera: " + T.status().message());
+    *intrinsics = std::move(k).value();
+    *T_lidar_camera = *T;
+    return Status::Ok();
+}
+
+}  // namespace
+
+Status CheckScanMsg(const coral::msg::ScanWithPose& msg) {
+    Eigen::Isometry3d pose;
+    if (Status s = CheckScanFields(msg, &pose); !s.ok()) return s;
     return msgconv::CheckCloudMsg(msg.cloud());
 }
 
 Status CheckCameraMsg(const coral::msg::CameraFrame& msg) {
-    if (Status s = ValidateId(msg.robot_id(), "robot_id"); !s.ok()) return s;
-    if (msgconv::TimeFromMsg(msg.header().stamp()) <= 0)
-        return Status::BadInput("header.stamp of the camera frame must be positive");
+    if (Status s = CheckSensorHeader(msg.robot_id(), msg.header().stamp(), "camera frame"); !s.ok())
+        return s;
     if (Status s = msgconv::CheckImageMsg(msg.image()); !s.ok()) return s;
-    auto intrinsics = msgconv::IntrinsicsFromMsg(msg.camera_info());
-    if (!intrinsics.ok()) return intrinsics.status();
-    if (intrinsics->width != static_cast<int>(msg.image().width()) ||
-        intrinsics->height != static_cast<int>(msg.image().height())) {
-        return Status::BadInput("camera info is for " + std::to_string(intrinsics->width) + "x" +
-                                std::to_string(intrinsics->height) + " but the image is " +
-                                std::to_string(msg.image().width()) + "x" +
-                                std::to_string(msg.image().height()));
-    }
-    if (auto pose = msgconv::PoseFromMsg(msg.T_lidar_camera()); !pose.ok())
-        return Status::BadInput("T_lidar_camera: " + pose.status().message());
-    return Status::Ok();
+    CameraIntrinsics intrinsics;
+    Eigen::Isometry3d pose;
+    return CheckCameraCalibration(msg, &intrinsics, &pose);
 }
 
 Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
-    if (Status s = CheckScanMsg(msg); !s.ok()) return s;
     ScanInput in;
+    if (Status s = CheckScanFields(msg, &in.T_world_lidar); !s.ok()) return s;
     in.robot_id = msg.robot_id();
     in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
-    in.T_world_lidar = *msgconv::PoseFromMsg(msg.T_world_lidar());
     if (msg.has_covariance()) {
         PoseCovariance cov;
         for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = msg.pose_covariance()[i];
         in.covariance = cov;
     }
-    auto cloud = msgconv::CloudFromMsg(msg.cloud());
+    auto cloud = msgconv::CloudFromMsg(msg.cloud());  // checks the layout (CheckCloudMsg)
     if (!cloud.ok()) return cloud.status();
     if (cloud->empty()) return Status::BadInput("scan has no finite points");
     in.cloud = std::move(cloud).value();
@@ -58,14 +86,15 @@ Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
 }
 
 Result<CameraInput> CameraFromMsg(const coral::msg::CameraFrame& msg) {
-    if (Status s = CheckCameraMsg(msg); !s.ok()) return s;
+    if (Status s = CheckSensorHeader(msg.robot_id(), msg.header().stamp(), "camera frame"); !s.ok())
+        return s;
+    auto image = msgconv::ImageFromMsg(msg.image());  // checks it (CheckImageMsg)
+    if (!image.ok()) return image.status();
     CameraInput in;
+    if (Status s = CheckCameraCalibration(msg, &in.intrinsics, &in.T_lidar_camera); !s.ok())
+        return s;
     in.robot_id = msg.robot_id();
     in.stamp = msgconv::TimeFromMsg(msg.header().stamp());
-    auto image = msgconv::ImageFromMsg(msg.image());
-    if (!image.ok()) return image.status();
-    in.intrinsics = *msgconv::IntrinsicsFromMsg(msg.camera_info());
-    in.T_lidar_camera = *msgconv::PoseFromMsg(msg.T_lidar_camera());
     const std::string& enc = msg.image().encoding();
     cv::Mat bgr;
     if (enc == "bgr8")

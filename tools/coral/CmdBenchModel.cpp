@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "common/core/Blas.hpp"
+#include "common/core/InputFile.hpp"
 #include "common/net/BenchInput.hpp"
 #include "common/net/CoralVlad.hpp"
 #include "common/net/ModelFile.hpp"
@@ -29,7 +30,7 @@ int Run(const Options& o) {
     coral::WarnIfNotOpenBlas();
     coral::Result<coral::NetConfig> config = coral::NetPreset(o.preset);
     if (!o.config.empty()) {
-        auto text = coral::net::ReadWholeFile(o.config);
+        auto text = coral::ReadFileToString(o.config, coral::net::kMaxModelBytes);
         if (!text.ok()) {
             std::cerr << "coral bench-model: " << text.status().ToString() << "\n";
             return 2;

@@ -1,6 +1,7 @@
 #include "tools/sim/Tour.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -37,7 +38,7 @@ std::vector<Eigen::Vector2d> PlanTour(const Town& town, double length_m, TourSta
                 at = {i, j};
             }
     Rng rng(Hash(town.options.seed, 0x746f7572ull));
-    std::map<Edge, int> forward, backward;  // traversals a->b (a < b) and b->a
+    std::map<Edge, std::array<int, 2>> ways;  // per street: times driven a->b (a < b), b->a
     Vertex from{-1, -1};
     std::vector<Vertex> path{at};
     double driven = 0.0;
@@ -48,9 +49,8 @@ std::vector<Eigen::Vector2d> PlanTour(const Town& town, double length_m, TourSta
             const Vertex next{at.first + s[0], at.second + s[1]};
             if (!inside(next) || next == from) continue;  // no U-turns
             const Edge e = Undirected(at, next);
-            const bool ahead = at < next;
-            const int same = ahead ? forward[e] : backward[e];
-            const int other = ahead ? backward[e] : forward[e];
+            const auto& w_e = ways[e];
+            const int same = w_e[at < next ? 0 : 1], other = w_e[at < next ? 1 : 0];
             // Least driven first; a street driven only the other way is the most wanted.
             double w = 1.0 / std::pow(1.0 + same + other, 2.0);
             if (other > 0 && same == 0) w *= 4.0;
@@ -68,7 +68,7 @@ std::vector<Eigen::Vector2d> PlanTour(const Town& town, double length_m, TourSta
             }
         }
         const Edge e = Undirected(at, next);
-        (at < next ? forward : backward)[e]++;
+        ways[e][at < next ? 0 : 1]++;
         driven += (point(next) - point(at)).norm();
         from = at;
         at = next;
@@ -76,14 +76,11 @@ std::vector<Eigen::Vector2d> PlanTour(const Town& town, double length_m, TourSta
     }
     if (stats) {
         stats->length_m = driven;
-        for (const auto& [e, n] : forward) {
+        for (const auto& [e, n] : ways) {
             const double len = (point(e.b) - point(e.a)).norm();
-            if (n > 0) stats->distinct_street_m += len;
-            if (n > 0 && backward[e] > 0) stats->both_ways_m += len;
+            if (n[0] + n[1] > 0) stats->distinct_street_m += len;
+            if (n[0] > 0 && n[1] > 0) stats->both_ways_m += len;
         }
-        for (const auto& [e, n] : backward)
-            if (n > 0 && forward[e] == 0)
-                stats->distinct_street_m += (point(e.b) - point(e.a)).norm();
     }
     // Corners only: the first and last vertex and every change of direction.
     std::vector<Eigen::Vector2d> corners{point(path.front())};

@@ -14,6 +14,7 @@ Route::Route(const Town& town, double radius) : Route(town.route, /*closed=*/tru
 
 Route::Route(const std::vector<Eigen::Vector2d>& c, bool closed, double radius) : closed_(closed) {
     const size_t n = c.size();
+    std::vector<size_t> corner_index;  // the middle point of each fillet
     if (!closed) p_.push_back(c.front());
     for (size_t k = closed ? 0 : 1; k < (closed ? n : n - 1); ++k) {
         const Eigen::Vector2d p0 = c[(k + n - 1) % n], p1 = c[k], p2 = c[(k + 1) % n];
@@ -25,12 +26,12 @@ Route::Route(const std::vector<Eigen::Vector2d>& c, bool closed, double radius) 
             const double u = i / 12.0;
             p_.push_back((1 - u) * (1 - u) * a + 2 * u * (1 - u) * p1 + u * u * b);
         }
-        corner_index_.push_back(p_.size() - 7);
+        corner_index.push_back(p_.size() - 7);
     }
     p_.push_back(closed ? p_.front() : c.back());
     s_.assign(p_.size(), 0.0);
     for (size_t k = 1; k < p_.size(); ++k) s_[k] = s_[k - 1] + (p_[k] - p_[k - 1]).norm();
-    for (size_t k : corner_index_) corner_s_.push_back(s_[k]);
+    for (size_t k : corner_index) corner_s_.push_back(s_[k]);
 }
 
 Eigen::Vector2d Route::At(double s, Eigen::Vector2d* tangent) const {

@@ -40,7 +40,6 @@ class Route {
     explicit Route(const Town& town, double corner_radius_m = 7.0);
     Route(const std::vector<Eigen::Vector2d>& corners, bool closed, double corner_radius_m = 7.0);
     double length() const { return s_.back(); }
-    bool closed() const { return closed_; }
     // Position and unit tangent at arc length s (wraps around a closed route, clamped to an
     // open one).
     Eigen::Vector2d At(double s, Eigen::Vector2d* tangent = nullptr) const;
@@ -51,7 +50,6 @@ class Route {
     bool closed_ = true;
     std::vector<Eigen::Vector2d> p_;
     std::vector<double> s_;
-    std::vector<size_t> corner_index_;
     std::vector<double> corner_s_;
 };
 

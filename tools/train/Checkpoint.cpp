@@ -3,6 +3,8 @@
 #include <cstring>
 #include <sstream>
 
+#include "common/core/AtomicFile.hpp"
+#include "common/core/InputFile.hpp"
 #include "common/net/ModelFile.hpp"
 #include "common/net/NetYaml.hpp"
 
@@ -92,7 +94,7 @@ Status SaveCheckpoint(const std::string& path, Trainer& trainer, const TrainStat
     PutBlob(bytes, EncodeState(state));
     const uint64_t sum = net::Fnv1a64(bytes.data(), bytes.size());
     bytes.append(reinterpret_cast<const char*>(&sum), 8);
-    return net::WriteFileAtomically(path, bytes);
+    return WriteFileAtomically(path, bytes.data(), bytes.size());
 }
 
 namespace {
@@ -121,7 +123,7 @@ Status LoadInitialWeights(const std::string& model_path, Trainer& trainer) {
 }
 
 Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& state) {
-    Result<std::string> read = net::ReadWholeFile(path);
+    Result<std::string> read = ReadFileToString(path, net::kMaxModelBytes);
     if (!read.ok()) return read.status();
     const std::string& bytes = read.value();
     if (bytes.size() < 16 || std::memcmp(bytes.data(), kMagic, 8) != 0)

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <memory>
 
+#include "common/core/AtomicFile.hpp"
 #include "common/core/ProgressBar.hpp"
 #include "common/dataset/Dataset.hpp"
 #include "common/elevation/ObservationBuilder.hpp"
@@ -90,7 +91,7 @@ Status WriteCache(const std::string& path, uint64_t key, const NetConfig& m, con
         pod(s.grid_xy.data(), 2 * sz.cells * sizeof(float));
         pod(s.mask.data(), sz.cells);
     }
-    return net::WriteFileAtomically(path, bytes);
+    return WriteFileAtomically(path, bytes.data(), bytes.size());
 }
 
 Result<SampleSet> BuildRun(const Dataset& dataset, const RunInfo& run, const TrainConfig& c,
