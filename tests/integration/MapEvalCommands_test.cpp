@@ -167,6 +167,18 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
     out = RunCoral("eval --protocol fancy --descriptor scancontext --dataset " + Dataset() +
                    " --json " + File("x.json"));
     EXPECT_NE(out.rc, 0);
+    out = RunCoral("eval --half-turn --descriptor scancontext --dataset " + Dataset() + " --json " +
+                   File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--half-turn"), std::string::npos) << out.text;
+    // The untrained lite model's window lies ahead of the robot: nothing to turn.
+    out = RunCoral("eval --half-turn --model " + Model() + " --dataset " + Dataset() + " --json " +
+                   File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("robot-centred"), std::string::npos) << out.text;
+    out = RunCoral("sim --small --route spiral --out " + File("spiral"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--route must be loop or tour"), std::string::npos) << out.text;
 }
 
 }  // namespace

@@ -88,6 +88,10 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     bad.sessions.ingest_queue_per_robot = 0;
     EXPECT_NE(ValidateServerConfig(bad).message().find("ingest_queue_per_robot"),
               std::string::npos);
+    bad = ServerConfig();
+    bad.model_path = "m.pt";
+    bad.sessions.probation_s = -1;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("probation_s"), std::string::npos);
     c = LoadServerConfig(Write("map_max_bytes: -5\n"));
     ASSERT_FALSE(c.ok());
     EXPECT_NE(c.status().message().find("map_max_bytes"), std::string::npos);

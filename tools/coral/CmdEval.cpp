@@ -81,6 +81,10 @@ int RunEval(const EvalOptions& o) {
     const std::shared_ptr<DescriptorModel> model = in->model;
     if (learned)
         if (Status s = CheckVariant(o.descriptor, model->info()); !s.ok()) return Fail(s);
+    if (o.half_turn && model->info().elevation_forward)
+        return Fail(
+            Status::BadInput("--half-turn needs a model with a robot-centred elevation window; " +
+                             o.inputs.model + " looks ahead of the robot (elevation_forward)"));
     const std::vector<RunInfo>& runs = in->runs;
     if (o.protocol == "cross-run" && runs.size() < 2)
         return Fail(Status::BadInput(
