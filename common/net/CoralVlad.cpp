@@ -116,10 +116,32 @@ CoralVladImpl::CoralVladImpl(const NetConfig& c) : config(c) {
 
 torch::Tensor CoralVladImpl::Features(const NetInput& in) {
     if (config.variant == FusionVariant::kVisOnly) return visual(in.image);
-    if (config.variant == FusionVariant::kEleOnly)
-        return structural(in.elevation, torch::Tensor(), torch::Tensor());
-    torch::Tensor bev = ProjectToBev(visual(in.image), in.grid, in.mask);
-    return structural(in.elevation, bev, in.mask);
+    torch::Tensor bev, mask;
+    if (config.variant != FusionVariant::kEleOnly) {
+        bev = ProjectToBev(visual(in.image), in.grid, in.mask);
+        mask = in.mask;
+    }
+    const int turns = config.structural_turns;
+    if (turns <= 1) return structural(in.elevation, bev, mask);
+    // Rotation pooling: all turned copies in one batch (turn k = k * 4/turns quarter turns of the
+    // cell grid), each feature map turned back, then the element-wise max. Turning the input by
+    // one step permutes the copies and turns the pooled map, so NetVLAD's sum over cells (and
+    // the descriptor) is unchanged.
+    const int64_t step = 4 / turns;
+    auto stack = [&](const torch::Tensor& t) {
+        if (!t.defined()) return t;
+        std::vector<torch::Tensor> copies;
+        for (int k = 0; k < turns; ++k) copies.push_back(torch::rot90(t, k * step, {2, 3}));
+        return torch::cat(copies, 0);
+    };
+    const torch::Tensor all = structural(stack(in.elevation), stack(bev), stack(mask));
+    const int64_t batch = in.elevation.size(0);
+    torch::Tensor pooled;
+    for (int k = 0; k < turns; ++k) {
+        torch::Tensor f = torch::rot90(all.narrow(0, k * batch, batch), -k * step, {2, 3});
+        pooled = pooled.defined() ? torch::max(pooled, f) : f;
+    }
+    return pooled;
 }
 
 torch::Tensor CoralVladImpl::forward(const NetInput& in) {

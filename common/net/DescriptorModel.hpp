@@ -22,6 +22,8 @@ struct ModelInfo {
     int elevation_cols = 80;
     double elevation_cell_size_m = 0.5;  // elevation-image geometry the model was trained on
     bool elevation_forward = true;
+    int structural_turns =
+        1;                    // rotation pooling (NetConfig): 2 = same descriptor turned by 180 deg
     std::string fingerprint;  // hash of config and weights
     // Open-set decision (set by `coral eval --calibrate`); threshold <= 0 means uncalibrated.
     double accept_distance = 0.0;

@@ -180,6 +180,7 @@ ModelInfo MakeModelInfo(const NetConfig& c) {
     info.elevation_cols = c.elevation_cols;
     info.elevation_cell_size_m = c.elevation_cell_size_m;
     info.elevation_forward = c.elevation_forward;
+    info.structural_turns = c.structural_turns;
     return info;
 }
 

@@ -92,6 +92,17 @@ Status Validate(const NetConfig& c) {
             "model.elevation_rows/cols must be multiples of 16 (four stride-2 groups)");
     if (c.image_width % 16 != 0 || c.image_height % 16 != 0)
         return Status::BadInput("model.image_width/height must be multiples of 16");
+    if (c.structural_turns != 1 && c.structural_turns != 2 && c.structural_turns != 4)
+        return Status::BadInput("model.structural_turns must be 1, 2 or 4");
+    if (c.structural_turns > 1) {
+        if (!UsesStructure(c.variant))
+            return Status::BadInput(
+                "model.structural_turns needs a structural stream (not vis-only)");
+        if (c.structural_turns == 4 && c.elevation_rows != c.elevation_cols)
+            return Status::BadInput(
+                "model.structural_turns: 4 needs a square window (elevation_rows = "
+                "elevation_cols)");
+    }
     return Status::Ok();
 }
 

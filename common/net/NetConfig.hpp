@@ -37,6 +37,12 @@ struct NetConfig {
     std::vector<int> structural_convs = {2, 4, 4, 6, 6};
     std::vector<int> structural_channels = {64, 64, 128, 192, 256};
     int structural_fpn_channels = 256;
+    // Rotation pooling (BEVPlace++, FACTS.md section 12): 1 = off; 2 or 4 = the structural stream
+    // (with the projected camera features it fuses) runs on the robot-centred window turned by
+    // every multiple of 360/turns degrees, each feature map is turned back and the maps are
+    // max-pooled, so the descriptor is exactly the same for the window turned by those angles
+    // (2: a street driven the other way). Costs turns x the structural stream; no weights.
+    int structural_turns = 1;
     // Aggregation: NetVLAD, then an MLP to the descriptor, L2-normalised.
     int netvlad_clusters = 64;
     int mlp_hidden = 1024;  // 0 = a single linear layer

@@ -39,6 +39,7 @@ Result<NetConfig> NetConfigFromYaml(const YAML::Node& model) {
                                                 "structural_convs",
                                                 "structural_channels",
                                                 "structural_fpn_channels",
+                                                "structural_turns",
                                                 "netvlad_clusters",
                                                 "mlp_hidden",
                                                 "descriptor_dim",
@@ -73,6 +74,7 @@ Result<NetConfig> NetConfigFromYaml(const YAML::Node& model) {
     if (s.ok()) s = Read(model, "structural_convs", c.structural_convs);
     if (s.ok()) s = Read(model, "structural_channels", c.structural_channels);
     if (s.ok()) s = Read(model, "structural_fpn_channels", c.structural_fpn_channels);
+    if (s.ok()) s = Read(model, "structural_turns", c.structural_turns);
     if (s.ok()) s = Read(model, "netvlad_clusters", c.netvlad_clusters);
     if (s.ok()) s = Read(model, "mlp_hidden", c.mlp_hidden);
     if (s.ok()) s = Read(model, "descriptor_dim", c.descriptor_dim);
@@ -115,6 +117,9 @@ std::string NetConfigToYamlText(const NetConfig& c) {
     seq("structural_convs", c.structural_convs);
     seq("structural_channels", c.structural_channels);
     out << YAML::Key << "structural_fpn_channels" << YAML::Value << c.structural_fpn_channels;
+    // Written only when on, so the config text (and fingerprint) of older models is unchanged.
+    if (c.structural_turns != 1)
+        out << YAML::Key << "structural_turns" << YAML::Value << c.structural_turns;
     out << YAML::Key << "netvlad_clusters" << YAML::Value << c.netvlad_clusters;
     out << YAML::Key << "mlp_hidden" << YAML::Value << c.mlp_hidden;
     out << YAML::Key << "descriptor_dim" << YAML::Value << c.descriptor_dim;

@@ -50,6 +50,18 @@ TEST(TrainYaml, BadValuesAreRefusedByName) {
     EXPECT_NE(ErrorOf(Config("{rows: 80, cols: 80, forward: true}", "  augment: {yaw_deg: 30}\n"))
                   .find("robot-centred"),
               std::string::npos);
+    const std::string pooled =
+        "model: {preset: lite, structural_turns: 2}\nelevation:\n  image: {rows: 80, cols: 80, "
+        "forward: F}\ntraining: {seed: 1}\n";
+    auto with = [&pooled](const char* forward) {
+        std::string t = pooled;
+        t.replace(t.find("F}"), 1, forward);
+        return t;
+    };
+    EXPECT_NE(ErrorOf(with("true")).find("structural_turns"), std::string::npos);
+    Result<TrainConfig> ok = TrainConfigFromYamlText(with("false"));
+    ASSERT_TRUE(ok.ok()) << ok.status().message();
+    EXPECT_EQ(ok->model.structural_turns, 2);
 }
 
 }  // namespace

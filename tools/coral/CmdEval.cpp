@@ -85,6 +85,10 @@ int RunEval(const EvalOptions& o) {
         return Fail(
             Status::BadInput("--half-turn needs a model with a robot-centred elevation window; " +
                              o.inputs.model + " looks ahead of the robot (elevation_forward)"));
+    if (o.half_turn && model->info().structural_turns % 2 == 0)
+        return Fail(Status::BadInput("--half-turn would describe every query twice for nothing: " +
+                                     o.inputs.model + " pools over half turns (structural_turns " +
+                                     std::to_string(model->info().structural_turns) + ")"));
     const std::vector<RunInfo>& runs = in->runs;
     if (o.protocol == "cross-run" && runs.size() < 2)
         return Fail(Status::BadInput(

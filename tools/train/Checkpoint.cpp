@@ -98,8 +98,16 @@ Status SaveCheckpoint(const std::string& path, Trainer& trainer, const TrainStat
 }
 
 namespace {
+// The same weights, that is: structural_turns adds none, so a model may start from one with
+// another count (the rotation-pooled default starts from the plain same-direction model).
 bool SameModelConfig(const net::LoadedModel& loaded, Trainer& trainer) {
     return NetConfigToYamlText(loaded.net->config) == NetConfigToYamlText(trainer.net()->config);
+}
+
+bool SameWeightsConfig(const net::LoadedModel& loaded, Trainer& trainer) {
+    NetConfig a = loaded.net->config, b = trainer.net()->config;
+    a.structural_turns = b.structural_turns = 1;
+    return NetConfigToYamlText(a) == NetConfigToYamlText(b);
 }
 
 void CopyWeights(const net::LoadedModel& loaded, Trainer& trainer) {
@@ -114,10 +122,11 @@ void CopyWeights(const net::LoadedModel& loaded, Trainer& trainer) {
 Status LoadInitialWeights(const std::string& model_path, Trainer& trainer) {
     Result<net::LoadedModel> loaded = net::LoadModelFile(model_path);
     if (!loaded.ok()) return loaded.status();
-    if (!SameModelConfig(*loaded, trainer))
+    if (!SameWeightsConfig(*loaded, trainer))
         return Status::BadInput("--init: " + model_path +
                                 " has a different model config (model: and the elevation window "
-                                "must match the training config)");
+                                "must match the training config; only structural_turns may "
+                                "differ)");
     CopyWeights(*loaded, trainer);
     return Status::Ok();
 }

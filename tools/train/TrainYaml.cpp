@@ -38,6 +38,10 @@ Status CheckKeys(const YAML::Node& node, const std::string& where,
 }  // namespace
 
 Status Validate(const TrainConfig& c) {
+    if (c.model.structural_turns > 1 && c.model.elevation_forward)
+        return Status::BadInput(
+            "model.structural_turns turns the window about its centre: it needs a robot-centred "
+            "window (elevation.image.forward: false)");
     const TupleConfig& t = c.tuples;
     if (t.positive_distance_m <= 0 || t.negative_distance_m <= t.positive_distance_m)
         return Status::BadInput(

@@ -1,0 +1,42 @@
+#pragma once
+// Heights of an elevation image as a function of window-frame x, y (metres), for registration:
+// bilinear samples that exist only where all four surrounding cells are valid, and the
+// metric gradient by central differences of those samples.
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "common/elevation/ElevationImage.hpp"
+
+namespace coral {
+
+class HeightField {
+  public:
+    // smooth_cells > 0: Gaussian blur of that sigma (cells) over the valid cells first (a
+    // normalised convolution, so the border of the valid area is not pulled towards 0).
+    HeightField(const ElevationImage& image, double smooth_cells = 0.0);
+
+    // Height [m] at window-frame (x, y); false where a surrounding cell is invalid or outside.
+    bool Sample(const Eigen::Vector2d& p, double& out) const;
+    // Height and d height / d(x, y) [m/m].
+    bool SampleWithGradient(const Eigen::Vector2d& p, double& out, Eigen::Vector2d& grad) const;
+
+    // Window-frame x, y of cell (r, c) and back to fractional cell coordinates (column, row).
+    Eigen::Vector2d CellCentre(int r, int c) const;
+    Eigen::Vector2d ToCell(const Eigen::Vector2d& p) const;
+
+    int rows() const { return heights_.rows; }
+    int cols() const { return heights_.cols; }
+    double cell_size_m() const { return cell_; }
+    bool valid(int r, int c) const { return valid_.at<uint8_t>(r, c) != 0; }
+    float height(int r, int c) const { return heights_.at<float>(r, c); }
+    // Mean-free heights with 0 where invalid (for spectra and phase correlation).
+    cv::Mat ZeroMeanHeights() const;
+
+  private:
+    cv::Mat heights_;  // CV_32F, 0 where invalid
+    cv::Mat valid_;    // CV_8U 0/1
+    ElevationImageConfig config_;
+    double cell_ = 1.0;
+};
+
+}  // namespace coral

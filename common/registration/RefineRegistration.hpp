@@ -1,0 +1,41 @@
+#pragma once
+// Refinement of a coarse pose to a sub-cell one: Gauss-Newton on the height differences
+// (Lucas-Kanade on elevation images) over x, y, yaw and a height offset z, with Huber weights
+// so that cars and people that moved between the two passes count less; coarse to fine over a
+// smoothed and a sharp copy of the place's heights.
+#include "common/registration/HeightField.hpp"
+#include "common/registration/Pose2.hpp"
+
+namespace coral {
+
+struct RefineOptions {
+    int iterations = 12;     // per level
+    double huber_m = 0.25;   // residual [m] beyond which a cell's weight falls as 1/|r|
+    double inlier_m = 0.30;  // |residual| counted as agreeing [m]
+    double coarse_smooth_cells = 1.5;
+    double fine_smooth_cells = 0.5;
+    int cell_step = 1;  // use every n-th cell in each direction
+};
+
+struct RefineResult {
+    Pose2 pose;                 // query window -> place window
+    double z_m = 0.0;           // height of the query window's origin in the place window [m]
+    int query_cells = 0;        // valid query cells used
+    int overlap_cells = 0;      // of them, landing on valid place cells at the final pose
+    double overlap = 0.0;       // overlap_cells / query_cells
+    double inlier_share = 0.0;  // of the overlap, |residual| <= inlier_m
+    double rms_m = 0.0;         // of the inlier residuals [m]
+    // Smallest / largest eigenvalue of the x/y information: near 0 when only one direction is
+    // constrained (a straight corridor of walls with nothing across it).
+    double translation_conditioning = 0.0;
+    int iterations = 0;
+    bool ok = false;  // false when too few cells overlap for the system to be solved
+};
+
+// `place_fine`, `place_coarse`: the place's heights at fine and coarse smoothing (HeightField with
+// fine_smooth_cells / coarse_smooth_cells), made once per place.
+RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
+                        const HeightField& query, const Pose2& initial,
+                        const RefineOptions& options = {});
+
+}  // namespace coral

@@ -1,0 +1,48 @@
+#pragma once
+// Registration of a query's elevation image against a place's (issue 14): coarse yaw and x/y
+// (CoarseRegistration), refined to a sub-cell pose (RefineRegistration) from the best coarse
+// candidates, with the unit-free signals a verification decision needs.
+#include <Eigen/Geometry>
+
+#include "common/core/Status.hpp"
+#include "common/registration/CoarseRegistration.hpp"
+#include "common/registration/RefineRegistration.hpp"
+
+namespace coral {
+
+struct RegistrationOptions {
+    CoarseOptions coarse;
+    RefineOptions refine;
+    int refine_candidates = 2;  // coarse candidates refined; the best refined one is kept
+};
+
+struct RegistrationResult {
+    bool ok = false;  // a pose was estimated (false: too little overlap to solve)
+    Pose2 pose;       // query window -> place window (refined)
+    double z_m = 0.0;
+    Eigen::Isometry3d T_place_window_query_window = Eigen::Isometry3d::Identity();
+    // Place LiDAR <- query LiDAR: T_lidar_window(place) * T_window * T_lidar_window(query)^-1.
+    Eigen::Isometry3d T_place_query = Eigen::Isometry3d::Identity();
+    CoarseCandidate coarse;  // the candidate the result was refined from
+    RefineResult refine;
+    double coarse_shift_m = 0.0;   // refined vs coarse translation [m]
+    double coarse_turn_rad = 0.0;  // refined vs coarse yaw [rad]
+};
+
+// Both images must share their window geometry (rows, cols, cell size, centred or forward);
+// BAD_INPUT otherwise.
+Result<RegistrationResult> RegisterElevation(const ElevationImage& place,
+                                             const ElevationImage& query,
+                                             const RegistrationOptions& options = {});
+
+// The same with the place's height fields made once (a map place is registered many times).
+struct PlaceFields {
+    explicit PlaceFields(const ElevationImage& image, const RefineOptions& refine = {});
+    HeightField raw, coarse, fine;
+    ElevationImageConfig config;
+    Eigen::Isometry3d T_lidar_window;
+};
+Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const ElevationImage& query,
+                                             const RegistrationOptions& options = {});
+
+}  // namespace coral

@@ -1,0 +1,158 @@
+// Registration (common/registration): a known x/y/yaw offset between two robot-centred elevation
+// images is recovered, forward and for a reversed pass; hand-made images (heights of an analytic
+// town sampled in each window) and simulated ones (LiDAR scans of the test street fused by the
+// ObservationBuilder); an unrelated place is told apart by its signals.
+#include "common/registration/Registration.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/elevation/ObservationBuilder.hpp"
+#include "tests/unit/SyntheticStreet.hpp"
+
+namespace coral {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A block town: boxes of random size and height on a 1 % slope, some poles.
+testing::Scene Town(unsigned seed) {
+    testing::Scene s;
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    int id = 1;
+    for (int i = 0; i < 60; ++i) {
+        const double x = -70 + 140 * u(rng), y = -70 + 140 * u(rng);
+        if (std::abs(y) < 5 || std::abs(x) < 5) continue;  // keep the crossing streets free
+        const double w = 3 + 10 * u(rng), d = 3 + 10 * u(rng), h = 1 + 4 * u(rng);
+        s.boxes.push_back({{x, y, -3}, {x + w, y + d, h}, id++});
+    }
+    for (int i = 0; i < 30; ++i) {
+        const double x = -60 + 120 * u(rng), y = (u(rng) < 0.5 ? -1 : 1) * (5.5 + u(rng));
+        s.boxes.push_back({{x, y, -3}, {x + 0.3, y + 0.3, 4}, id++});
+    }
+    return s;
+}
+
+// The window at a LiDAR pose with every cell's height sampled from the scene, valid out to
+// `range_m` (a LiDAR's reach).
+ElevationImage HandMade(const testing::Scene& s, const Eigen::Isometry3d& T_world_lidar,
+                        double range_m = 38.0) {
+    ElevationImage e;
+    e.config.rows = e.config.cols = 80;
+    e.config.cell_size_m = 1.0;
+    e.config.forward = false;
+    e.height_m = cv::Mat(80, 80, CV_32F, cv::Scalar(std::nanf("")));
+    e.valid = cv::Mat::zeros(80, 80, CV_8U);
+    const Eigen::Isometry3d W = HeadingFrame(T_world_lidar);
+    for (int r = 0; r < 80; ++r)
+        for (int c = 0; c < 80; ++c) {
+            const Eigen::Vector2d p = e.CellCentre(r, c);
+            if (p.norm() > range_m) continue;
+            const Eigen::Vector3d w = W * Eigen::Vector3d(p.x(), p.y(), 0);
+            e.height_m.at<float>(r, c) =
+                static_cast<float>(s.HeightAt(w.x(), w.y()) - W.translation().z());
+            e.valid.at<uint8_t>(r, c) = 255;
+        }
+    return e;
+}
+
+// Ground truth: query window -> place window.
+Pose2 Truth(const Eigen::Isometry3d& T_world_place, const Eigen::Isometry3d& T_world_query) {
+    const Eigen::Isometry3d T = HeadingFrame(T_world_place).inverse() * HeadingFrame(T_world_query);
+    Pose2 p;
+    p.yaw_rad = std::atan2(T.linear()(1, 0), T.linear()(0, 0));
+    p.t = T.translation().head<2>();
+    return p;
+}
+
+void ExpectRecovered(const ElevationImage& place, const ElevationImage& query, const Pose2& truth,
+                     double max_m, double max_deg) {
+    Result<RegistrationResult> r = RegisterElevation(place, query);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    ASSERT_TRUE(r->ok);
+    EXPECT_LT((r->pose.t - truth.t).norm(), max_m)
+        << "estimate " << r->pose.t.transpose() << " truth " << truth.t.transpose();
+    EXPECT_LT(std::abs(WrapAngle(r->pose.yaw_rad - truth.yaw_rad)) / kDeg, max_deg)
+        << "estimate " << r->pose.yaw_rad / kDeg << " truth " << truth.yaw_rad / kDeg;
+    EXPECT_GT(r->refine.overlap, 0.5);
+    EXPECT_GT(r->refine.inlier_share, 0.8);
+}
+
+TEST(Registration, RecoversAKnownOffsetOnHandMadeImages) {
+    const testing::Scene town = Town(3);
+    const Eigen::Isometry3d place = testing::StreetPose(town, 0, 0, 0.3);
+    for (const auto& [x, y, yaw] :
+         {std::tuple{3.2, -1.7, 0.3 + 8 * kDeg}, std::tuple{-2.4, 1.1, 0.3 - 3 * kDeg},
+          std::tuple{1.5, 2.6, 0.3 + M_PI + 5 * kDeg}}) {
+        const Eigen::Isometry3d query = testing::StreetPose(town, x, y, yaw);
+        SCOPED_TRACE(yaw / kDeg);
+        ExpectRecovered(HandMade(town, place), HandMade(town, query), Truth(place, query), 0.15,
+                        0.3);
+    }
+}
+
+TEST(Registration, TheRelativePoseIsTheLidarsOne) {
+    const testing::Scene town = Town(4);
+    const Eigen::Isometry3d place = testing::StreetPose(town, 0, 0, 0.0);
+    const Eigen::Isometry3d query = testing::StreetPose(town, 2.0, -1.0, M_PI - 0.1);
+    Result<RegistrationResult> r = RegisterElevation(HandMade(town, place), HandMade(town, query));
+    ASSERT_TRUE(r.ok() && r->ok);
+    const Eigen::Isometry3d truth = place.inverse() * query;
+    EXPECT_LT((r->T_place_query.translation() - truth.translation()).norm(), 0.2);
+    const Eigen::AngleAxisd err(r->T_place_query.linear().transpose() * truth.linear());
+    EXPECT_LT(err.angle() / kDeg, 0.5);
+}
+
+TEST(Registration, RecoversAKnownOffsetOnSimulatedScans) {
+    const testing::Scene street = testing::MakeStreet();
+    testing::LidarModel lidar;
+    lidar.azimuth_steps = 900;
+    std::mt19937 rng(7);
+    auto observe = [&](const Eigen::Isometry3d& T) {
+        ObservationConfig cfg;
+        cfg.image.rows = cfg.image.cols = 80;
+        cfg.image.cell_size_m = 1.0;
+        cfg.image.forward = false;
+        cfg.map.size_cells = cfg.MapCellsForWindow();
+        ObservationBuilder b{cfg};
+        EXPECT_TRUE(b.AddScan(testing::ScanScene(street, T, lidar, rng).cloud, T, 1).ok());
+        auto o = b.Build();
+        EXPECT_TRUE(o.ok());
+        return o->elevation;
+    };
+    const Eigen::Isometry3d place = testing::StreetPose(street, 30, 0.5, 0.0);
+    for (const Eigen::Isometry3d& query :
+         {testing::StreetPose(street, 33.0, -0.8, 4 * kDeg),
+          testing::StreetPose(street, 28.0, -1.5, M_PI - 3 * kDeg)}) {
+        ExpectRecovered(observe(place), observe(query), Truth(place, query), 0.3, 0.5);
+    }
+}
+
+TEST(Registration, AnUnrelatedPlaceScoresLow) {
+    const Eigen::Isometry3d pose = testing::StreetPose(Town(5), 0, 0, 0);
+    Result<RegistrationResult> same = RegisterElevation(
+        HandMade(Town(5), pose), HandMade(Town(5), testing::StreetPose(Town(5), 2, 1, 0.1)));
+    Result<RegistrationResult> other =
+        RegisterElevation(HandMade(Town(5), pose), HandMade(Town(6), pose));
+    ASSERT_TRUE(same.ok() && other.ok());
+    EXPECT_GT(same->refine.inlier_share, 0.8);
+    EXPECT_LT(other->refine.inlier_share * other->refine.overlap, 0.6);
+}
+
+TEST(Registration, MismatchedWindowsAreRefused) {
+    const testing::Scene town = Town(3);
+    ElevationImage a = HandMade(town, Eigen::Isometry3d::Identity());
+    ElevationImage b = a;
+    b.config.cell_size_m = 0.5;
+    Result<RegistrationResult> r = RegisterElevation(a, b);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.status().code(), StatusCode::kBadInput);
+    ElevationImage empty = a;
+    empty.height_m = cv::Mat();
+    EXPECT_FALSE(RegisterElevation(a, empty).ok());
+}
+
+}  // namespace
+}  // namespace coral
