@@ -1,7 +1,7 @@
 # coral_common: the core library, one component library per concept folder so that each can be
 # built and tested alone. Components depend only on those listed before them.
 add_subdirectory(core)
-foreach(component IN ITEMS geometry dataset elevation registration net map eval)
+foreach(component IN ITEMS geometry dataset elevation net map registration eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/CMakeLists.txt)
     add_subdirectory(${component})
     list(APPEND CORAL_COMMON_COMPONENTS coral_${component})

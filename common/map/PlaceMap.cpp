@@ -29,7 +29,38 @@ static_assert(sizeof(FixedHeader) == 40);
 
 size_t PlaceBytes(const Place& p, int dim) {
     return sizeof(float) * dim + sizeof(double) * 12 + sizeof(int32_t) + sizeof(int64_t) + 4 +
-           p.run.size() + p.condition.size();
+           p.run.size() + p.condition.size() + sizeof(uint32_t) + p.geometry.size();
+}
+
+// Format 2: the geometry window after the fingerprint.
+constexpr size_t kWindowBytes = 2 + 2 + 8 + 1 + 8 + 8;
+
+Status WriteWindow(AtomicFileWriter& out, const GeometryWindow& w) {
+    Status s = WritePod(out, static_cast<uint16_t>(w.rows));
+    if (s.ok()) s = WritePod(out, static_cast<uint16_t>(w.cols));
+    if (s.ok()) s = WritePod(out, w.cell_size_m);
+    if (s.ok()) s = WritePod(out, static_cast<uint8_t>(w.forward ? 1 : 0));
+    if (s.ok()) s = WritePod(out, w.min_height_m);
+    if (s.ok()) s = WritePod(out, w.max_height_m);
+    return s;
+}
+
+Status ReadWindow(ByteReader& in, GeometryWindow& w, const std::string& where) {
+    w.rows = in.Pod<uint16_t>();
+    w.cols = in.Pod<uint16_t>();
+    w.cell_size_m = in.Pod<double>();
+    w.forward = in.Pod<uint8_t>() != 0;
+    w.min_height_m = in.Pod<double>();
+    w.max_height_m = in.Pod<double>();
+    if (in.failed()) return Status::BadInput(where + "truncated geometry window");
+    if (w.rows == 0) return Status::Ok();
+    if (w.cols == 0 || !(w.cell_size_m > 0) || !std::isfinite(w.cell_size_m) ||
+        !std::isfinite(w.min_height_m) || !std::isfinite(w.max_height_m) ||
+        !(w.max_height_m > w.min_height_m))
+        return Status::BadInput(where + "bad geometry window (" + std::to_string(w.rows) + " x " +
+                                std::to_string(w.cols) + " cells of " +
+                                std::to_string(w.cell_size_m) + " m)");
+    return Status::Ok();
 }
 
 Status WritePlace(AtomicFileWriter& out, const Place& p) {
@@ -44,12 +75,15 @@ Status WritePlace(AtomicFileWriter& out, const Place& p) {
     if (s.ok()) s = WritePod(out, static_cast<int64_t>(p.stamp));
     if (s.ok()) s = WriteString(out, p.run);
     if (s.ok()) s = WriteString(out, p.condition);
+    if (s.ok()) s = WritePod(out, static_cast<uint32_t>(p.geometry.size()));
+    if (s.ok()) s = out.Write(p.geometry.data(), p.geometry.size());
     return s;
 }
 
-// Smallest possible place record: empty run and condition names.
-uint64_t MinPlaceBytes(uint64_t dim) {
-    return sizeof(float) * dim + sizeof(double) * 12 + sizeof(int32_t) + sizeof(int64_t) + 2 + 2;
+// Smallest possible place record: empty run and condition names (and geometry).
+uint64_t MinPlaceBytes(uint64_t dim, uint32_t version) {
+    return sizeof(float) * dim + sizeof(double) * 12 + sizeof(int32_t) + sizeof(int64_t) + 2 + 2 +
+           (version >= 2 ? sizeof(uint32_t) : 0);
 }
 
 Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t max_bytes) {
@@ -67,9 +101,9 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
     if (Status s = file.ReadExact(0, &h, sizeof(h)); !s.ok()) return s;
     if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0)
         return Status::BadInput(where + "not a CORAL map file (bad magic)");
-    if (h.version != kPlaceMapFormatVersion)
+    if (h.version < 1 || h.version > kPlaceMapFormatVersion)
         return Status::BadInput(where + "format version " + std::to_string(h.version) +
-                                ", this build reads version " +
+                                ", this build reads versions 1 to " +
                                 std::to_string(kPlaceMapFormatVersion));
     if (h.file_size != size)
         return Status::BadInput(where + (size < h.file_size ? "truncated: " : "size mismatch: ") +
@@ -80,7 +114,7 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
     if (h.descriptor_dim == 0 || h.descriptor_dim > static_cast<uint32_t>(kMaxDim))
         return Status::BadInput(where + "descriptor dimension " + std::to_string(h.descriptor_dim) +
                                 " is out of range");
-    if (h.count > (size - min_size) / MinPlaceBytes(h.descriptor_dim))
+    if (h.count > (size - min_size) / MinPlaceBytes(h.descriptor_dim, h.version))
         return Status::BadInput(where + "header claims " + std::to_string(h.count) +
                                 " places, more than the file can hold");
 
@@ -103,6 +137,9 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
     map.created_unix_s = h.created_unix_s;
     ByteReader in(bytes.data() + sizeof(h), bytes.size() - sizeof(h) - 4);
     map.model_fingerprint = in.String();
+    map.format_version = h.version;
+    if (h.version >= 2)
+        if (Status s = ReadWindow(in, map.geometry_window, where); !s.ok()) return s;
     map.places.resize(h.count);
     for (size_t i = 0; i < map.places.size(); ++i) {
         Place& p = map.places[i];
@@ -118,6 +155,18 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
         p.stamp = in.Pod<int64_t>();
         p.run = in.String();
         p.condition = in.String();
+        if (h.version >= 2) {
+            const auto n = in.Pod<uint32_t>();
+            if (n > kMaxPlaceGeometryBytes)
+                return Status::BadInput(where + "place " + std::to_string(i) + " declares " +
+                                        std::to_string(n) + " bytes of geometry, more than " +
+                                        std::to_string(kMaxPlaceGeometryBytes));
+            if (n > 0 && map.geometry_window.rows == 0)
+                return Status::BadInput(where + "place " + std::to_string(i) +
+                                        " has geometry but the map has no geometry window");
+            p.geometry.resize(n);
+            in.Bytes(p.geometry.data(), n);
+        }
         if (in.failed()) break;
         // The checksum only proves the bytes are what the writer wrote; a writer that did not
         // validate (an older build, another tool) could still have stored NaN or a bad pose.
@@ -134,6 +183,10 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
 
 Status ValidatePlace(const Place& p, int dim, size_t index) {
     const std::string what = "place " + std::to_string(index);
+    if (p.geometry.size() > kMaxPlaceGeometryBytes)
+        return Status::BadInput(what + " has " + std::to_string(p.geometry.size()) +
+                                " bytes of geometry, more than " +
+                                std::to_string(kMaxPlaceGeometryBytes));
     if (p.descriptor.size() != static_cast<size_t>(std::max(dim, 0)))
         return Status::BadInput(what + " has a " + std::to_string(p.descriptor.size()) +
                                 "-D descriptor, map is " + std::to_string(dim) + "-D");
@@ -162,10 +215,18 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     if (map.descriptor_dim <= 0 || map.descriptor_dim > kMaxDim)
         return Status::BadInput("descriptor dimension " + std::to_string(map.descriptor_dim) +
                                 " is out of range 1.." + std::to_string(kMaxDim));
-    uint64_t size = sizeof(FixedHeader) + 2 + map.model_fingerprint.size() + sizeof(uint32_t);
+    const GeometryWindow& w = map.geometry_window;
+    if (w.rows < 0 || w.rows > 0xFFFF || w.cols < 0 || w.cols > 0xFFFF ||
+        (w.rows > 0 && !(w.cell_size_m > 0 && w.max_height_m > w.min_height_m)))
+        return Status::BadInput("map geometry window is not valid");
+    uint64_t size =
+        sizeof(FixedHeader) + 2 + map.model_fingerprint.size() + kWindowBytes + sizeof(uint32_t);
     for (size_t i = 0; i < map.places.size(); ++i) {
         const Place& p = map.places[i];
         if (Status v = ValidatePlace(p, map.descriptor_dim, i); !v.ok()) return v;
+        if (!p.geometry.empty() && w.rows == 0)
+            return Status::BadInput("place " + std::to_string(i) +
+                                    " has geometry but the map has no geometry window");
         if (p.run.size() > 0xFFFF || p.condition.size() > 0xFFFF)
             return Status::BadInput("place " + std::to_string(i) +
                                     ": run or condition name too long");
@@ -183,6 +244,7 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     Status s = out.Open(path);
     if (s.ok()) s = WritePod(out, h);
     if (s.ok()) s = WriteString(out, map.model_fingerprint);
+    if (s.ok()) s = WriteWindow(out, w);
     for (size_t i = 0; s.ok() && i < map.places.size(); ++i) s = WritePlace(out, map.places[i]);
     if (s.ok() && out.bytes_written() + sizeof(uint32_t) != size)
         s = Status::Internal("map writer size mismatch");

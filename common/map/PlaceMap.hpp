@@ -19,16 +19,36 @@ struct Place {
     int frame = 0;
     TimestampNs stamp = 0;
     std::string condition;
+    // Local geometry for registration (format 2): the place's elevation image in the map's
+    // geometry window, encoded by common/registration/PlaceGeometry (PNG of the grey image).
+    // Empty: none (maps of format 1, or places added without it).
+    std::vector<uint8_t> geometry;
+};
+
+// The elevation window every place's geometry was cut in (rows 0: the map stores none).
+struct GeometryWindow {
+    int rows = 0;
+    int cols = 0;
+    double cell_size_m = 0.0;
+    bool forward = false;
+    double min_height_m = 0.0;  // grey 1 and 255 (ElevationImageConfig)
+    double max_height_m = 0.0;
 };
 
 struct PlaceMap {
     int descriptor_dim = 256;
     std::string model_fingerprint;
     int64_t created_unix_s = 0;
+    GeometryWindow geometry_window;
     std::vector<Place> places;
+    // The format version the map was read from (SavePlaceMap always writes the current one).
+    uint32_t format_version = 2;
 };
 
-constexpr uint32_t kPlaceMapFormatVersion = 1;
+// 2: adds the geometry window and each place's geometry. Version 1 files still load.
+constexpr uint32_t kPlaceMapFormatVersion = 2;
+// Largest encoded geometry of one place (an 80 x 80 window takes a few KB).
+constexpr uint32_t kMaxPlaceGeometryBytes = 1u << 20;
 // Default cap on the size of a map (and index) file the loaders accept. A loader holds the whole
 // file in memory, so a cap must stay below the memory the process may use: it is what stops a
 // file with a valid header and an absurd size (e.g. sparse) from exhausting memory.
@@ -37,8 +57,9 @@ constexpr uint64_t kDefaultMaxMapBytes = 16ull << 30;
 constexpr double kPoseOrthonormalTolerance = 1e-6;
 
 // What both SavePlaceMap and LoadPlaceMap require of place `index`: a descriptor of dim finite
-// values and a finite rigid pose (rotation orthonormal with det +1 within
-// kPoseOrthonormalTolerance, bottom row 0 0 0 1). The message names the place and the problem.
+// values, geometry of at most kMaxPlaceGeometryBytes, and a finite rigid pose (rotation orthonormal
+// with det +1 within kPoseOrthonormalTolerance, bottom row 0 0 0 1). The message names the place
+// and the problem.
 Status ValidatePlace(const Place& p, int dim, size_t index);
 
 // Rejects places that fail ValidatePlace and names that are too long; the old file is untouched.

@@ -7,18 +7,19 @@ namespace coral {
 
 HeightField::HeightField(const ElevationImage& image, double smooth_cells)
     : config_(image.config), cell_(image.config.cell_size_m) {
-    const cv::Mat& h = image.height_m;
-    heights_ = cv::Mat::zeros(h.rows, h.cols, CV_32F);
-    valid_ = cv::Mat::zeros(h.rows, h.cols, CV_8U);
-    for (int r = 0; r < h.rows; ++r)
-        for (int c = 0; c < h.cols; ++c) {
-            const float v = h.at<float>(r, c);
-            const bool ok =
-                std::isfinite(v) && (image.valid.empty() || image.valid.at<uint8_t>(r, c));
-            if (!ok) continue;
-            heights_.at<float>(r, c) = v;
+    // From the grey image (0 = no data), what a map stores for each place: heights clamped to
+    // the window's range and quantised alike on both sides of a registration.
+    const cv::Mat& g = image.grey;
+    heights_ = cv::Mat::zeros(g.rows, g.cols, CV_32F);
+    valid_ = cv::Mat::zeros(g.rows, g.cols, CV_8U);
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            const uint8_t v = g.at<uint8_t>(r, c);
+            if (v == 0) continue;
+            heights_.at<float>(r, c) = static_cast<float>(config_.GreyToHeight(v));
             valid_.at<uint8_t>(r, c) = 1;
         }
+    const cv::Mat& h = g;
     if (smooth_cells > 0) {
         cv::Mat weight, blurred, w;
         valid_.convertTo(weight, CV_32F);

@@ -1,5 +1,6 @@
 #pragma once
-// Heights of an elevation image as a function of window-frame x, y (metres), for registration:
+// Heights of an elevation image (from its grey image: clamped to the window's height range and
+// quantised, as map places store it) as a function of window-frame x, y (metres), for registration:
 // bilinear samples that exist only where all four surrounding cells are valid, and the
 // metric gradient by central differences of those samples.
 #include <Eigen/Core>

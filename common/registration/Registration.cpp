@@ -26,9 +26,9 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Ele
     if (!SameWindow(place.config, query.config))
         return Status::BadInput(
             "registration needs the same elevation window for the place and the query");
-    if (query.height_m.rows != query.config.rows || query.height_m.cols != query.config.cols ||
-        query.height_m.type() != CV_32FC1)
-        return Status::BadInput("registration: the query has no height image of its window size");
+    if (query.grey.rows != query.config.rows || query.grey.cols != query.config.cols ||
+        query.grey.type() != CV_8UC1)
+        return Status::BadInput("registration: the query has no grey image of its window size");
     const HeightField q(query);
     RegistrationResult best;
     double best_score = -2.0;
@@ -58,9 +58,9 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Ele
 Result<RegistrationResult> RegisterElevation(const ElevationImage& place,
                                              const ElevationImage& query,
                                              const RegistrationOptions& o) {
-    if (place.height_m.rows != place.config.rows || place.height_m.cols != place.config.cols ||
-        place.height_m.type() != CV_32FC1)
-        return Status::BadInput("registration: the place has no height image of its window size");
+    if (place.grey.rows != place.config.rows || place.grey.cols != place.config.cols ||
+        place.grey.type() != CV_8UC1)
+        return Status::BadInput("registration: the place has no grey image of its window size");
     return RegisterElevation(PlaceFields(place, o.refine), query, o);
 }
 

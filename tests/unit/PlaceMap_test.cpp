@@ -44,8 +44,11 @@ PlaceMap MakeMap(size_t count, int dim, unsigned seed) {
         p.frame = static_cast<int>(i);
         p.stamp = 1000000000LL * static_cast<int64_t>(i) + 17;
         p.condition = i % 2 ? "night" : "overcast";
+        if (i % 3 != 2)  // some places without geometry
+            for (size_t k = 0; k < 10 + i; ++k) p.geometry.push_back(static_cast<uint8_t>(rng()));
         map.places.push_back(std::move(p));
     }
+    map.geometry_window = {80, 80, 1.0, false, -2.0, 3.1};
     return map;
 }
 
@@ -63,17 +66,24 @@ void ExpectSameMap(const PlaceMap& a, const PlaceMap& b) {
         EXPECT_EQ(p.frame, q.frame);
         EXPECT_EQ(p.stamp, q.stamp);
         EXPECT_EQ(p.condition, q.condition);
+        EXPECT_EQ(p.geometry, q.geometry);
     }
+    EXPECT_EQ(a.geometry_window.rows, b.geometry_window.rows);
+    EXPECT_EQ(a.geometry_window.cols, b.geometry_window.cols);
+    EXPECT_EQ(a.geometry_window.cell_size_m, b.geometry_window.cell_size_m);
+    EXPECT_EQ(a.geometry_window.forward, b.geometry_window.forward);
+    EXPECT_EQ(a.geometry_window.min_height_m, b.geometry_window.min_height_m);
+    EXPECT_EQ(a.geometry_window.max_height_m, b.geometry_window.max_height_m);
 }
 
 constexpr uint64_t kTerabyte = 1ull << 40;
 
 // Byte offset of place `index` in the file SavePlaceMap writes for map (layout: docs/map.md).
 size_t PlaceOffset(const PlaceMap& map, size_t index) {
-    size_t offset = 40 + 2 + map.model_fingerprint.size();
+    size_t offset = 40 + 2 + map.model_fingerprint.size() + 29;  // + the geometry window
     for (size_t i = 0; i < index; ++i)
         offset += 4 * map.descriptor_dim + 12 * 8 + 4 + 8 + 2 + map.places[i].run.size() + 2 +
-                  map.places[i].condition.size();
+                  map.places[i].condition.size() + 4 + map.places[i].geometry.size();
     return offset;
 }
 
@@ -146,6 +156,81 @@ TEST_F(PlaceMapTest, RoundTripKeepsEveryField) {
     ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
     ExpectSameMap(map, *loaded);
     EXPECT_TRUE(TempFiles().empty());
+}
+
+// A format-1 file (no geometry window, no per-place geometry) as the previous build wrote it.
+std::vector<char> VersionOneFile(const PlaceMap& map) {
+    std::vector<char> b =
+        MapHeader(static_cast<uint32_t>(map.descriptor_dim), map.places.size(), 0);
+    const uint16_t n = static_cast<uint16_t>(map.model_fingerprint.size());
+    std::memcpy(b.data() + 40, &n, 2);
+    b.insert(b.end(), map.model_fingerprint.begin(), map.model_fingerprint.end());
+    auto put = [&b](const void* v, size_t len) {
+        b.insert(b.end(), static_cast<const char*>(v), static_cast<const char*>(v) + len);
+    };
+    for (const Place& p : map.places) {
+        put(p.descriptor.data(), 4 * p.descriptor.size());
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) {
+                const double v = p.T_world_lidar.matrix()(r, c);
+                put(&v, 8);
+            }
+        const int32_t frame = p.frame;
+        const int64_t stamp = p.stamp;
+        put(&frame, 4);
+        put(&stamp, 8);
+        for (const std::string* str : {&p.run, &p.condition}) {
+            const uint16_t len = static_cast<uint16_t>(str->size());
+            put(&len, 2);
+            put(str->data(), str->size());
+        }
+    }
+    const uint64_t size = b.size() + 4;
+    std::memcpy(b.data() + 24, &map.created_unix_s, 8);
+    std::memcpy(b.data() + 32, &size, 8);
+    const uint32_t crc = Crc32c(b.data(), b.size());
+    put(&crc, 4);
+    return b;
+}
+
+TEST_F(PlaceMapTest, VersionOneFilesStillLoadWithoutGeometry) {
+    PlaceMap map = MakeMap(7, 32, 8);
+    for (Place& p : map.places) p.geometry.clear();
+    WriteBytes(VersionOneFile(map));
+    auto loaded = LoadPlaceMap(path_, 32);
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    EXPECT_EQ(loaded->format_version, 1u);
+    EXPECT_EQ(loaded->geometry_window.rows, 0);
+    map.geometry_window = GeometryWindow{};
+    ExpectSameMap(map, *loaded);
+    // Saved again, it becomes a current-format file with the same content.
+    ASSERT_TRUE(SavePlaceMap(*loaded, path_).ok());
+    auto again = LoadPlaceMap(path_, 32);
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ(again->format_version, kPlaceMapFormatVersion);
+    ExpectSameMap(map, *again);
+}
+
+TEST_F(PlaceMapTest, BadGeometryIsRefused) {
+    PlaceMap map = MakeMap(4, 16, 9);
+    map.geometry_window = GeometryWindow{};  // geometry but no window
+    EXPECT_NE(SavePlaceMap(map, path_).message().find("geometry window"), std::string::npos);
+    map = MakeMap(4, 16, 9);
+    map.places[1].geometry.assign(kMaxPlaceGeometryBytes + 1, 0);
+    EXPECT_NE(SavePlaceMap(map, path_).message().find("bytes of geometry"), std::string::npos);
+    // A stored length beyond the cap is refused before reading it.
+    map = MakeMap(4, 16, 9);
+    ASSERT_TRUE(SavePlaceMap(map, path_).ok());
+    std::vector<char> bytes = ReadBytes();
+    const size_t at = PlaceOffset(map, 2) + 4 * 16 + 12 * 8 + 4 + 8 + 2 + map.places[2].run.size() +
+                      2 + map.places[2].condition.size();
+    const uint32_t huge = kMaxPlaceGeometryBytes + 1;
+    Patch(bytes, at, &huge, 4);
+    WriteBytes(bytes);
+    auto loaded = LoadPlaceMap(path_);
+    ASSERT_FALSE(loaded.ok());
+    EXPECT_NE(loaded.status().message().find("place 2 declares"), std::string::npos)
+        << loaded.status().message();
 }
 
 TEST_F(PlaceMapTest, EmptyMapRoundTrips) {

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "common/elevation/ObservationBuilder.hpp"
+#include "common/registration/PlaceGeometry.hpp"
 #include "tests/unit/SyntheticStreet.hpp"
 
 namespace coral {
@@ -45,14 +46,16 @@ ElevationImage HandMade(const testing::Scene& s, const Eigen::Isometry3d& T_worl
     e.config.forward = false;
     e.height_m = cv::Mat(80, 80, CV_32F, cv::Scalar(std::nanf("")));
     e.valid = cv::Mat::zeros(80, 80, CV_8U);
+    e.grey = cv::Mat::zeros(80, 80, CV_8U);
     const Eigen::Isometry3d W = HeadingFrame(T_world_lidar);
     for (int r = 0; r < 80; ++r)
         for (int c = 0; c < 80; ++c) {
             const Eigen::Vector2d p = e.CellCentre(r, c);
             if (p.norm() > range_m) continue;
             const Eigen::Vector3d w = W * Eigen::Vector3d(p.x(), p.y(), 0);
-            e.height_m.at<float>(r, c) =
-                static_cast<float>(s.HeightAt(w.x(), w.y()) - W.translation().z());
+            const double h = s.HeightAt(w.x(), w.y()) - W.translation().z();
+            e.height_m.at<float>(r, c) = static_cast<float>(h);
+            e.grey.at<uint8_t>(r, c) = e.config.HeightToGrey(h);
             e.valid.at<uint8_t>(r, c) = 255;
         }
     return e;
@@ -141,6 +144,36 @@ TEST(Registration, AnUnrelatedPlaceScoresLow) {
     EXPECT_LT(other->refine.inlier_share * other->refine.overlap, 0.6);
 }
 
+TEST(PlaceGeometry, StoredGeometryRegistersLikeTheImageItCameFrom) {
+    const testing::Scene town = Town(7);
+    const Eigen::Isometry3d place = testing::StreetPose(town, 0, 0, 0.2);
+    const Eigen::Isometry3d query = testing::StreetPose(town, 2.5, -1.0, 0.2 + M_PI + 0.05);
+    const ElevationImage image = HandMade(town, place);
+    Result<std::vector<uint8_t>> bytes = EncodePlaceGeometry(image);
+    ASSERT_TRUE(bytes.ok()) << bytes.status().ToString();
+    EXPECT_LT(bytes->size(), 80u * 80u);  // compressed
+    Result<ElevationImage> back = DecodePlaceGeometry(*bytes, WindowOf(image.config), place);
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_EQ(cv::norm(back->grey, image.grey, cv::NORM_INF), 0.0);
+    EXPECT_TRUE(back->T_lidar_window.isApprox(image.T_lidar_window));
+    Result<RegistrationResult> a = RegisterElevation(image, HandMade(town, query));
+    Result<RegistrationResult> b = RegisterElevation(*back, HandMade(town, query));
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_TRUE(a->T_place_query.isApprox(b->T_place_query, 1e-9));
+
+    EXPECT_EQ(DecodePlaceGeometry({}, WindowOf(image.config), place).status().code(),
+              StatusCode::kNotFound);
+    std::vector<uint8_t> junk(100, 7);
+    EXPECT_EQ(DecodePlaceGeometry(junk, WindowOf(image.config), place).status().code(),
+              StatusCode::kBadInput);
+    // A header declaring another size is refused before decoding.
+    std::vector<uint8_t> big = *bytes;
+    big[16] = 0x7f;
+    Result<ElevationImage> refused = DecodePlaceGeometry(big, WindowOf(image.config), place);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.status().message().find("window is 80 x 80"), std::string::npos);
+}
+
 TEST(Registration, MismatchedWindowsAreRefused) {
     const testing::Scene town = Town(3);
     ElevationImage a = HandMade(town, Eigen::Isometry3d::Identity());
@@ -150,7 +183,7 @@ TEST(Registration, MismatchedWindowsAreRefused) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.status().code(), StatusCode::kBadInput);
     ElevationImage empty = a;
-    empty.height_m = cv::Mat();
+    empty.grey = cv::Mat();
     EXPECT_FALSE(RegisterElevation(a, empty).ok());
 }
 
