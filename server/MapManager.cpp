@@ -140,7 +140,7 @@ Status MapManager::Save(const std::string& path) const {
     return map->index.Save(IndexPathFor(path));
 }
 
-Result<int> MapManager::AddPlace(Place place) {
+Result<int> MapManager::AddPlace(Place place, const GeometryWindow& window) {
     if (static_cast<int>(place.descriptor.size()) != descriptor_dim_) {
         return Status::BadInput("descriptor has " + std::to_string(place.descriptor.size()) +
                                 " values, expected " + std::to_string(descriptor_dim_));
@@ -162,6 +162,11 @@ Result<int> MapManager::AddPlace(Place place) {
         map.created_unix_s = std::chrono::duration_cast<std::chrono::seconds>(
                                  std::chrono::system_clock::now().time_since_epoch())
                                  .count();
+    }
+    if (!place.geometry.empty()) {
+        if (map.geometry_window.rows == 0) map.geometry_window = window;
+        // Geometry of another window cannot be decoded with the map's: keep the place without.
+        if (map.geometry_window != window) place.geometry.clear();
     }
     map.places.push_back(std::move(place));
     const int id = static_cast<int>(map.places.size()) - 1;

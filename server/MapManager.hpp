@@ -55,7 +55,9 @@ class MapManager {
     Status Save(const std::string& path) const;
     // Appends a place (copy-on-write, index rebuilt) and swaps; returns its place id.
     // With no map loaded, starts an empty map for this model. OVERLOADED during a LOAD.
-    Result<int> AddPlace(Place place);
+    // `window`: the geometry window of place.geometry (the map takes it when it has none; a
+    // place whose window differs from the map's is kept without its geometry).
+    Result<int> AddPlace(Place place, const GeometryWindow& window = {});
     uint64_t version() const;
     const std::string& model_fingerprint() const { return model_fingerprint_; }
 

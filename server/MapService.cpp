@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "common/registration/PlaceGeometry.hpp"
 #include "server/Guard.hpp"
 
 namespace coral::server {
@@ -136,7 +137,11 @@ MapOutcome MapService::Serve(const MapJob& job) {
             place.frame = static_cast<int>(session->stats().scans);
             place.stamp = observation->stamp;
             place.condition = "live";
-            auto id = maps_.AddPlace(std::move(place));
+            // Its geometry, so later queries can register against it (a place stays usable for
+            // retrieval without it).
+            if (auto geometry = EncodePlaceGeometry(observation->elevation); geometry.ok())
+                place.geometry = std::move(geometry).value();
+            auto id = maps_.AddPlace(std::move(place), WindowOf(observation->elevation.config));
             if (!id.ok()) return Info(id.status());
             spdlog::info("place {} added from robot {} (map version {})", *id, job.robot_id,
                          maps_.version());

@@ -1,6 +1,7 @@
 #include "common/eval/RunDescriptors.hpp"
 
 #include "common/elevation/HalfTurn.hpp"
+#include "common/registration/PlaceGeometry.hpp"
 
 #include <chrono>
 
@@ -32,10 +33,20 @@ std::vector<int> SelectFrames(const std::vector<Eigen::Isometry3d>& T_world_lida
     return kept;
 }
 
-void AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames) {
-    for (DescribedFrame& f : frames)
-        map.places.push_back(
-            {std::move(f.descriptor), f.T_world_lidar, run.name, f.frame, f.stamp, run.condition});
+Status AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames) {
+    for (DescribedFrame& f : frames) {
+        const GeometryWindow w = WindowOf(f.elevation.config);
+        if (map.geometry_window.rows == 0) map.geometry_window = w;
+        if (map.geometry_window != w)
+            return Status::BadInput(
+                "run " + run.name +
+                ": its elevation window differs from the map's geometry window");
+        Result<std::vector<uint8_t>> geometry = EncodePlaceGeometry(f.elevation);
+        if (!geometry.ok()) return geometry.status();
+        map.places.push_back({std::move(f.descriptor), f.T_world_lidar, run.name, f.frame, f.stamp,
+                              run.condition, std::move(geometry).value()});
+    }
+    return Status::Ok();
 }
 
 ObservationConfig ObservationConfigForModel(ObservationConfig config, const ModelInfo& info) {
@@ -117,7 +128,11 @@ Result<std::vector<DescribedFrame>> DescribeRun(const Dataset& dataset, const Ru
             if (!obs.ok())
                 return Status(obs.status().code(), Where(run, i) + obs.status().message());
             t.observation_ms += Ms(t0, Clock::now());
-            out.push_back({i, frame->stamp, frame->T_world_lidar, {}, {}});
+            out.push_back({i, frame->stamp, frame->T_world_lidar, {}, {}, {}});
+            ElevationImage& e = out.back().elevation;
+            e.grey = obs->elevation.grey;
+            e.config = obs->elevation.config;
+            e.T_lidar_window = obs->elevation.T_lidar_window;
             pending.push_back(std::move(obs).value());
             if (static_cast<int>(pending.size()) >= std::max(options.batch, 1))
                 if (Status s = flush(); !s.ok()) return s;

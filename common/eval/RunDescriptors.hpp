@@ -31,6 +31,9 @@ struct DescribedFrame {
     Eigen::Isometry3d T_world_lidar = Eigen::Isometry3d::Identity();  // ground truth
     Descriptor descriptor;
     Descriptor turned;  // of the half-turned observation (DescribeOptions::half_turn), else empty
+    // The observation's elevation image (grey, config and T_lidar_window only): what a map
+    // stores as the place's geometry and what registration reads.
+    ElevationImage elevation;
 };
 
 struct DescribeOptions {
@@ -48,8 +51,9 @@ struct DescribeTiming {
 };
 
 // Appends a described run to a reference map, one place per frame (what `coral build-map`
-// stores).
-void AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames);
+// stores), each with its geometry (common/registration/PlaceGeometry) in the map's geometry
+// window (set from the frames when the map has none; frames of another window are an error).
+Status AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames);
 
 // progress(frames_done) is called after every frame of the run.
 using FrameProgress = std::function<void(int frames_done)>;

@@ -33,6 +33,13 @@ struct GeometryWindow {
     bool forward = false;
     double min_height_m = 0.0;  // grey 1 and 255 (ElevationImageConfig)
     double max_height_m = 0.0;
+
+    bool operator==(const GeometryWindow& o) const {
+        return rows == o.rows && cols == o.cols && cell_size_m == o.cell_size_m &&
+               forward == o.forward && min_height_m == o.min_height_m &&
+               max_height_m == o.max_height_m;
+    }
+    bool operator!=(const GeometryWindow& o) const { return !(*this == o); }
 };
 
 struct PlaceMap {

@@ -30,6 +30,7 @@ HeightField::HeightField(const ElevationImage& image, double smooth_cells)
                 if (valid_.at<uint8_t>(r, c))
                     heights_.at<float>(r, c) = blurred.at<float>(r, c) / w.at<float>(r, c);
     }
+    MakeGradients();
 }
 
 Eigen::Vector2d HeightField::CellCentre(int r, int c) const {
@@ -56,15 +57,37 @@ bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
     return true;
 }
 
+void HeightField::MakeGradients() {
+    const int rows = heights_.rows, cols = heights_.cols;
+    cells_.assign(static_cast<size_t>(rows) * cols, Cell{});
+    // x = -(row) s and y = -(col) s: d/dx = (h[r-1] - h[r+1]) / 2s, d/dy = (h[c-1] - h[c+1]) / 2s.
+    for (int r = 1; r + 1 < rows; ++r)
+        for (int c = 1; c + 1 < cols; ++c) {
+            if (!valid(r, c) || !valid(r - 1, c) || !valid(r + 1, c) || !valid(r, c - 1) ||
+                !valid(r, c + 1))
+                continue;
+            Cell& cell = cells_[static_cast<size_t>(r) * cols + c];
+            cell.h = height(r, c);
+            cell.gx = static_cast<float>((height(r - 1, c) - height(r + 1, c)) / (2 * cell_));
+            cell.gy = static_cast<float>((height(r, c - 1) - height(r, c + 1)) / (2 * cell_));
+            cell.ok = true;
+        }
+}
+
 bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
                                      Eigen::Vector2d& grad) const {
-    const double e = 0.5 * cell_;
-    double xp, xm, yp, ym;
-    if (!Sample(p, h) || !Sample(p + Eigen::Vector2d(e, 0), xp) ||
-        !Sample(p - Eigen::Vector2d(e, 0), xm) || !Sample(p + Eigen::Vector2d(0, e), yp) ||
-        !Sample(p - Eigen::Vector2d(0, e), ym))
-        return false;
-    grad = {(xp - xm) / (2 * e), (yp - ym) / (2 * e)};
+    const Eigen::Vector2d cr = ToCell(p);
+    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
+    const int cols = heights_.cols;
+    if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;
+    const Cell* a = &cells_[static_cast<size_t>(r0) * cols + c0];
+    const Cell* b = a + cols;
+    if (!a[0].ok || !a[1].ok || !b[0].ok || !b[1].ok) return false;
+    const float u = static_cast<float>(cr.x() - c0), v = static_cast<float>(cr.y() - r0);
+    const float w00 = (1 - u) * (1 - v), w01 = u * (1 - v), w10 = (1 - u) * v, w11 = u * v;
+    h = w00 * a[0].h + w01 * a[1].h + w10 * b[0].h + w11 * b[1].h;
+    grad = {w00 * a[0].gx + w01 * a[1].gx + w10 * b[0].gx + w11 * b[1].gx,
+            w00 * a[0].gy + w01 * a[1].gy + w10 * b[0].gy + w11 * b[1].gy};
     return true;
 }
 

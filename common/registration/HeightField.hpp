@@ -5,6 +5,7 @@
 // metric gradient by central differences of those samples.
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "common/elevation/ElevationImage.hpp"
 
@@ -18,7 +19,8 @@ class HeightField {
 
     // Height [m] at window-frame (x, y); false where a surrounding cell is invalid or outside.
     bool Sample(const Eigen::Vector2d& p, double& out) const;
-    // Height and d height / d(x, y) [m/m].
+    // Height and d height / d(x, y) [m/m], bilinear over per-cell central differences (one
+    // lookup of the four surrounding cells; false unless all four have both neighbours).
     bool SampleWithGradient(const Eigen::Vector2d& p, double& out, Eigen::Vector2d& grad) const;
 
     // Window-frame x, y of cell (r, c) and back to fractional cell coordinates (column, row).
@@ -34,8 +36,15 @@ class HeightField {
     cv::Mat ZeroMeanHeights() const;
 
   private:
-    cv::Mat heights_;  // CV_32F, 0 where invalid
-    cv::Mat valid_;    // CV_8U 0/1
+    struct Cell {
+        float h = 0.f, gx = 0.f, gy = 0.f;  // height [m] and its metric gradient [m/m]
+        bool ok = false;                    // valid with valid neighbours for the gradient
+    };
+    void MakeGradients();
+
+    cv::Mat heights_;          // CV_32F, 0 where invalid
+    cv::Mat valid_;            // CV_8U 0/1
+    std::vector<Cell> cells_;  // row-major, for SampleWithGradient
     ElevationImageConfig config_;
     double cell_ = 1.0;
 };

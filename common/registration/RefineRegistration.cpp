@@ -1,6 +1,7 @@
 #include "common/registration/RefineRegistration.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 namespace coral {
@@ -14,11 +15,11 @@ struct Normal {
 
 // One linearisation at (pose, z): J = [g . dp/dyaw, g_x, g_y, -1], r = h_place - h_query - z.
 Normal Linearise(const HeightField& place, const HeightField& query, const Pose2& pose, double z,
-                 const RefineOptions& o) {
+                 const RefineOptions& o, int step) {
     Normal n;
     const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
-    for (int r = 0; r < query.rows(); r += o.cell_step)
-        for (int col = 0; col < query.cols(); col += o.cell_step) {
+    for (int r = 0; r < query.rows(); r += step)
+        for (int col = 0; col < query.cols(); col += step) {
             if (!query.valid(r, col)) continue;
             const Eigen::Vector2d q = query.CellCentre(r, col);
             const Eigen::Vector2d p = pose.Apply(q);
@@ -53,14 +54,17 @@ double MedianOffset(const HeightField& place, const HeightField& query, const Po
 }  // namespace
 
 RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
-                        const HeightField& query, const Pose2& initial, const RefineOptions& o) {
+                        const HeightField& query, const Pose2& initial, const RefineOptions& o,
+                        bool fine_level) {
     RefineResult out;
     out.pose = initial;
     out.z_m = MedianOffset(place_fine, query, initial);
     const int min_cells = 20;
     for (const HeightField* place : {&place_coarse, &place_fine}) {
+        if (place == &place_fine && !fine_level) break;
+        const int step = std::max(1, place == &place_coarse ? o.coarse_cell_step : o.cell_step);
         for (int it = 0; it < o.iterations; ++it) {
-            const Normal n = Linearise(*place, query, out.pose, out.z_m, o);
+            const Normal n = Linearise(*place, query, out.pose, out.z_m, o, step);
             if (n.cells < min_cells) return out;
             // Levenberg damping keeps flat directions (no gradient) where they are.
             Eigen::Matrix4d A = n.H;
@@ -75,7 +79,7 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
         }
     }
     // Signals at the final pose.
-    const Normal n = Linearise(place_fine, query, out.pose, out.z_m, o);
+    const Normal n = Linearise(place_fine, query, out.pose, out.z_m, o, std::max(1, o.cell_step));
     if (n.cells < min_cells) return out;
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(n.H.block<2, 2>(1, 1));
     const double lmax = eig.eigenvalues()[1];

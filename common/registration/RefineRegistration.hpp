@@ -9,12 +9,13 @@
 namespace coral {
 
 struct RefineOptions {
-    int iterations = 12;     // per level
+    int iterations = 6;      // per level (fewer once the step is tiny)
     double huber_m = 0.25;   // residual [m] beyond which a cell's weight falls as 1/|r|
     double inlier_m = 0.30;  // |residual| counted as agreeing [m]
     double coarse_smooth_cells = 1.5;
     double fine_smooth_cells = 0.5;
-    int cell_step = 1;  // use every n-th cell in each direction
+    int cell_step = 1;         // use every n-th cell in each direction (fine level)
+    int coarse_cell_step = 2;  // the same on the smoothed level
 };
 
 struct RefineResult {
@@ -34,8 +35,10 @@ struct RefineResult {
 
 // `place_fine`, `place_coarse`: the place's heights at fine and coarse smoothing (HeightField with
 // fine_smooth_cells / coarse_smooth_cells), made once per place.
+// fine_level false: the smoothed level only (to compare candidates cheaply); the signals are
+// still measured on place_fine.
 RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
                         const HeightField& query, const Pose2& initial,
-                        const RefineOptions& options = {});
+                        const RefineOptions& options = {}, bool fine_level = true);
 
 }  // namespace coral

@@ -33,17 +33,24 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Ele
     RegistrationResult best;
     double best_score = -2.0;
     const std::vector<CoarseCandidate> candidates = CoarseRegister(place.raw, q, o.coarse);
+    // Candidates compared after the smoothed level (a street looks much the same turned by 180
+    // degrees, so the coarse peak alone may pick the wrong one), then the best refined fully.
+    int chosen = -1;
     for (size_t i = 0; i < candidates.size() && static_cast<int>(i) < o.refine_candidates; ++i) {
         const RefineResult r =
-            RefinePose(place.coarse, place.fine, q, candidates[i].pose, o.refine);
+            RefinePose(place.coarse, place.fine, q, candidates[i].pose, o.refine, false);
         if (Score(r) <= best_score) continue;
         best_score = Score(r);
-        best.ok = r.ok;
-        best.refine = r;
         best.coarse = candidates[i];
         best.pose = r.pose;
-        best.z_m = r.z_m;
+        chosen = static_cast<int>(i);
     }
+    if (chosen < 0) return best;
+    const RefineResult r = RefinePose(place.coarse, place.fine, q, best.pose, o.refine, true);
+    best.ok = r.ok;
+    best.refine = r;
+    best.pose = r.pose;
+    best.z_m = r.z_m;
     if (!best.ok) return best;
     best.coarse_shift_m = (best.pose.t - best.coarse.pose.t).norm();
     best.coarse_turn_rad = std::abs(WrapAngle(best.pose.yaw_rad - best.coarse.pose.yaw_rad));

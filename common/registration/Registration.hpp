@@ -13,7 +13,8 @@ namespace coral {
 struct RegistrationOptions {
     CoarseOptions coarse;
     RefineOptions refine;
-    int refine_candidates = 2;  // coarse candidates refined; the best refined one is kept
+    int refine_candidates = 2;  // coarse candidates refined on the smoothed level; the best is
+                                // then refined on the sharp one
 };
 
 struct RegistrationResult {

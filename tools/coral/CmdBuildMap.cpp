@@ -46,7 +46,8 @@ int RunBuildMap(const BuildMapOptions& o) {
             return Fail(frames.status(), 1);
         }
         bar.Finish(std::to_string(frames->size()) + " places");
-        AppendPlaces(map, run, std::move(frames).value());
+        if (Status s = AppendPlaces(map, run, std::move(frames).value()); !s.ok())
+            return Fail(s, 1);
         total.observation_ms += t.observation_ms;
         total.embed_ms += t.embed_ms;
         total.descriptors += t.descriptors;

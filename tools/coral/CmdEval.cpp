@@ -9,6 +9,7 @@
 
 #include "common/core/ProgressBar.hpp"
 #include "common/eval/EvalJson.hpp"
+#include "common/eval/PoseEval.hpp"
 #include "common/eval/RecallPlot.hpp"
 #include "common/eval/RunDescriptors.hpp"
 #include "tools/coral/Command.hpp"
@@ -27,6 +28,7 @@ struct EvalOptions {
     double target_precision = 0.99;
     bool calibrate = false;
     bool half_turn = false;
+    int verify_k = 0;  // > 0: register the top K of every query (pose report, re-ranking)
 };
 
 // Top k of the union of two result lists for one query (a place in both keeps its smaller
@@ -71,6 +73,9 @@ int RunEval(const EvalOptions& o) {
         return Fail(Status::BadInput("--descriptor " + o.descriptor + " needs --model"));
     if (o.half_turn && !learned)
         return Fail(Status::BadInput("--half-turn applies to learned descriptors"));
+    if (o.verify_k > 0 && !learned)
+        return Fail(Status::BadInput(
+            "--verify-k registers elevation images, which the scancontext path does not build"));
     if (o.calibrate && !learned)
         return Fail(Status::BadInput(
             "--calibrate stores the threshold in a model file; scancontext has none"));
@@ -100,6 +105,8 @@ int RunEval(const EvalOptions& o) {
     std::vector<EvalRun> eval_runs;
     std::vector<EvalItem> items;
     std::vector<Descriptor> descriptors, turned;
+    std::vector<ElevationImage> elevations;  // per item, for --verify-k
+    std::vector<Eigen::Isometry3d> poses;
     std::vector<ScanContext> scan_contexts;
     DescribeTiming timing;
     double sc_ms = 0;
@@ -118,6 +125,8 @@ int RunEval(const EvalOptions& o) {
                 frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
                 descriptors.push_back(std::move(f.descriptor));
                 turned.push_back(std::move(f.turned));
+                if (o.verify_k > 0) elevations.push_back(std::move(f.elevation));
+                poses.push_back(f.T_world_lidar);
             }
             timing.embed_ms += t.embed_ms;
             timing.observation_ms += t.observation_ms;
@@ -182,6 +191,36 @@ int RunEval(const EvalOptions& o) {
                                      " m (check --runs, --protocol and --radius-m)"));
 
     nlohmann::json j = ProtocolJson(result, eval_runs);
+    if (o.verify_k > 0) {
+        PoseEvalConfig pe;
+        pe.verify_k = o.verify_k;
+        pe.positive_radius_m = o.radius_m;
+        PoseEvaluator evaluator(items, elevations, poses, pe);
+        const RankFn reranked = evaluator.Wrap(rank);
+        const ProtocolResult after = o.protocol == "kitti"
+                                         ? EvaluateKitti(eval_runs, items, reranked, pc)
+                                         : EvaluateCrossRun(eval_runs, items, reranked, pc);
+        nlohmann::json pj = evaluator.Json();
+        pj["recall_at_1"] = result.overall.recall_at_1();
+        pj["recall_at_1_reranked"] = after.overall.recall_at_1();
+        for (const auto& [name, r] : after.per_revisit_direction) {
+            pj["per_direction"][name]["recall_at_1_reranked"] = r.recall_at_1();
+            pj["per_direction"][name]["recall_at_1"] =
+                result.per_revisit_direction.at(name).recall_at_1();
+        }
+        j["pose"] = pj;
+        const PoseSummary all = SummarisePoses(evaluator.outcomes());
+        std::printf(
+            "pose (top %d registered, %.2f ms each): recall@1 %.4f -> %.4f re-ranked; true top-1 "
+            "%d: translation error median %.3f m, p95 %.3f m; yaw error median %.3f deg, p95 "
+            "%.3f deg; success %.4f; verified %d, precision %.4f, recall %.4f\n",
+            o.verify_k, evaluator.ms_per_verification(), result.overall.recall_at_1(),
+            after.overall.recall_at_1(), all.true_top1, all.translation_median_m,
+            all.translation_p95_m, all.yaw_median_deg, all.yaw_p95_deg, all.success_rate,
+            all.verified, all.verified_precision, all.verified_recall);
+        for (const auto& [name, v] : pj["per_direction"].items())
+            std::printf("  %-8s %s\n", name.c_str(), v.dump().c_str());
+    }
     j["descriptor"] = o.descriptor;
     j["dataset"] = o.inputs.dataset;
     j["model"] = o.inputs.model;
@@ -286,6 +325,12 @@ tools::Registration reg{
         sub->add_flag("--half-turn", o->half_turn,
                       "Also match each query turned by 180 degrees (robot-centred windows; "
                       "twice the network time per query): revisits driven the other way");
+        sub->add_option("--verify-k", o->verify_k,
+                        "Register each query against its top K candidates: relative-pose errors, "
+                        "verified precision / recall and recall@1 after re-ranking (the JSON's "
+                        "pose object, docs/eval.md); 0 = off")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 100));
         sub->add_flag("--calibrate", o->calibrate,
                       "Store the distance at --target-precision and the confidence logistic in the "
                       "model file");

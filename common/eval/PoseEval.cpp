@@ -1,0 +1,163 @@
+#include "common/eval/PoseEval.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace coral {
+namespace {
+
+double Quantile(std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const double pos = q * (v.size() - 1);
+    const size_t i = static_cast<size_t>(std::floor(pos));
+    const size_t j = std::min(i + 1, v.size() - 1);
+    return v[i] + (pos - i) * (v[j] - v[i]);
+}
+
+double YawOf(const Eigen::Matrix3d& R) {
+    const Eigen::Vector3d x = R.col(0);
+    return std::atan2(x.y(), x.x());
+}
+
+}  // namespace
+
+PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
+    PoseSummary s;
+    std::vector<double> t, yaw;
+    int success = 0, verified_true = 0, with_true = 0;
+    for (const PoseOutcome& o : outcomes) {
+        ++s.queries;
+        if (o.has_true_place) ++with_true;
+        if (o.verified) {
+            ++s.verified;
+            if (o.true_place) ++verified_true;
+        }
+        if (!o.true_place) continue;
+        ++s.true_top1;
+        if (!o.registered) continue;
+        t.push_back(o.translation_error_m);
+        yaw.push_back(o.yaw_error_deg);
+        if (o.translation_error_m <= 2.0 && o.yaw_error_deg <= 5.0) ++success;
+    }
+    s.translation_median_m = Quantile(t, 0.5);
+    s.translation_p95_m = Quantile(t, 0.95);
+    s.yaw_median_deg = Quantile(yaw, 0.5);
+    s.yaw_p95_deg = Quantile(yaw, 0.95);
+    s.success_rate = s.true_top1 > 0 ? static_cast<double>(success) / s.true_top1 : 0.0;
+    s.verified_precision = s.verified > 0 ? static_cast<double>(verified_true) / s.verified : 0.0;
+    s.verified_recall = with_true > 0 ? static_cast<double>(verified_true) / with_true : 0.0;
+    return s;
+}
+
+PoseEvaluator::PoseEvaluator(const std::vector<EvalItem>& items,
+                             const std::vector<ElevationImage>& elevation,
+                             const std::vector<Eigen::Isometry3d>& pose, PoseEvalConfig config)
+    : items_(items), elevation_(elevation), pose_(pose), config_(std::move(config)) {}
+
+const PoseEvaluator::Registered& PoseEvaluator::RegisterPair(int place, int query) {
+    const auto key = std::make_pair(place, query);
+    auto it = cache_.find(key);
+    if (it != cache_.end()) return it->second;
+    Registered out;
+    const auto t0 = std::chrono::steady_clock::now();
+    Result<RegistrationResult> r =
+        RegisterElevation(elevation_[place], elevation_[query], config_.registration);
+    ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ++registrations_;
+    if (r.ok()) {
+        out.reg = *r;
+        out.verified = Verified(out.reg, config_.verification);
+        out.score = RegistrationScore(out.reg);
+    }
+    return cache_.emplace(key, std::move(out)).first->second;
+}
+
+RankFn PoseEvaluator::Wrap(RankFn rank) {
+    return [this, rank](const std::vector<int>& db, const std::vector<int>& queries, int k) {
+        const int want = std::max(k, config_.verify_k);
+        std::vector<std::vector<Match>> ranked = rank(db, queries, want);
+        const double r2 = config_.positive_radius_m * config_.positive_radius_m;
+        for (size_t qi = 0; qi < ranked.size() && qi < queries.size(); ++qi) {
+            std::vector<Match>& cands = ranked[qi];
+            const int q = queries[qi];
+            struct Scored {
+                Match match;
+                const Registered* reg;
+            };
+            std::vector<Scored> top;
+            const size_t n = std::min<size_t>(cands.size(), std::max(config_.verify_k, 0));
+            for (size_t c = 0; c < n; ++c)
+                top.push_back({cands[c], &RegisterPair(db[cands[c].place], q)});
+            // Verified first, by score; then the others in their descriptor order.
+            std::stable_sort(top.begin(), top.end(), [](const Scored& a, const Scored& b) {
+                if (a.reg->verified != b.reg->verified) return a.reg->verified;
+                return a.reg->verified && a.reg->score > b.reg->score;
+            });
+            for (size_t c = 0; c < top.size(); ++c) cands[c] = top[c].match;
+
+            PoseOutcome o;
+            const EvalItem& qi_item = items_[q];
+            bool same_way = false;
+            for (int d : db)
+                if ((items_[d].xy - qi_item.xy).squaredNorm() <= r2) {
+                    o.has_true_place = true;
+                    if (items_[d].heading.dot(qi_item.heading) >= 0) same_way = true;
+                }
+            // As the protocol's per_revisit_direction: "same" when a true place heads within 90
+            // degrees, "reverse" when all head the other way; "none" without a true place.
+            o.direction = !o.has_true_place ? "none" : same_way ? "same" : "reverse";
+            if (!top.empty()) {
+                const RegistrationResult& best = top.front().reg->reg;
+                const int p = db[top.front().match.place];
+                o.true_place = (items_[p].xy - qi_item.xy).squaredNorm() <= r2;
+                o.registered = best.ok;
+                o.verified = top.front().reg->verified;
+                if (best.ok) {
+                    const Eigen::Isometry3d truth = pose_[p].inverse() * pose_[q];
+                    o.translation_error_m =
+                        (best.T_place_query.translation() - truth.translation()).norm();
+                    const Eigen::Matrix3d dR =
+                        best.T_place_query.linear().transpose() * truth.linear();
+                    o.yaw_error_deg = std::abs(YawOf(dR)) * 180.0 / M_PI;
+                }
+            }
+            if (!db.empty()) outcomes_[{db.front(), q}] = o;
+            if (static_cast<int>(cands.size()) > k) cands.resize(k);
+        }
+        return ranked;
+    };
+}
+
+std::vector<PoseOutcome> PoseEvaluator::outcomes() const {
+    std::vector<PoseOutcome> out;
+    for (const auto& [key, o] : outcomes_) out.push_back(o);
+    return out;
+}
+
+nlohmann::json PoseSummaryJson(const PoseSummary& s) {
+    nlohmann::json j;
+    j["queries"] = s.queries;
+    j["true_top1"] = s.true_top1;
+    j["translation_error_m"] = {{"median", s.translation_median_m}, {"p95", s.translation_p95_m}};
+    j["yaw_error_deg"] = {{"median", s.yaw_median_deg}, {"p95", s.yaw_p95_deg}};
+    j["success_rate"] = s.success_rate;
+    j["verified"] = s.verified;
+    j["verified_precision"] = s.verified_precision;
+    j["verified_recall"] = s.verified_recall;
+    return j;
+}
+
+nlohmann::json PoseEvaluator::Json() const {
+    const std::vector<PoseOutcome> all = outcomes();
+    nlohmann::json j = PoseSummaryJson(SummarisePoses(all));
+    std::map<std::string, std::vector<PoseOutcome>> by;
+    for (const PoseOutcome& o : all) by[o.direction].push_back(o);
+    for (const auto& [name, v] : by) j["per_direction"][name] = PoseSummaryJson(SummarisePoses(v));
+    j["verify_k"] = config_.verify_k;
+    j["ms_per_verification"] = ms_per_verification();
+    return j;
+}
+
+}  // namespace coral

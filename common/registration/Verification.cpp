@@ -1,0 +1,30 @@
+#include "common/registration/Verification.hpp"
+
+#include <cmath>
+
+namespace coral {
+
+Status VerificationConfig::Validate() const {
+    auto share = [](double v) { return v >= 0.0 && v <= 1.0; };
+    if (!share(min_overlap) || !share(min_inlier_share) || !share(min_conditioning))
+        return Status::BadInput(
+            "verification: min_overlap, min_inlier_share and min_conditioning must be in [0, 1]");
+    if (!(max_coarse_shift_m > 0) || !(max_coarse_turn_deg > 0))
+        return Status::BadInput(
+            "verification: max_coarse_shift_m and max_coarse_turn_deg must be > 0");
+    return Status::Ok();
+}
+
+double RegistrationScore(const RegistrationResult& r) {
+    return r.ok ? r.refine.overlap * r.refine.inlier_share : 0.0;
+}
+
+bool Verified(const RegistrationResult& r, const VerificationConfig& c) {
+    return r.ok && r.refine.overlap >= c.min_overlap &&
+           r.refine.inlier_share >= c.min_inlier_share &&
+           r.refine.translation_conditioning >= c.min_conditioning &&
+           r.coarse_shift_m <= c.max_coarse_shift_m &&
+           r.coarse_turn_rad <= c.max_coarse_turn_deg * M_PI / 180.0;
+}
+
+}  // namespace coral
