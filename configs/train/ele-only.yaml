@@ -1,10 +1,10 @@
-# CORAL-VLAD "lite" ele-only baseline (models/coral-lite-ele-only.coral, models/README.md): the structural stream alone, rotation-pooled over half turns like the default,
-# reversed passes as positives.
+# CORAL-VLAD "lite" ele-only baseline (models/coral-lite-ele-only.coral, models/README.md): the
+# structural stream alone, same-direction positives, the recipe of the forward model.
 # `coral train --dataset DIR ... --val-dataset DIR --config configs/train/ele-only.yaml --out MODEL`
+# Keys: docs/net.md.
 model:
   preset: lite            # 64x64 image, quarter-width streams, NetVLAD K=32
   variant: ele-only      # the structural stream alone (a baseline beside the default)
-  structural_turns: 2     # as the default: rotation-pooled over half turns
   mlp_hidden: 0           # one linear layer 2048 -> 256 (measured faster to train than 512-hidden)
 elevation:                # same keys (and defaults) as the server's elevation section
   # 80 m x 80 m centred on the robot (docs/net.md): the paper's 40 m window at 0.5 m missed
@@ -14,7 +14,7 @@ training:
   seed: 1
   threads: 1
   epochs: 5
-  stage1_epochs: 3        # random negatives first, then hard negatives mined every epoch
+  stage1_epochs: 3
   batches_per_epoch: 150
   groups_per_batch: 8     # anchors per batch; every far frame of the batch is a negative
   hard_negatives_per_group: 3
@@ -25,8 +25,8 @@ training:
   frame_step: 1
   val_runs: []            # empty: hold out the last run of the first dataset
   val_distance_m: 25
-  select_on: all
-  tuples: {positive_distance_m: 10, positive_heading_deg: 180, negative_distance_m: 50,
+  select_on: same         # pick the epoch by same-direction pairs (what this model is for)
+  tuples: {positive_distance_m: 10, positive_heading_deg: 30, negative_distance_m: 50,
            positives: 2, negatives: 18, positives_from_same_run: false}
   loss: {alpha: 0.5, beta: 0.2, second_term: negatives, distance: euclidean}
-  augment: {enabled: true, brightness: 0.3, contrast: 0.3, saturation: 0.3, crop_min_scale: 0.85, yaw_deg: 15}
+  augment: {enabled: true, brightness: 0.3, contrast: 0.3, saturation: 0.3, crop_min_scale: 0.85, yaw_deg: 0}

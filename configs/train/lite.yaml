@@ -1,32 +1,36 @@
-# CORAL-VLAD "lite": the shipped default model (models/coral-lite.coral), trainable on a
-# 2-core CPU in about 20 minutes (models/README.md).
-# `coral train --dataset DIR --config configs/train/lite.yaml --out models/coral-lite.coral`
-# Keys: docs/net.md.
+# CORAL-VLAD "lite", the shipped default (models/coral-lite.coral): rotation pooling over half
+# turns (`structural_turns: 2`, docs/net.md):
+# the structural stream sees the window and its half turn, so a street driven the other way gives
+# the same structural features; reversed passes are positives so that the camera's share (which
+# sees the other side of the street then) learns to agree. Fine-tuned from the same-direction
+# model (pooling adds no weights):
+# `coral train --dataset DIR ... --config configs/train/lite.yaml \
+#    --init models/coral-lite-forward.coral --out MODEL`   (models/README.md: data, epochs, time)
 model:
-  preset: lite            # 64x64 image, quarter-width streams, NetVLAD K=32
-  variant: con-four       # con-four | sum-four | con-first | sum-first | ele-only | vis-only
-  mlp_hidden: 0           # one linear layer 2048 -> 256 (measured faster to train than 512-hidden)
-elevation:                # same keys (and defaults) as the server's elevation section
-  # 80 m x 80 m centred on the robot (docs/net.md): the paper's 40 m window at 0.5 m missed
-  # about 2% of same-direction revisits on the test town, this one 0.3% (models/README.md)
-  image: {rows: 80, cols: 80, cell_size_m: 1.0, forward: false}
+  preset: lite
+  variant: con-four
+  mlp_hidden: 0
+  structural_turns: 2
+elevation:
+  image: {rows: 80, cols: 80, cell_size_m: 1.0, forward: false}  # as lite.yaml (--init needs it)
 training:
   seed: 1
   threads: 2
-  epochs: 7               # the shipped model is the best of these by validation (models/README.md)
-  stage1_epochs: 4        # random negatives first, then hard negatives mined every epoch
+  epochs: 5
+  stage1_epochs: 1        # hard negatives from epoch 2 (the --init model already separates places)
   batches_per_epoch: 150
-  groups_per_batch: 8     # anchors per batch; every far frame of the batch is a negative
+  groups_per_batch: 8
   hard_negatives_per_group: 3
   hard_pool: 10
   learning_rate: 0.0003
   lr_decay: 0.9
   weight_decay: 0.0001
   frame_step: 1
-  val_runs: []            # empty: hold out the last run of the first dataset
+  val_runs: []
   val_distance_m: 25
-  select_on: same         # pick the epoch by same-direction pairs (what this model is for)
-  tuples: {positive_distance_m: 10, positive_heading_deg: 30, negative_distance_m: 50,
+  select_on: all          # same-direction and reversed pairs both count
+  tuples: {positive_distance_m: 10, positive_heading_deg: 180, negative_distance_m: 50,
            positives: 2, negatives: 18, positives_from_same_run: false}
   loss: {alpha: 0.5, beta: 0.2, second_term: negatives, distance: euclidean}
-  augment: {enabled: true, brightness: 0.3, contrast: 0.3, saturation: 0.3, crop_min_scale: 0.85, yaw_deg: 0}
+  # yaw: the pooling covers the half turn; small turns cover the rest of a revisit's heading change
+  augment: {enabled: true, brightness: 0.3, contrast: 0.3, saturation: 0.3, crop_min_scale: 0.85, yaw_deg: 15}
