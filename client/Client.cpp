@@ -59,6 +59,9 @@ PlaceMatchResult MatchFromMsg(const msg::PlaceMatch& m) {
     if (pose.ok()) r.T_world_place = *pose;
     r.source_run = m.source_run();
     r.source_frame = static_cast<int>(m.source_frame());
+    auto relative = msgconv::PoseFromMsg(m.T_place_query());
+    if (relative.ok()) r.T_place_query = *relative;
+    r.verified = m.verified();
     return r;
 }
 
@@ -119,7 +122,8 @@ struct Client::Impl {
         r.map_version = m.map_version();
         const auto& t = m.timing();
         r.server = {t.queue_ms(),  t.elevation_ms(), t.network_ms(),
-                    t.search_ms(), t.total_ms(),     static_cast<int>(t.batch_size())};
+                    t.search_ms(), t.total_ms(),     static_cast<int>(t.batch_size()),
+                    t.verify_ms()};
         r.latency_ms = MsBetween(it->second.sent, now);
         auto promise = std::move(it->second.promise);
         recognize_pending.erase(it);

@@ -35,12 +35,19 @@ struct PlaceMatchResult {
     Eigen::Isometry3d T_world_place = Eigen::Isometry3d::Identity();
     std::string source_run;
     int source_frame = 0;
+    // The query's LiDAR pose in the place's LiDAR frame from registration (identity when the
+    // place was not registered), and whether the overlap was verified geometrically.
+    Eigen::Isometry3d T_place_query = Eigen::Isometry3d::Identity();
+    bool verified = false;
+    // Where the query is in the map frame: T_world_place * T_place_query.
+    Eigen::Isometry3d T_world_query() const { return T_world_place * T_place_query; }
 };
 
 // The server's own timing of a request [ms].
 struct ServerTiming {
     float queue_ms = 0.f, elevation_ms = 0.f, network_ms = 0.f, search_ms = 0.f, total_ms = 0.f;
     int batch_size = 0;
+    float verify_ms = 0.f;  // registering the best matches
 };
 
 struct RecognizeResult {

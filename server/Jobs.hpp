@@ -37,6 +37,11 @@ struct MatchResult {
     Eigen::Isometry3d T_world_place = Eigen::Isometry3d::Identity();
     std::string source_run;
     int source_frame = 0;
+    // Registration (PlaceVerifier): the query's LiDAR pose in the place's LiDAR frame, whether
+    // the overlap was verified, and the registration score (overlap x inlier share).
+    Eigen::Isometry3d T_place_query = Eigen::Isometry3d::Identity();
+    bool verified = false;
+    float registration_score = 0.f;
 };
 
 struct TimingBreakdown {
@@ -46,6 +51,7 @@ struct TimingBreakdown {
     float search_ms = 0.f;
     float total_ms = 0.f;
     int batch_size = 0;
+    float verify_ms = 0.f;  // registering the best matches (PlaceVerifier)
 };
 
 struct RecognizeOutcome {

@@ -19,6 +19,7 @@
 #include "server/BoundedQueue.hpp"
 #include "server/Jobs.hpp"
 #include "server/MapManager.hpp"
+#include "server/PlaceVerifier.hpp"
 #include "server/SessionTable.hpp"
 
 namespace coral::server {
@@ -28,6 +29,7 @@ struct RecognizerConfig {
     int max_batch = 4;
     int capacity = 32;
     int sync_wait_ms = 500;
+    VerifyConfig verify;
 };
 
 class Recognizer {

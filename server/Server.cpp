@@ -321,6 +321,8 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     rc.max_batch = config.queue.max_batch;
     rc.capacity = config.queue.capacity;
     rc.sync_wait_ms = config.queue.sync_wait_ms;
+    rc.verify.verify_k = config.verification.verify_k;
+    rc.verify.verification = config.verification.thresholds;
     s.recognizer = std::make_unique<Recognizer>(
         rc, s.model, s.sessions, s.maps,
         [&s](const RecognizeJob& j, const RecognizeOutcome& o) { s.ReplyRecognize(j, o); });

@@ -6,6 +6,7 @@
 #include "common/elevation/ObservationBuilder.hpp"
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/PlaceMap.hpp"
+#include "common/registration/Verification.hpp"
 #include "idl/dds/DdsConfig.hpp"
 
 namespace coral::server {
@@ -31,6 +32,13 @@ struct SessionConfig {
     int ingest_queue_per_thread = 64;  // pending per ingest thread; the longest queue drops
 };
 
+// The `verification:` section: how many of the best matches are registered and the thresholds
+// of the decision (common/registration/Verification.hpp).
+struct VerificationSection {
+    int verify_k = 3;
+    VerificationConfig thresholds;
+};
+
 struct ServerConfig {
     std::string server_id = "coral-server";
     int domain = 0;
@@ -47,6 +55,7 @@ struct ServerConfig {
     ObservationConfig elevation;  // elevation map and image (the `elevation:` section)
     QueueConfig queue;
     SessionConfig sessions;
+    VerificationSection verification;
     double status_period_s = 1.0;
     std::string log_level = "info";  // trace, debug, info, warn, error
 };

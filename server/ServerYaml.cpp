@@ -104,6 +104,19 @@ void ReadSessions(const YAML::Node& n, SessionConfig& c) {
     Read(n, "ingest_queue_per_thread", "sessions", c.ingest_queue_per_thread);
 }
 
+void ReadVerification(const YAML::Node& n, VerificationSection& c) {
+    CheckKeys(n, "verification",
+              {"verify_k", "min_overlap", "min_inlier_share", "min_conditioning",
+               "max_coarse_shift_m", "max_coarse_turn_deg"});
+    Read(n, "verify_k", "verification", c.verify_k);
+    VerificationConfig& t = c.thresholds;
+    Read(n, "min_overlap", "verification", t.min_overlap);
+    Read(n, "min_inlier_share", "verification", t.min_inlier_share);
+    Read(n, "min_conditioning", "verification", t.min_conditioning);
+    Read(n, "max_coarse_shift_m", "verification", t.max_coarse_shift_m);
+    Read(n, "max_coarse_turn_deg", "verification", t.max_coarse_turn_deg);
+}
+
 }  // namespace
 
 Status ValidateServerConfig(const ServerConfig& c) {
@@ -132,6 +145,9 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (!(c.sessions.probation_s >= 0)) return bad("sessions.probation_s must be >= 0");
     if (c.map_max_bytes < 1024) return bad("map_max_bytes must be at least 1024");
     if (!(c.status_period_s > 0)) return bad("status_period_s must be positive");
+    if (c.verification.verify_k < 0 || c.verification.verify_k > 64)
+        return bad("verification.verify_k must lie in 0..64");
+    if (Status s = c.verification.thresholds.Validate(); !s.ok()) return bad(s.message());
     for (const auto& op : c.map_operations) {
         if (op != "load" && op != "save" && op != "add_current" && op != "info") {
             return bad("map_operations may hold load, save, add_current, info, not '" + op + "'");
@@ -158,7 +174,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         CheckKeys(root, "",
                   {"server_id", "dds", "model", "model_threads", "map", "map_max_bytes",
                    "allowed_map_dirs", "map_operations", "index", "elevation", "queue", "sessions",
-                   "status_period_s", "log_level"});
+                   "verification", "status_period_s", "log_level"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
@@ -176,6 +192,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         }
         ReadQueue(root["queue"], c.queue);
         ReadSessions(root["sessions"], c.sessions);
+        ReadVerification(root["verification"], c.verification);
         Read(root, "status_period_s", "", c.status_period_s);
         Read(root, "log_level", "", c.log_level);
     } catch (const YAML::BadFile&) {

@@ -1,5 +1,7 @@
 #include "client/tool/ToolCommand.hpp"
 
+#include <cmath>
+
 #include <iostream>
 
 namespace coral::clienttool {
@@ -69,6 +71,13 @@ int Report(const DdsOptions& options, const nlohmann::json& j, const std::string
     return ExitCodeFor(status);
 }
 
+// x, y, z [m] and yaw [deg] of a relative pose.
+nlohmann::json PoseJson(const Eigen::Isometry3d& T) {
+    const Eigen::Vector3d t = T.translation();
+    const double yaw = std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * 180.0 / M_PI;
+    return {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}, {"yaw_deg", yaw}};
+}
+
 nlohmann::json ToJson(const RecognizeResult& r) {
     nlohmann::json j;
     j["status"] = ToString(r.status.code());
@@ -79,17 +88,24 @@ nlohmann::json ToJson(const RecognizeResult& r) {
     j["latency_ms"] = r.latency_ms;
     j["server"] = {{"queue_ms", r.server.queue_ms},     {"elevation_ms", r.server.elevation_ms},
                    {"network_ms", r.server.network_ms}, {"search_ms", r.server.search_ms},
-                   {"total_ms", r.server.total_ms},     {"batch_size", r.server.batch_size}};
+                   {"total_ms", r.server.total_ms},     {"batch_size", r.server.batch_size},
+                   {"verify_ms", r.server.verify_ms}};
     j["matches"] = nlohmann::json::array();
     for (const auto& m : r.matches) {
         const Eigen::Vector3d t = m.T_world_place.translation();
-        j["matches"].push_back({{"place_id", m.place_id},
-                                {"distance", m.distance},
-                                {"confidence", m.confidence},
-                                {"accepted", m.accepted},
-                                {"source_run", m.source_run},
-                                {"source_frame", m.source_frame},
-                                {"position", {t.x(), t.y(), t.z()}}});
+        j["matches"].push_back(
+            {{"place_id", m.place_id},
+             {"distance", m.distance},
+             {"confidence", m.confidence},
+             {"accepted", m.accepted},
+             {"source_run", m.source_run},
+             {"source_frame", m.source_frame},
+             {"position", {t.x(), t.y(), t.z()}},
+             {"verified", m.verified},
+             {"T_place_query", PoseJson(m.T_place_query)},
+             {"query_position",
+              {m.T_world_query().translation().x(), m.T_world_query().translation().y(),
+               m.T_world_query().translation().z()}}});
     }
     return j;
 }

@@ -151,8 +151,8 @@ void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome
         pm.T_world_place(msgconv::PoseToMsg(m.T_world_place));
         pm.source_run(m.source_run);
         pm.source_frame(static_cast<uint32_t>(m.source_frame));
-        pm.T_place_query(msgconv::PoseToMsg(Eigen::Isometry3d::Identity()));
-        pm.verified(false);  // no geometric verification yet
+        pm.T_place_query(msgconv::PoseToMsg(m.T_place_query));
+        pm.verified(m.verified);
         matches.push_back(std::move(pm));
     }
     reply.matches(std::move(matches));
@@ -163,6 +163,7 @@ void FillRecognizeReply(const RecognizeJob& job, const RecognizeOutcome& outcome
     t.search_ms(outcome.timing.search_ms);
     t.total_ms(outcome.timing.total_ms);
     t.batch_size(static_cast<uint32_t>(outcome.timing.batch_size));
+    t.verify_ms(outcome.timing.verify_ms);
     reply.timing(t);
 }
 

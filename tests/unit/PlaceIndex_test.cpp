@@ -214,7 +214,7 @@ TEST(PlaceIndex, LoadOrBuildSavesBesideTheMapAndReusesIt) {
     SyntheticRouteConfig route;
     route.dim = 64;
     for (auto& d : MakeRouteDescriptors(3000, route))
-        map.places.push_back({d, {}, "r", 0, 0, "sun"});
+        map.places.push_back({d, {}, "r", 0, 0, "sun", {}});
     const std::string map_path = dir.File("ref.map");
     IndexConfig c;
     c.auto_flann_min_places = 1000;
@@ -240,7 +240,7 @@ PlaceMap RouteMap(size_t count, int dim) {
     SyntheticRouteConfig route;
     route.dim = dim;
     for (auto& d : MakeRouteDescriptors(count, route))
-        map.places.push_back({d, {}, "r", 0, 0, "sun"});
+        map.places.push_back({d, {}, "r", 0, 0, "sun", {}});
     return map;
 }
 

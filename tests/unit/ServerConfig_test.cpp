@@ -31,6 +31,7 @@ elevation: {image: {rows: 64, cols: 64}}
 queue: {worker_threads: 2, max_batch: 8, capacity: 5}
 sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3}
 map_max_bytes: 1048576
+verification: {verify_k: 5, min_overlap: 0.4, max_coarse_turn_deg: 3}
 status_period_s: 0.5
 log_level: debug
 )"));
@@ -54,6 +55,10 @@ log_level: debug
     EXPECT_DOUBLE_EQ(c->sessions.probation_s, 4.0);
     EXPECT_EQ(c->sessions.ingest_queue_per_robot, 3);
     EXPECT_EQ(c->map_max_bytes, 1048576u);
+    EXPECT_EQ(c->verification.verify_k, 5);
+    EXPECT_DOUBLE_EQ(c->verification.thresholds.min_overlap, 0.4);
+    EXPECT_DOUBLE_EQ(c->verification.thresholds.max_coarse_turn_deg, 3.0);
+    EXPECT_DOUBLE_EQ(c->verification.thresholds.min_inlier_share, 0.7);  // default kept
     EXPECT_TRUE(ValidateServerConfig(*c).ok());
 }
 
@@ -92,6 +97,16 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     bad.model_path = "m.pt";
     bad.sessions.probation_s = -1;
     EXPECT_NE(ValidateServerConfig(bad).message().find("probation_s"), std::string::npos);
+    bad = ServerConfig();
+    bad.model_path = "m.pt";
+    bad.verification.verify_k = -1;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("verify_k"), std::string::npos);
+    bad.verification.verify_k = 3;
+    bad.verification.thresholds.min_overlap = 1.5;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("min_overlap"), std::string::npos);
+    c = LoadServerConfig(Write("verification: {verify: 3}\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("verification.verify"), std::string::npos);
     c = LoadServerConfig(Write("map_max_bytes: -5\n"));
     ASSERT_FALSE(c.ok());
     EXPECT_NE(c.status().message().find("map_max_bytes"), std::string::npos);

@@ -1,0 +1,40 @@
+#include "server/PlaceVerifier.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "common/registration/PlaceGeometry.hpp"
+
+namespace coral::server {
+
+float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const ElevationImage& query,
+                    std::vector<MatchResult>& matches) {
+    const auto start = std::chrono::steady_clock::now();
+    const size_t n = std::min(matches.size(), static_cast<size_t>(std::max(config.verify_k, 0)));
+    for (size_t i = 0; i < n; ++i) {
+        MatchResult& m = matches[i];
+        if (m.place_id < 0 || m.place_id >= static_cast<int>(map.places.size())) continue;
+        const Place& place = map.places[m.place_id];
+        Result<ElevationImage> stored =
+            DecodePlaceGeometry(place.geometry, map.geometry_window, place.T_world_lidar);
+        if (!stored.ok()) continue;  // no geometry (an older map) or another window: unverified
+        Result<RegistrationResult> r = RegisterElevation(*stored, query, config.registration);
+        if (!r.ok() || !r->ok) continue;
+        m.T_place_query = r->T_place_query;
+        m.registration_score = static_cast<float>(RegistrationScore(*r));
+        m.verified = Verified(*r, config.verification);
+        if (m.verified) {
+            m.confidence = std::max(m.confidence, static_cast<float>(config.verified_confidence));
+            m.accepted = true;
+        }
+    }
+    std::stable_sort(matches.begin(), matches.begin() + static_cast<std::ptrdiff_t>(n),
+                     [](const MatchResult& a, const MatchResult& b) {
+                         if (a.verified != b.verified) return a.verified;
+                         return a.verified && a.registration_score > b.registration_score;
+                     });
+    return std::chrono::duration<float, std::milli>(std::chrono::steady_clock::now() - start)
+        .count();
+}
+
+}  // namespace coral::server

@@ -1,0 +1,27 @@
+#pragma once
+// Geometric verification of a query's best matches (issue 14): each of the first verify_k
+// matches whose place stores geometry (map format 2) is registered against the query's
+// elevation image (common/registration); the match gets T_place_query, `verified` and its
+// registration score, and verified matches move first, best score first (the rest keep their
+// descriptor order). Places without geometry stay unverified with T_place_query = identity.
+#include <vector>
+
+#include "common/elevation/ElevationImage.hpp"
+#include "common/map/PlaceMap.hpp"
+#include "common/registration/Verification.hpp"
+#include "server/Jobs.hpp"
+
+namespace coral::server {
+
+struct VerifyConfig {
+    int verify_k = 3;  // 0 = no verification (T_place_query identity, verified false)
+    RegistrationOptions registration;
+    VerificationConfig verification;
+    double verified_confidence = 0.95;  // a verified match's confidence is at least this
+};
+
+// Returns the milliseconds spent (the reply's verify_ms).
+float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const ElevationImage& query,
+                    std::vector<MatchResult>& matches);
+
+}  // namespace coral::server

@@ -1,0 +1,71 @@
+// PlaceVerifier (server): the best matches are registered against the query's elevation image;
+// the true place is verified with the right relative pose and moves first, a place elsewhere is
+// not verified, a place without stored geometry (an older map) stays unverified with identity.
+#include "server/PlaceVerifier.hpp"
+
+#include <gtest/gtest.h>
+
+#include "common/registration/PlaceGeometry.hpp"
+#include "tests/unit/ElevationTown.hpp"
+
+namespace coral::server {
+namespace {
+
+using test::HandMade;
+using test::Town;
+
+Place WithGeometry(const ElevationImage& image, const Eigen::Isometry3d& pose) {
+    Place p;
+    p.descriptor = {1.f};
+    p.T_world_lidar = pose;
+    p.geometry = *EncodePlaceGeometry(image);
+    return p;
+}
+
+TEST(PlaceVerifier, VerifiesTheTruePlaceAndMovesItFirst) {
+    const testing::Scene town = Town(21), elsewhere = Town(22);
+    const Eigen::Isometry3d at = testing::StreetPose(town, 0, 0, 0.4);
+    const Eigen::Isometry3d query_pose = testing::StreetPose(town, 3.0, -1.0, 0.4 + M_PI - 0.1);
+    PlaceMap map;
+    map.descriptor_dim = 1;
+    map.places.push_back(WithGeometry(HandMade(elsewhere, at), at));  // 0: another street
+    map.places.push_back(WithGeometry(HandMade(town, at), at));       // 1: the true place
+    Place old = map.places[1];
+    old.geometry.clear();  // 2: the same place from a map without geometry
+    map.places.push_back(old);
+    map.geometry_window = WindowOf(HandMade(town, at).config);
+
+    std::vector<MatchResult> matches(3);
+    for (int i = 0; i < 3; ++i) {
+        matches[i].place_id = i;
+        matches[i].confidence = 0.2f;
+    }
+    VerifyConfig config;
+    const float ms = VerifyMatches(config, map, HandMade(town, query_pose), matches);
+    EXPECT_GT(ms, 0.f);
+    ASSERT_EQ(matches.size(), 3u);
+    EXPECT_EQ(matches[0].place_id, 1);
+    EXPECT_TRUE(matches[0].verified);
+    EXPECT_TRUE(matches[0].accepted);
+    EXPECT_GE(matches[0].confidence, 0.95f);
+    const Eigen::Isometry3d truth = at.inverse() * query_pose;
+    EXPECT_LT((matches[0].T_place_query.translation() - truth.translation()).norm(), 0.3);
+    const Eigen::AngleAxisd err(matches[0].T_place_query.linear().transpose() * truth.linear());
+    EXPECT_LT(err.angle() * 180 / M_PI, 1.0);
+    // The other two keep their order, unverified; the one without geometry keeps identity.
+    EXPECT_EQ(matches[1].place_id, 0);
+    EXPECT_FALSE(matches[1].verified);
+    EXPECT_EQ(matches[2].place_id, 2);
+    EXPECT_FALSE(matches[2].verified);
+    EXPECT_TRUE(matches[2].T_place_query.isApprox(Eigen::Isometry3d::Identity()));
+
+    // verify_k 0: nothing registered.
+    std::vector<MatchResult> plain(1);
+    plain[0].place_id = 1;
+    config.verify_k = 0;
+    VerifyMatches(config, map, HandMade(town, query_pose), plain);
+    EXPECT_FALSE(plain[0].verified);
+}
+
+}  // namespace
+}  // namespace coral::server
