@@ -163,7 +163,7 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
 
 nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
     int answered = 0, lost = 0, timeouts = 0, errors = 0, ok = 0, scored = 0, hits = 0;
-    std::vector<double> latency, queue, elevation, network, search, total, batch;
+    std::vector<double> latency, queue, elevation, network, search, verify, total, batch;
     std::map<std::string, int> statuses;
     std::map<uint64_t, int> versions;
     for (const auto& r : records) {
@@ -185,6 +185,7 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
         elevation.push_back(r.result.server.elevation_ms);
         network.push_back(r.result.server.network_ms);
         search.push_back(r.result.server.search_ms);
+        verify.push_back(r.result.server.verify_ms);
         total.push_back(r.result.server.total_ms);
         batch.push_back(r.result.server.batch_size);
         if (r.has_positive) {
@@ -192,7 +193,7 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
             hits += r.hit ? 1 : 0;
         }
     }
-    const double compute = Mean(elevation) + Mean(network) + Mean(search);
+    const double compute = Mean(elevation) + Mean(network) + Mean(search) + Mean(verify);
     nlohmann::json j;
     j["sent"] = records.size();
     j["answered"] = answered;
@@ -211,11 +212,13 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
                       {"elevation_mean", Mean(elevation)},
                       {"network_mean", Mean(network)},
                       {"search_mean", Mean(search)},
+                      {"verify_mean", Mean(verify)},
                       {"total_mean", Mean(total)},
                       {"total_p50", Percentile(total, 0.5)},
                       {"total_p99", Percentile(total, 0.99)},
                       {"batch_mean", Mean(batch)}};
-    // Share of the end-to-end latency the server spent computing (elevation + network + search).
+    // Share of the end-to-end latency the server spent computing (elevation + network + search +
+    // verification).
     j["server_compute_share"] = Mean(latency) > 0 ? compute / Mean(latency) : 0.0;
     j["recall_at_1"] = scored > 0 ? static_cast<double>(hits) / scored : 0.0;
     j["scored_queries"] = scored;
