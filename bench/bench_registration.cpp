@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
         const Eigen::Isometry3d truth = place_pose.inverse() * c.pose;
         const double t_err = (last.T_place_query.translation() - truth.translation()).norm();
         const Eigen::Matrix3d dR = last.T_place_query.linear().transpose() * truth.linear();
-        const double yaw_err = std::abs(std::atan2(dR(1, 0), dR(0, 0))) * 180.0 / M_PI;
+        const double yaw_err = std::abs(coral::YawOf(dR)) * 180.0 / M_PI;
         std::printf(
             "%-22s median ms: place fields %.3f, coarse %.3f, one refinement %.3f, verification "
             "(fields + RegisterElevation) %.3f | error %.3f m, %.3f deg | overlap %.2f, inliers "

@@ -30,8 +30,8 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const Eleva
     }
     std::stable_sort(matches.begin(), matches.begin() + static_cast<std::ptrdiff_t>(n),
                      [](const MatchResult& a, const MatchResult& b) {
-                         if (a.verified != b.verified) return a.verified;
-                         return a.verified && a.registration_score > b.registration_score;
+                         return RanksBefore(a.verified, a.registration_score, b.verified,
+                                            b.registration_score);
                      });
     return std::chrono::duration<float, std::milli>(std::chrono::steady_clock::now() - start)
         .count();

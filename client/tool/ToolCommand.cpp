@@ -1,8 +1,9 @@
 #include "client/tool/ToolCommand.hpp"
 
 #include <cmath>
-
 #include <iostream>
+
+#include "common/registration/Pose2.hpp"
 
 namespace coral::clienttool {
 
@@ -74,7 +75,7 @@ int Report(const DdsOptions& options, const nlohmann::json& j, const std::string
 // x, y, z [m] and yaw [deg] of a relative pose.
 nlohmann::json PoseJson(const Eigen::Isometry3d& T) {
     const Eigen::Vector3d t = T.translation();
-    const double yaw = std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * 180.0 / M_PI;
+    const double yaw = YawOf(T.linear()) * 180.0 / M_PI;
     return {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}, {"yaw_deg", yaw}};
 }
 

@@ -16,11 +16,6 @@ double Quantile(std::vector<double> v, double q) {
     return v[i] + (pos - i) * (v[j] - v[i]);
 }
 
-double YawOf(const Eigen::Matrix3d& R) {
-    const Eigen::Vector3d x = R.col(0);
-    return std::atan2(x.y(), x.x());
-}
-
 }  // namespace
 
 PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
@@ -92,8 +87,7 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
                 top.push_back({cands[c], &RegisterPair(db[cands[c].place], q)});
             // Verified first, by score; then the others in their descriptor order.
             std::stable_sort(top.begin(), top.end(), [](const Scored& a, const Scored& b) {
-                if (a.reg->verified != b.reg->verified) return a.reg->verified;
-                return a.reg->verified && a.reg->score > b.reg->score;
+                return RanksBefore(a.reg->verified, a.reg->score, b.reg->verified, b.reg->score);
             });
             for (size_t c = 0; c < top.size(); ++c) cands[c] = top[c].match;
 

@@ -19,14 +19,13 @@ HeightField::HeightField(const ElevationImage& image, double smooth_cells)
             heights_.at<float>(r, c) = static_cast<float>(config_.GreyToHeight(v));
             valid_.at<uint8_t>(r, c) = 1;
         }
-    const cv::Mat& h = g;
     if (smooth_cells > 0) {
         cv::Mat weight, blurred, w;
         valid_.convertTo(weight, CV_32F);
         cv::GaussianBlur(heights_, blurred, cv::Size(), smooth_cells);
         cv::GaussianBlur(weight, w, cv::Size(), smooth_cells);
-        for (int r = 0; r < h.rows; ++r)
-            for (int c = 0; c < h.cols; ++c)
+        for (int r = 0; r < g.rows; ++r)
+            for (int c = 0; c < g.cols; ++c)
                 if (valid_.at<uint8_t>(r, c))
                     heights_.at<float>(r, c) = blurred.at<float>(r, c) / w.at<float>(r, c);
     }

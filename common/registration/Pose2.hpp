@@ -16,6 +16,9 @@ struct Pose2 {
     }
 };
 
+// Yaw [rad] of a rotation: the heading of its x axis in the horizontal plane.
+inline double YawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
 // Angle wrapped to (-pi, pi].
 inline double WrapAngle(double a) {
     a = std::fmod(a + M_PI, 2 * M_PI);

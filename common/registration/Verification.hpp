@@ -24,4 +24,11 @@ double RegistrationScore(const RegistrationResult& r);
 // True only when every signal holds.
 bool Verified(const RegistrationResult& r, const VerificationConfig& config);
 
+// The re-ranking order of candidates (a strict weak order for a stable sort): verified ones
+// first, by score; unverified ones keep their order among themselves.
+inline bool RanksBefore(bool verified_a, double score_a, bool verified_b, double score_b) {
+    if (verified_a != verified_b) return verified_a;
+    return verified_a && score_a > score_b;
+}
+
 }  // namespace coral

@@ -24,7 +24,7 @@ using test::Town;
 Pose2 Truth(const Eigen::Isometry3d& T_world_place, const Eigen::Isometry3d& T_world_query) {
     const Eigen::Isometry3d T = HeadingFrame(T_world_place).inverse() * HeadingFrame(T_world_query);
     Pose2 p;
-    p.yaw_rad = std::atan2(T.linear()(1, 0), T.linear()(0, 0));
+    p.yaw_rad = YawOf(T.linear());
     p.t = T.translation().head<2>();
     return p;
 }
