@@ -176,6 +176,14 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
                    File("x.json"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("robot-centred"), std::string::npos) << out.text;
+    out = RunCoral("eval --verify-k 3 --descriptor scancontext --dataset " + Dataset() +
+                   " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--verify-k"), std::string::npos) << out.text;
+    out = RunCoral("eval --verify-k 500 --model " + Model() + " --dataset " + Dataset() +
+                   " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--verify-k"), std::string::npos) << out.text;
     out = RunCoral("sim --small --route spiral --out " + File("spiral"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--route must be loop or tour"), std::string::npos) << out.text;
