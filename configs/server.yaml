@@ -41,11 +41,12 @@ sessions:
   ingest_queue_per_robot: 32     # a robot publishing faster than integration drops its own oldest
   ingest_queue_per_thread: 64
 verification:                    # registration of the best matches (docs/service.md, issue 14)
-  verify_k: 3                    # matches registered per query (0 = off); verified ones move first
+  verify_k: 5                    # matches registered per query (0 = off); verified ones move first
   min_overlap: 0.5               # share of the query's cells that land on the place's
   min_inlier_share: 0.7          # of those, share whose heights agree within 0.3 m
   min_conditioning: 0.02         # both horizontal directions constrained (not a bare corridor)
-  max_coarse_shift_m: 3.0        # refinement moved the coarse estimate at most this far
+  max_coarse_shift_m: 1.25       # refinement moved the coarse estimate at most this far
   max_coarse_turn_deg: 5.0
+  # min_score: 0.2               # least peak x overlap x inlier share; unset = the model's calibration
 status_period_s: 1.0
 log_level: info

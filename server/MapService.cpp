@@ -137,11 +137,18 @@ MapOutcome MapService::Serve(const MapJob& job) {
             place.frame = static_cast<int>(session->stats().scans);
             place.stamp = observation->stamp;
             place.condition = "live";
-            // Its geometry, so later queries can register against it (a place stays usable for
-            // retrieval without it).
-            if (auto geometry = EncodePlaceGeometry(observation->elevation); geometry.ok())
-                place.geometry = std::move(geometry).value();
-            auto id = maps_.AddPlace(std::move(place), WindowOf(observation->elevation.config));
+            // Its geometry, sampled as the map's places are, so later queries can register
+            // against it (a place stays usable for retrieval without it).
+            GeometrySampling sampling = GeometrySampling::kMean;
+            if (auto current = maps_.Current(); current && current->map.geometry_window.rows > 0)
+                sampling = current->map.geometry_window.sampling;
+            GeometryWindow window;
+            if (const ElevationImage* image = ImageForSampling(*observation, sampling)) {
+                if (auto geometry = EncodePlaceGeometry(*image); geometry.ok())
+                    place.geometry = std::move(geometry).value();
+                window = WindowOf(image->config, sampling);
+            }
+            auto id = maps_.AddPlace(std::move(place), window);
             if (!id.ok()) return Info(id.status());
             spdlog::info("place {} added from robot {} (map version {})", *id, job.robot_id,
                          maps_.version());

@@ -7,10 +7,13 @@
 
 namespace coral::server {
 
-float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const ElevationImage& query,
-                    std::vector<MatchResult>& matches) {
+float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
+                    const PlaceObservation& observation, std::vector<MatchResult>& matches) {
     const auto start = std::chrono::steady_clock::now();
     const size_t n = std::min(matches.size(), static_cast<size_t>(std::max(config.verify_k, 0)));
+    const ElevationImage* query = ImageForSampling(observation, map.geometry_window.sampling);
+    if (n == 0 || !query || !CheckRegistrable(*query, "query").ok()) return 0.f;
+    const QueryFields query_fields(*query, config.registration);  // once for all candidates
     for (size_t i = 0; i < n; ++i) {
         MatchResult& m = matches[i];
         if (m.place_id < 0 || m.place_id >= static_cast<int>(map.places.size())) continue;
@@ -18,7 +21,9 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const Eleva
         Result<ElevationImage> stored =
             DecodePlaceGeometry(place.geometry, map.geometry_window, place.T_world_lidar);
         if (!stored.ok()) continue;  // no geometry (an older map) or another window: unverified
-        Result<RegistrationResult> r = RegisterElevation(*stored, query, config.registration);
+        const PlaceFields place_fields(*stored, config.registration);
+        Result<RegistrationResult> r =
+            RegisterElevation(place_fields, query_fields, config.registration);
         if (!r.ok() || !r->ok) continue;
         m.T_place_query = r->T_place_query;
         m.registration_score = static_cast<float>(RegistrationScore(*r));

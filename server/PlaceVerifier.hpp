@@ -6,7 +6,7 @@
 // descriptor order). Places without geometry stay unverified with T_place_query = identity.
 #include <vector>
 
-#include "common/elevation/ElevationImage.hpp"
+#include "common/elevation/Observation.hpp"
 #include "common/map/PlaceMap.hpp"
 #include "common/registration/Verification.hpp"
 #include "server/Jobs.hpp"
@@ -21,7 +21,8 @@ struct VerifyConfig {
 };
 
 // Returns the milliseconds spent (the reply's verify_ms).
-float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const ElevationImage& query,
+// The query's image is the observation's one sampled as the map's geometry (ImageForSampling).
+float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const PlaceObservation& query,
                     std::vector<MatchResult>& matches);
 
 }  // namespace coral::server

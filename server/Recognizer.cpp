@@ -273,8 +273,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                 r.source_frame = place.frame;
                 outcome.matches.push_back(std::move(r));
             }
-            outcome.timing.verify_ms = VerifyMatches(
-                config_.verify, map->map, ready[i].observation.elevation, outcome.matches);
+            outcome.timing.verify_ms =
+                VerifyMatches(config_.verify, map->map, ready[i].observation, outcome.matches);
         }
         const bool served = outcome.status.ok();
         Answer(job, std::move(outcome));

@@ -1,5 +1,6 @@
 #pragma once
 // Everything coral-server is configured with; filled from YAML in ServerYaml.cpp only.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,8 +36,10 @@ struct SessionConfig {
 // The `verification:` section: how many of the best matches are registered and the thresholds
 // of the decision (common/registration/Verification.hpp).
 struct VerificationSection {
-    int verify_k = 3;
+    int verify_k = 5;
     VerificationConfig thresholds;
+    // thresholds.min_score from the config; unset: the model's calibrated verify_min_score.
+    std::optional<double> min_score;
 };
 
 struct ServerConfig {

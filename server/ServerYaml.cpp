@@ -107,7 +107,7 @@ void ReadSessions(const YAML::Node& n, SessionConfig& c) {
 void ReadVerification(const YAML::Node& n, VerificationSection& c) {
     CheckKeys(n, "verification",
               {"verify_k", "min_overlap", "min_inlier_share", "min_conditioning",
-               "max_coarse_shift_m", "max_coarse_turn_deg"});
+               "max_coarse_shift_m", "max_coarse_turn_deg", "min_score"});
     Read(n, "verify_k", "verification", c.verify_k);
     VerificationConfig& t = c.thresholds;
     Read(n, "min_overlap", "verification", t.min_overlap);
@@ -115,6 +115,10 @@ void ReadVerification(const YAML::Node& n, VerificationSection& c) {
     Read(n, "min_conditioning", "verification", t.min_conditioning);
     Read(n, "max_coarse_shift_m", "verification", t.max_coarse_shift_m);
     Read(n, "max_coarse_turn_deg", "verification", t.max_coarse_turn_deg);
+    if (n && n["min_score"]) {
+        Read(n, "min_score", "verification", t.min_score);
+        c.min_score = t.min_score;
+    }
 }
 
 }  // namespace

@@ -49,8 +49,13 @@ Eigen::Isometry3d HeadingFrame(const Eigen::Isometry3d& T_world_lidar) {
     return T_world_window;
 }
 
-ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
-                                   const ElevationImageConfig& config) {
+namespace {
+
+// A window cell's surface from the map cells under it: `sub` x `sub` sample points spread over
+// the cell; the highest (the network's input) or the mean of those that hit observed cells.
+template <bool kMean>
+ElevationImage SampleWindow(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
+                            const ElevationImageConfig& config, int sub) {
     ElevationImage out;
     out.config = config;
     const int rows = config.rows;
@@ -65,34 +70,41 @@ ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometr
     const double lidar_z = T_world_lidar.translation().z();
     const Eigen::Matrix2d R = T_world_window.linear().topLeftCorner<2, 2>();
     const Eigen::Vector2d t = T_world_window.translation().head<2>();
-    // Sub-samples per window cell side: one per map cell the window cell spans.
-    const int k =
-        std::max(1, static_cast<int>(std::lround(config.cell_size_m / map.config().cell_size_m)));
-    const double step = config.cell_size_m / k;
+    const double step = config.cell_size_m / sub;
     for (int r = 0; r < rows; ++r) {
         uint8_t* grey = out.grey.ptr<uint8_t>(r);
         uint8_t* valid = out.valid.ptr<uint8_t>(r);
         float* height = out.height_m.ptr<float>(r);
         for (int c = 0; c < cols; ++c) {
             const Eigen::Vector2d centre = WindowCellCentre(config, r, c);
-            const ElevationCell* cell = nullptr;
-            for (int i = 0; i < k; ++i) {
-                for (int j = 0; j < k; ++j) {
-                    const Eigen::Vector2d offset((i - 0.5 * (k - 1)) * step,
-                                                 (j - 0.5 * (k - 1)) * step);
+            double best = -std::numeric_limits<double>::infinity(), sum = 0.0;
+            int hits = 0;
+            for (int i = 0; i < sub; ++i) {
+                for (int j = 0; j < sub; ++j) {
+                    const Eigen::Vector2d offset((i - 0.5 * (sub - 1)) * step,
+                                                 (j - 0.5 * (sub - 1)) * step);
                     const Eigen::Vector2d p_world = t + R * (centre + offset);
-                    const ElevationCell* sub = map.CellAt(p_world.x(), p_world.y());
-                    if (sub && (!cell || sub->height_m > cell->height_m)) cell = sub;
+                    const ElevationCell* cell = map.CellAt(p_world.x(), p_world.y());
+                    if (!cell) continue;
+                    ++hits;
+                    sum += cell->height_m;
+                    best = std::max(best, static_cast<double>(cell->height_m));
                 }
             }
-            if (!cell) continue;
-            const double h = cell->height_m - lidar_z;
+            if (hits == 0) continue;
+            const double h = (kMean ? sum / hits : best) - lidar_z;
             height[c] = static_cast<float>(h);
             grey[c] = config.HeightToGrey(h);
             valid[c] = 255;
         }
     }
-    if (!config.fill_unobserved) return out;
+    return out;
+}
+
+void FillUnobserved(ElevationImage& out) {
+    const ElevationImageConfig& config = out.config;
+    const int rows = config.rows;
+    const int cols = config.cols;
 
     // 3x3 mean of observed neighbours for unobserved cells (one pass over the originals).
     const cv::Mat observed = out.valid.clone();
@@ -119,6 +131,28 @@ ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometr
             out.valid.at<uint8_t>(r, c) = 255;
         }
     }
+}
+
+}  // namespace
+
+ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
+                                   const ElevationImageConfig& config) {
+    // Sub-samples per window cell side: one per map cell the window cell spans.
+    const int k =
+        std::max(1, static_cast<int>(std::lround(config.cell_size_m / map.config().cell_size_m)));
+    ElevationImage out = SampleWindow<false>(map, T_world_lidar, config, k);
+    if (config.fill_unobserved) FillUnobserved(out);
+    return out;
+}
+
+ElevationImage BuildGeometryImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
+                                  const ElevationImageConfig& config) {
+    // Two sample points per map cell side, so that the share of a window cell a wall covers
+    // moves its value smoothly as the window moves.
+    const int k = std::max(
+        2, static_cast<int>(std::lround(2 * config.cell_size_m / map.config().cell_size_m)));
+    ElevationImage out = SampleWindow<true>(map, T_world_lidar, config, k);
+    if (config.fill_unobserved) FillUnobserved(out);
     return out;
 }
 

@@ -56,4 +56,11 @@ Eigen::Isometry3d HeadingFrame(const Eigen::Isometry3d& T_world_lidar);
 ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
                                    const ElevationImageConfig& config);
 
+// The same window for registration (issue 14): each cell the mean height of 2 x 2 sample points
+// per map cell it spans. The highest map cell makes every edge jump by whole window cells as the
+// robot moves (a wall anywhere in a cell fills it), which limits a relative pose to about a
+// quarter cell; the mean keeps where in the cell the edge lies.
+ElevationImage BuildGeometryImage(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
+                                  const ElevationImageConfig& config);
+
 }  // namespace coral

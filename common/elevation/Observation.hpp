@@ -11,6 +11,9 @@ namespace coral {
 
 struct PlaceObservation {
     ElevationImage elevation;
+    // The same window sampled for registration (BuildGeometryImage): what a map stores as the
+    // place's geometry and what a query is registered with. Empty when not asked for.
+    ElevationImage geometry;
     cv::Mat image;  // camera image, BGR8, original size (empty = no camera)
     CameraIntrinsics intrinsics;
     Eigen::Isometry3d T_lidar_camera = Eigen::Isometry3d::Identity();

@@ -92,6 +92,7 @@ Result<PlaceObservation> ObservationBuilder::Build() const {
     obs.T_world_lidar = map_.last_pose();
     obs.stamp = map_.last_stamp();
     obs.elevation = BuildElevationImage(map_, obs.T_world_lidar, config_.image);
+    if (config_.geometry) obs.geometry = BuildGeometryImage(map_, obs.T_world_lidar, config_.image);
     obs.image = image_;
     obs.intrinsics = intrinsics_;
     obs.T_lidar_camera = T_lidar_camera_;

@@ -16,6 +16,7 @@ namespace coral {
 struct ObservationConfig {
     ElevationMapConfig map;
     ElevationImageConfig image;
+    bool geometry = true;  // also build PlaceObservation::geometry (for registration)
 
     // Also checks that the map holds the image window at any heading.
     Status Validate() const;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 
 namespace coral {
 namespace {
@@ -46,19 +47,75 @@ PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
     return s;
 }
 
+VerificationCalibration CalibrateVerification(const std::vector<PoseOutcome>& outcomes,
+                                              const VerificationConfig& base,
+                                              double target_precision) {
+    VerificationConfig gates = base;
+    gates.min_score = 0.0;
+    std::vector<std::pair<double, bool>> scored;  // (score, top-1 is a true place)
+    int with_true = 0;
+    for (const PoseOutcome& o : outcomes) {
+        if (o.has_true_place) ++with_true;
+        if (o.registered && Verified(o.registration, gates))
+            scored.emplace_back(RegistrationScore(o.registration), o.true_place);
+    }
+    std::sort(scored.begin(), scored.end(),
+              [](const auto& a, const auto& b) { return a.first > b.first; });
+    VerificationCalibration best, best_f1;
+    double f1_max = -1.0;
+    int correct = 0;
+    for (size_t i = 0; i < scored.size(); ++i) {
+        correct += scored[i].second ? 1 : 0;
+        // Thresholds only between distinct scores: all matches at a score pass together.
+        if (i + 1 < scored.size() && scored[i + 1].first == scored[i].first) continue;
+        VerificationCalibration c;
+        c.min_score = scored[i].first;
+        c.verified = static_cast<int>(i + 1);
+        c.precision = static_cast<double>(correct) / c.verified;
+        c.recall = with_true > 0 ? static_cast<double>(correct) / with_true : 0.0;
+        if (c.precision >= target_precision) {
+            c.reached_target = true;
+            best = c;  // the lowest threshold that keeps the precision
+        }
+        const double f1 =
+            c.precision + c.recall > 0 ? 2 * c.precision * c.recall / (c.precision + c.recall) : 0;
+        if (f1 > f1_max) {
+            f1_max = f1;
+            best_f1 = c;
+        }
+    }
+    return best.reached_target ? best : best_f1;
+}
+
+nlohmann::json VerificationCalibrationJson(const VerificationCalibration& c) {
+    return {{"min_score", c.min_score},
+            {"reached_target_precision", c.reached_target},
+            {"verified", c.verified},
+            {"precision", c.precision},
+            {"recall", c.recall}};
+}
+
 PoseEvaluator::PoseEvaluator(const std::vector<EvalItem>& items,
                              const std::vector<ElevationImage>& elevation,
                              const std::vector<Eigen::Isometry3d>& pose, PoseEvalConfig config)
     : items_(items), elevation_(elevation), pose_(pose), config_(std::move(config)) {}
 
-const PoseEvaluator::Registered& PoseEvaluator::RegisterPair(int place, int query) {
+const PoseEvaluator::Registered& PoseEvaluator::RegisterPair(
+    int place, int query, std::unique_ptr<QueryFields>& query_fields) {
     const auto key = std::make_pair(place, query);
     auto it = cache_.find(key);
     if (it != cache_.end()) return it->second;
     Registered out;
     const auto t0 = std::chrono::steady_clock::now();
-    Result<RegistrationResult> r =
-        RegisterElevation(elevation_[place], elevation_[query], config_.registration);
+    Result<RegistrationResult> r = Status::BadInput("not registrable");
+    const ElevationImage& p = elevation_[place];
+    const ElevationImage& q = elevation_[query];
+    if (CheckRegistrable(p, "place").ok() && CheckRegistrable(q, "query").ok()) {
+        // The query's side once for its candidates, as the server does.
+        if (!query_fields) query_fields = std::make_unique<QueryFields>(q, config_.registration);
+        r = RegisterElevation(PlaceFields(p, config_.registration), *query_fields,
+                              config_.registration);
+    }
     ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ++registrations_;
     if (r.ok()) {
@@ -83,8 +140,9 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
             };
             std::vector<Scored> top;
             const size_t n = std::min<size_t>(cands.size(), std::max(config_.verify_k, 0));
+            std::unique_ptr<QueryFields> query_fields;
             for (size_t c = 0; c < n; ++c)
-                top.push_back({cands[c], &RegisterPair(db[cands[c].place], q)});
+                top.push_back({cands[c], &RegisterPair(db[cands[c].place], q, query_fields)});
             // Verified first, by score; then the others in their descriptor order.
             std::stable_sort(top.begin(), top.end(), [](const Scored& a, const Scored& b) {
                 return RanksBefore(a.reg->verified, a.reg->score, b.reg->verified, b.reg->score);
@@ -107,6 +165,8 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
                 const int p = db[top.front().match.place];
                 o.true_place = (items_[p].xy - qi_item.xy).squaredNorm() <= r2;
                 o.registered = best.ok;
+                o.registration = best;
+                o.distance = top.front().match.distance;
                 o.verified = top.front().reg->verified;
                 if (best.ok) {
                     const Eigen::Isometry3d truth = pose_[p].inverse() * pose_[q];

@@ -5,6 +5,7 @@
 // <= 5 degrees, the LCDNet / BEVPlace++ convention) and the precision and recall of `verified`
 // over all queries. Used by `coral eval --verify-k K` as a wrapper around the protocol's RankFn.
 #include <map>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,6 +26,9 @@ struct PoseOutcome {
     bool verified = false;
     double translation_error_m = 0.0;  // |t_est - t_true| (3-D) [m]
     double yaw_error_deg = 0.0;
+    // The top-1's registration, for calibrating the verification (CalibrateVerification).
+    RegistrationResult registration;
+    double distance = 0.0;  // descriptor distance of the top-1
 };
 
 struct PoseSummary {
@@ -39,6 +43,21 @@ struct PoseSummary {
 };
 
 PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes);
+
+// The verification threshold a calibration picks (issue 14 item 4): min_score = the least
+// registration score (RegistrationScore) at which the top-1 matches that pass the other
+// thresholds of `base` are true places at least target_precision of the time, over all queries
+// (queries without a true place included, as the verified precision counts them).
+struct VerificationCalibration {
+    double min_score = 0.0;
+    bool reached_target = false;           // false: the max-F1 score instead (target never reached)
+    int verified = 0;                      // top-1 matches verified at min_score
+    double precision = 0.0, recall = 0.0;  // of them, on the calibration queries
+};
+VerificationCalibration CalibrateVerification(const std::vector<PoseOutcome>& outcomes,
+                                              const VerificationConfig& base,
+                                              double target_precision);
+nlohmann::json VerificationCalibrationJson(const VerificationCalibration& c);
 
 struct PoseEvalConfig {
     int verify_k = 3;  // candidates registered per query
@@ -71,7 +90,8 @@ class PoseEvaluator {
         bool verified = false;
         double score = 0.0;
     };
-    const Registered& RegisterPair(int place, int query);
+    const Registered& RegisterPair(int place, int query,
+                                   std::unique_ptr<QueryFields>& query_fields);
     std::map<std::pair<int, int>, Registered> cache_;      // (place item, query item)
     std::map<std::pair<int, int>, PoseOutcome> outcomes_;  // (first db item, query item)
     double ms_ = 0.0;

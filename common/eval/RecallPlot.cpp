@@ -1,28 +1,16 @@
 #include "common/eval/RecallPlot.hpp"
 
+#include "common/eval/PlotDraw.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace coral {
 namespace {
 
-const cv::Scalar kColours[] = {{180, 119, 31},  {14, 127, 255}, {44, 160, 44},   {40, 39, 214},
-                               {189, 103, 148}, {75, 86, 140},  {194, 119, 227}, {127, 127, 127},
-                               {34, 189, 188},  {207, 190, 23}};
-
-// OpenCV's Hershey fonts have no '@': it is written as " at ".
-void Text(cv::Mat& img, std::string s, cv::Point at, double scale, bool centre = false,
-          int thickness = 1) {
-    for (size_t p = s.find('@'); p != std::string::npos; p = s.find('@', p))
-        s.replace(p, 1, " at ");
-    int base = 0;
-    const cv::Size size = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &base);
-    if (centre) at.x -= size.width / 2;
-    cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, thickness, cv::LINE_AA);
-}
+using draw::Text;
 
 void DashedLine(cv::Mat& img, cv::Point2d a, cv::Point2d b, const cv::Scalar& c, int thickness) {
     const double len = cv::norm(b - a);
@@ -77,14 +65,10 @@ Status PlotRecallCurves(const std::vector<RecallCurve>& curves, const PlotConfig
     Text(img, "N (number of top database candidates)",
          {plot.x + plot.width / 2, config.height_px - 20}, 0.55, true);
     Text(img, config.title, {config.width_px / 2, 32}, 0.7, true, 2);
-    // Rotated y label.
-    cv::Mat label(26, 200, CV_8UC3, cv::Scalar(255, 255, 255));
-    Text(label, "Recall@N", {100, 19}, 0.55, true);
-    cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
-    label.copyTo(img(cv::Rect(6, plot.y + plot.height / 2 - 100, label.cols, label.rows)));
+    draw::YLabel(img, "Recall@N", plot);
     // Curves with markers.
     for (size_t c = 0; c < curves.size(); ++c) {
-        const cv::Scalar colour = kColours[c % (sizeof(kColours) / sizeof(kColours[0]))];
+        const cv::Scalar colour = draw::Colour(c);
         const auto& v = curves[c].recall_at_n;
         for (size_t i = 0; i < v.size(); ++i) {
             const cv::Point2d p = to_px(double(i + 1), v[i]);
@@ -106,7 +90,7 @@ Status PlotRecallCurves(const std::vector<RecallCurve>& curves, const PlotConfig
     cv::rectangle(img, box, {255, 255, 255}, cv::FILLED);
     cv::rectangle(img, box, {120, 120, 120}, 1);
     for (size_t c = 0; c < curves.size(); ++c) {
-        const cv::Scalar colour = kColours[c % (sizeof(kColours) / sizeof(kColours[0]))];
+        const cv::Scalar colour = draw::Colour(c);
         const int y = box.y + 16 + row_h * static_cast<int>(c);
         const cv::Point2d a(box.x + 10, y - 4), b(box.x + 45, y - 4);
         if (curves[c].dashed)
@@ -118,12 +102,7 @@ Status PlotRecallCurves(const std::vector<RecallCurve>& curves, const PlotConfig
                       curves[c].recall_at_n.empty() ? 0.0 : curves[c].recall_at_n[0]);
         Text(img, curves[c].label + buf, {box.x + 52, y}, 0.45);
     }
-    try {
-        if (!cv::imwrite(png_path, img)) return Status::BadInput("cannot write " + png_path);
-    } catch (const cv::Exception& e) {
-        return Status::BadInput("cannot write " + png_path + ": " + e.what());
-    }
-    return Status::Ok();
+    return draw::WritePng(img, png_path);
 }
 
 }  // namespace coral

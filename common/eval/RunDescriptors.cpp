@@ -35,13 +35,14 @@ std::vector<int> SelectFrames(const std::vector<Eigen::Isometry3d>& T_world_lida
 
 Status AppendPlaces(PlaceMap& map, const RunInfo& run, std::vector<DescribedFrame> frames) {
     for (DescribedFrame& f : frames) {
-        const GeometryWindow w = WindowOf(f.elevation.config);
+        const GeometryWindow w = WindowOf(f.geometry.config, GeometrySampling::kMean);
         if (map.geometry_window.rows == 0) map.geometry_window = w;
         if (map.geometry_window != w)
             return Status::BadInput(
                 "run " + run.name +
-                ": its elevation window differs from the map's geometry window");
-        Result<std::vector<uint8_t>> geometry = EncodePlaceGeometry(f.elevation);
+                ": its geometry window differs from the map's (another model window, or a map "
+                "of format 2 whose geometry is sampled the older way: rebuild it)");
+        Result<std::vector<uint8_t>> geometry = EncodePlaceGeometry(f.geometry);
         if (!geometry.ok()) return geometry.status();
         map.places.push_back({std::move(f.descriptor), f.T_world_lidar, run.name, f.frame, f.stamp,
                               run.condition, std::move(geometry).value()});
@@ -129,10 +130,12 @@ Result<std::vector<DescribedFrame>> DescribeRun(const Dataset& dataset, const Ru
                 return Status(obs.status().code(), Where(run, i) + obs.status().message());
             t.observation_ms += Ms(t0, Clock::now());
             out.push_back({i, frame->stamp, frame->T_world_lidar, {}, {}, {}});
-            ElevationImage& e = out.back().elevation;
-            e.grey = obs->elevation.grey;
-            e.config = obs->elevation.config;
-            e.T_lidar_window = obs->elevation.T_lidar_window;
+            ElevationImage& e = out.back().geometry;
+            const ElevationImage* g = ImageForSampling(*obs, GeometrySampling::kMean);
+            if (!g) return Status::Internal(Where(run, i) + "no geometry image was built");
+            e.grey = g->grey;
+            e.config = g->config;
+            e.T_lidar_window = g->T_lidar_window;
             pending.push_back(std::move(obs).value());
             if (static_cast<int>(pending.size()) >= std::max(options.batch, 1))
                 if (Status s = flush(); !s.ok()) return s;

@@ -31,9 +31,9 @@ struct DescribedFrame {
     Eigen::Isometry3d T_world_lidar = Eigen::Isometry3d::Identity();  // ground truth
     Descriptor descriptor;
     Descriptor turned;  // of the half-turned observation (DescribeOptions::half_turn), else empty
-    // The observation's elevation image (grey, config and T_lidar_window only): what a map
-    // stores as the place's geometry and what registration reads.
-    ElevationImage elevation;
+    // The observation's geometry image (BuildGeometryImage; grey, config and T_lidar_window
+    // only): what a map stores as the place's geometry and what registration reads.
+    ElevationImage geometry;
 };
 
 struct DescribeOptions {

@@ -32,8 +32,8 @@ size_t PlaceBytes(const Place& p, int dim) {
            p.run.size() + p.condition.size() + sizeof(uint32_t) + p.geometry.size();
 }
 
-// Format 2: the geometry window after the fingerprint.
-constexpr size_t kWindowBytes = 2 + 2 + 8 + 1 + 8 + 8;
+// Format 2: the geometry window after the fingerprint; format 3 adds its sampling byte.
+constexpr size_t kWindowBytes = 2 + 2 + 8 + 1 + 8 + 8 + 1;
 
 Status WriteWindow(AtomicFileWriter& out, const GeometryWindow& w) {
     Status s = WritePod(out, static_cast<uint16_t>(w.rows));
@@ -42,16 +42,25 @@ Status WriteWindow(AtomicFileWriter& out, const GeometryWindow& w) {
     if (s.ok()) s = WritePod(out, static_cast<uint8_t>(w.forward ? 1 : 0));
     if (s.ok()) s = WritePod(out, w.min_height_m);
     if (s.ok()) s = WritePod(out, w.max_height_m);
+    if (s.ok()) s = WritePod(out, static_cast<uint8_t>(w.sampling));
     return s;
 }
 
-Status ReadWindow(ByteReader& in, GeometryWindow& w, const std::string& where) {
+Status ReadWindow(ByteReader& in, GeometryWindow& w, uint32_t version, const std::string& where) {
     w.rows = in.Pod<uint16_t>();
     w.cols = in.Pod<uint16_t>();
     w.cell_size_m = in.Pod<double>();
     w.forward = in.Pod<uint8_t>() != 0;
     w.min_height_m = in.Pod<double>();
     w.max_height_m = in.Pod<double>();
+    w.sampling = GeometrySampling::kHighest;
+    if (version >= 3) {
+        const auto sampling = in.Pod<uint8_t>();
+        if (!in.failed() && sampling > static_cast<uint8_t>(GeometrySampling::kMean))
+            return Status::BadInput(where + "unknown geometry sampling " +
+                                    std::to_string(sampling));
+        w.sampling = static_cast<GeometrySampling>(sampling);
+    }
     if (in.failed()) return Status::BadInput(where + "truncated geometry window");
     if (w.rows == 0) return Status::Ok();
     if (w.cols == 0 || !(w.cell_size_m > 0) || !std::isfinite(w.cell_size_m) ||
@@ -139,7 +148,7 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
     map.model_fingerprint = in.String();
     map.format_version = h.version;
     if (h.version >= 2)
-        if (Status s = ReadWindow(in, map.geometry_window, where); !s.ok()) return s;
+        if (Status s = ReadWindow(in, map.geometry_window, h.version, where); !s.ok()) return s;
     map.places.resize(h.count);
     for (size_t i = 0; i < map.places.size(); ++i) {
         Place& p = map.places[i];

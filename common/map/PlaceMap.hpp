@@ -26,6 +26,11 @@ struct Place {
 };
 
 // The elevation window every place's geometry was cut in (rows 0: the map stores none).
+// How a place's geometry image samples the elevation map (common/elevation BuildGeometryImage):
+// the highest map cell under each window cell (format 2 maps, the network's input) or the mean
+// (format 3 on, finer relative poses). A query is registered with an image sampled the same way.
+enum class GeometrySampling : uint8_t { kHighest = 0, kMean = 1 };
+
 struct GeometryWindow {
     int rows = 0;
     int cols = 0;
@@ -33,11 +38,12 @@ struct GeometryWindow {
     bool forward = false;
     double min_height_m = 0.0;  // grey 1 and 255 (ElevationImageConfig)
     double max_height_m = 0.0;
+    GeometrySampling sampling = GeometrySampling::kMean;
 
     bool operator==(const GeometryWindow& o) const {
         return rows == o.rows && cols == o.cols && cell_size_m == o.cell_size_m &&
                forward == o.forward && min_height_m == o.min_height_m &&
-               max_height_m == o.max_height_m;
+               max_height_m == o.max_height_m && sampling == o.sampling;
     }
     bool operator!=(const GeometryWindow& o) const { return !(*this == o); }
 };
@@ -49,11 +55,12 @@ struct PlaceMap {
     GeometryWindow geometry_window;
     std::vector<Place> places;
     // The format version the map was read from (SavePlaceMap always writes the current one).
-    uint32_t format_version = 2;
+    uint32_t format_version = 3;
 };
 
-// 2: adds the geometry window and each place's geometry. Version 1 files still load.
-constexpr uint32_t kPlaceMapFormatVersion = 2;
+// 2: adds the geometry window and each place's geometry; 3: the geometry's sampling. Versions 1
+// and 2 still load (2 with GeometrySampling::kHighest).
+constexpr uint32_t kPlaceMapFormatVersion = 3;
 // Largest encoded geometry of one place (an 80 x 80 window takes a few KB).
 constexpr uint32_t kMaxPlaceGeometryBytes = 1u << 20;
 // Default cap on the size of a map (and index) file the loaders accept. A loader holds the whole

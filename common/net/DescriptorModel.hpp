@@ -29,7 +29,10 @@ struct ModelInfo {
     double accept_distance = 0.0;
     double confidence_scale = 0.0;   // logistic slope used to map distance to 0..1
     double confidence_centre = 0.0;  // distance of confidence 0.5 (common/eval/OpenSet.hpp)
-    std::string notes;               // how the model was made (training command, data, time)
+    // Geometric verification (set by `coral eval --calibrate --verify-k K`): the least
+    // registration score (RegistrationScore) of a verified match; 0 = uncalibrated.
+    double verify_min_score = 0.0;
+    std::string notes;  // how the model was made (training command, data, time)
 };
 
 struct ModelLoadOptions {
@@ -60,7 +63,8 @@ class DescriptorModel {
 // Rewrites the calibration fields of a model file (atomically); config, weights and
 // fingerprint are unchanged, so maps built with the model stay valid.
 Status WriteModelCalibration(const std::string& path, double accept_distance,
-                             double confidence_scale, double confidence_centre);
+                             double confidence_scale, double confidence_centre,
+                             double verify_min_score = 0.0);
 
 // Sets libtorch's intra-op thread count for this process (n > 0).
 void SetTorchThreads(int n);

@@ -14,7 +14,8 @@ namespace coral::net {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'O', 'R', 'A', 'L', 'N', 'N', '1'};
-constexpr uint32_t kVersion = 2;  // 2 added confidence_centre; version 1 files still load
+// 2 added confidence_centre, 3 verify_min_score; versions 1 and 2 still load.
+constexpr uint32_t kVersion = 3;
 
 class Writer {
   public:
@@ -191,7 +192,7 @@ std::string Fingerprint(CoralVlad& net) {
 namespace {
 
 struct CalibrationFields {
-    double accept = 0, scale = 0, centre = 0;
+    double accept = 0, scale = 0, centre = 0, verify = 0;
 };
 
 std::string Encode(const std::string& config_text, const std::string& notes,
@@ -207,6 +208,7 @@ std::string Encode(const std::string& config_text, const std::string& notes,
     w.Pod(cal.accept);
     w.Pod(cal.scale);
     w.Pod(cal.centre);
+    w.Pod(cal.verify);
     w.Str(weights);
     w.Raw(fingerprint.data(), 16);
     const uint64_t total = w.bytes.size() + sizeof(uint64_t);
@@ -226,7 +228,7 @@ constexpr size_t kFingerprintBytes = 16;
 // The smallest possible file of a version: empty config, notes and weights.
 size_t MinFileBytes(uint32_t version) {
     const size_t strings = 3 * sizeof(uint64_t);
-    const size_t calibration = (version == 1 ? 2 : 3) * sizeof(double);
+    const size_t calibration = (version == 1 ? 2 : version == 2 ? 3 : 4) * sizeof(double);
     return kHeaderBytes + strings + calibration + kFingerprintBytes + sizeof(uint64_t);
 }
 
@@ -240,7 +242,7 @@ Result<Decoded> DecodeSections(const std::string& bytes, const std::string& path
     uint64_t total = 0;
     std::memcpy(&version, bytes.data() + 8, 4);
     std::memcpy(&total, bytes.data() + 12, 8);
-    if (version != 1 && version != kVersion)
+    if (version < 1 || version > kVersion)
         return Status::BadInput(path + ": model format version " + std::to_string(version) +
                                 ", this build reads versions 1 to " + std::to_string(kVersion));
     if (bytes.size() < total)
@@ -266,8 +268,8 @@ Result<Decoded> DecodeSections(const std::string& bytes, const std::string& path
     // Version 1 has no confidence centre: its logistic was centred on the accept distance.
     const bool ok = r.Str(d.config_text) && r.Str(d.notes) && r.Pod(d.cal.accept) &&
                     r.Pod(d.cal.scale) && (version == 1 || r.Pod(d.cal.centre)) &&
-                    r.Str(d.weights) && r.Raw(d.fingerprint.data(), kFingerprintBytes) &&
-                    r.at_end();
+                    (version <= 2 || r.Pod(d.cal.verify)) && r.Str(d.weights) &&
+                    r.Raw(d.fingerprint.data(), kFingerprintBytes) && r.at_end();
     if (!ok) return Status::BadInput(path + ": malformed sections");
     if (version == 1) d.cal.centre = d.cal.accept;
     return d;
@@ -290,15 +292,17 @@ std::string EncodeModel(CoralVlad& net, ModelInfo& info) {
     const std::string weights = SerializeWeights(net);
     info.fingerprint = FingerprintOf(config_text, weights);
     return Encode(config_text, info.notes,
-                  {info.accept_distance, info.confidence_scale, info.confidence_centre}, weights,
-                  info.fingerprint);
+                  {info.accept_distance, info.confidence_scale, info.confidence_centre,
+                   info.verify_min_score},
+                  weights, info.fingerprint);
 }
 
 std::string EncodeParts(const std::string& config_text, const std::string& weights,
                         const ModelInfo& info) {
     return Encode(config_text, info.notes,
-                  {info.accept_distance, info.confidence_scale, info.confidence_centre}, weights,
-                  FingerprintOf(config_text, weights));
+                  {info.accept_distance, info.confidence_scale, info.confidence_centre,
+                   info.verify_min_score},
+                  weights, FingerprintOf(config_text, weights));
 }
 
 Status SaveModelFile(const std::string& path, CoralVlad& net, ModelInfo& info) {
@@ -329,6 +333,7 @@ Result<LoadedModel> DecodeModel(const std::string& bytes, const std::string& pat
     out.info.accept_distance = d->cal.accept;
     out.info.confidence_scale = d->cal.scale;
     out.info.confidence_centre = d->cal.centre;
+    out.info.verify_min_score = d->cal.verify;
     return out;
 }
 
@@ -337,14 +342,16 @@ Result<LoadedModel> DecodeModel(const std::string& bytes, const std::string& pat
 namespace coral {
 
 Status WriteModelCalibration(const std::string& path, double accept_distance,
-                             double confidence_scale, double confidence_centre) {
+                             double confidence_scale, double confidence_centre,
+                             double verify_min_score) {
     Result<std::string> bytes = ReadFileToString(path, net::kMaxModelBytes);
     if (!bytes.ok()) return bytes.status();
     Result<net::Decoded> d = net::Decode(bytes.value(), path);
     if (!d.ok()) return d.status();
-    const std::string updated = net::Encode(d->config_text, d->notes,
-                                            {accept_distance, confidence_scale, confidence_centre},
-                                            d->weights, d->fingerprint);
+    const std::string updated =
+        net::Encode(d->config_text, d->notes,
+                    {accept_distance, confidence_scale, confidence_centre, verify_min_score},
+                    d->weights, d->fingerprint);
     return WriteFileAtomically(path, updated.data(), updated.size());
 }
 

@@ -7,51 +7,97 @@
 namespace coral {
 namespace {
 
+// Bilinear taps of the polar grid into a rows x cols periodic spectrum: for polar cell
+// (radius k, angle a), four flat indices and weights. Depends only on the geometry, so made once
+// per window size and options (thread-local: no lock on the query path).
+struct PolarTaps {
+    int rows = 0, cols = 0, radii = 0, angles = 0;
+    double min_radius = 0, max_share = 0;
+    std::vector<int> index;     // 4 per polar cell
+    std::vector<float> weight;  // 4 per polar cell
+};
+
+const PolarTaps& TapsFor(int rows, int cols, const CoarseOptions& o) {
+    thread_local std::vector<PolarTaps> cache;
+    for (const PolarTaps& t : cache)
+        if (t.rows == rows && t.cols == cols && t.angles == o.angle_bins &&
+            t.min_radius == o.min_radius && t.max_share == o.max_radius_share)
+            return t;
+    PolarTaps t;
+    t.rows = rows;
+    t.cols = cols;
+    t.angles = o.angle_bins;
+    t.min_radius = o.min_radius;
+    t.max_share = o.max_radius_share;
+    const double max_r = o.max_radius_share * std::min(rows, cols);
+    t.radii = std::max(1, static_cast<int>(std::floor(max_r - o.min_radius)) + 1);
+    auto wrap = [](int i, int n) { return (i % n + n) % n; };
+    for (int k = 0; k < t.radii; ++k) {
+        const double rho = o.min_radius + k;
+        for (int a = 0; a < t.angles; ++a) {
+            // Window-frame frequency direction phi: x (rows, downwards negative) and y (columns).
+            // x = -(v - v0) s, y = -(u - u0) s: the spectrum's (fu, fv) ~ (fy, fx) up to sign (a
+            // magnitude spectrum is symmetric under a sign flip); rho counts column-axis bins.
+            const double phi = M_PI * a / t.angles;
+            const double fu = rho * std::sin(phi), fv = rho * std::cos(phi) * rows / cols;
+            const double u = fu < 0 ? fu + cols : fu, v = fv < 0 ? fv + rows : fv;
+            const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+            const double du = u - u0, dv = v - v0;
+            const int us[2] = {wrap(u0, cols), wrap(u0 + 1, cols)};
+            const int vs[2] = {wrap(v0, rows), wrap(v0 + 1, rows)};
+            for (int j = 0; j < 2; ++j)
+                for (int i = 0; i < 2; ++i) {
+                    t.index.push_back(vs[j] * cols + us[i]);
+                    t.weight.push_back(static_cast<float>((i ? du : 1 - du) * (j ? dv : 1 - dv)));
+                }
+        }
+    }
+    if (cache.size() >= 4) cache.erase(cache.begin());
+    cache.push_back(std::move(t));
+    return cache.back();
+}
+
+const cv::Mat& HannFor(int rows, int cols) {
+    thread_local std::vector<cv::Mat> cache;
+    for (const cv::Mat& h : cache)
+        if (h.rows == rows && h.cols == cols) return h;
+    cv::Mat h;
+    cv::createHanningWindow(h, cv::Size(cols, rows), CV_32F);
+    if (cache.size() >= 4) cache.erase(cache.begin());
+    cache.push_back(h);
+    return cache.back();
+}
+
 // log(1 + |F|) of the windowed zero-mean heights, sampled on (radius, angle) with angles over
 // [0, pi) of the window frame's frequency plane (rows = radii, cols = angles), each radius row
 // made zero-mean and the whole unit-norm.
-cv::Mat PolarSpectrum(const HeightField& field, const cv::Mat& hann, const CoarseOptions& o) {
-    cv::Mat img = field.ZeroMeanHeights().mul(hann), spectrum;
+cv::Mat PolarSpectrum(const cv::Mat& zero_mean, const CoarseOptions& o) {
+    cv::Mat img = zero_mean.mul(HannFor(zero_mean.rows, zero_mean.cols)), spectrum;
     cv::dft(img, spectrum, cv::DFT_COMPLEX_OUTPUT);
     cv::Mat planes[2], mag;
     cv::split(spectrum, planes);
     cv::magnitude(planes[0], planes[1], mag);
     cv::log(mag + 1.0f, mag);
-    const int rows = mag.rows, cols = mag.cols;
-    // Frequency (fu, fv) in bins, either sign; bilinear over the periodic spectrum.
-    auto at = [&](double fu, double fv) {
-        double u = fu < 0 ? fu + cols : fu, v = fv < 0 ? fv + rows : fv;
-        const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
-        const double a = u - u0, b = v - v0;
-        auto m = [&](int uu, int vv) {
-            return static_cast<double>(
-                mag.at<float>((vv % rows + rows) % rows, (uu % cols + cols) % cols));
-        };
-        return (1 - a) * (1 - b) * m(u0, v0) + a * (1 - b) * m(u0 + 1, v0) +
-               (1 - a) * b * m(u0, v0 + 1) + a * b * m(u0 + 1, v0 + 1);
-    };
-    const double max_r = o.max_radius_share * std::min(rows, cols);
-    const int radii = std::max(1, static_cast<int>(std::floor(max_r - o.min_radius)) + 1);
-    cv::Mat polar(radii, o.angle_bins, CV_32F);
-    for (int k = 0; k < radii; ++k) {
-        const double rho = o.min_radius + k;
-        for (int a = 0; a < o.angle_bins; ++a) {
-            // Window-frame frequency direction phi: x (rows, downwards negative) and y (columns).
-            const double phi = M_PI * a / o.angle_bins;
-            const double fx = rho * std::cos(phi), fy = rho * std::sin(phi);
-            // x = -(v - v0) s, y = -(u - u0) s: the spectrum's (fu, fv) ~ (fy, fx) up to sign (a
-            // magnitude spectrum is symmetric under a sign flip); rho counts column-axis bins.
-            polar.at<float>(k, a) = static_cast<float>(at(fy, fx * rows / cols));
+    const PolarTaps& taps = TapsFor(mag.rows, mag.cols, o);
+    const float* m = mag.ptr<float>();
+    cv::Mat polar(taps.radii, taps.angles, CV_32F);
+    const int* idx = taps.index.data();
+    const float* w = taps.weight.data();
+    for (int k = 0; k < taps.radii; ++k) {
+        float* row = polar.ptr<float>(k);
+        double sum = 0;
+        for (int a = 0; a < taps.angles; ++a, idx += 4, w += 4) {
+            row[a] = w[0] * m[idx[0]] + w[1] * m[idx[1]] + w[2] * m[idx[2]] + w[3] * m[idx[3]];
+            sum += row[a];
         }
-        cv::Mat row = polar.row(k);
-        row -= cv::mean(row)[0];
+        const float mean = static_cast<float>(sum / taps.angles);
+        for (int a = 0; a < taps.angles; ++a) row[a] -= mean;
     }
     const double n = cv::norm(polar);
     if (n > 0) polar /= n;
     return polar;
 }
 
-// Circular correlation c[s] = sum_a p[a + s] q[a] over all radius rows.
 std::vector<double> AngularCorrelation(const cv::Mat& p, const cv::Mat& q) {
     cv::Mat fp, fq, prod;
     cv::dft(p, fp, cv::DFT_ROWS | cv::DFT_COMPLEX_OUTPUT);
@@ -90,31 +136,39 @@ std::vector<Peak> CircularPeaks(const std::vector<double>& c, int count) {
 
 }  // namespace
 
-cv::Mat TurnedQuery(const HeightField& place, const HeightField& query, double yaw_rad) {
-    const cv::Mat src = query.ZeroMeanHeights();
-    cv::Mat map_x(place.rows(), place.cols(), CV_32F), map_y(place.rows(), place.cols(), CV_32F);
-    const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
-    for (int r = 0; r < place.rows(); ++r)
-        for (int col = 0; col < place.cols(); ++col) {
-            const Eigen::Vector2d p = place.CellCentre(r, col);
-            const Eigen::Vector2d q(c * p.x() + s * p.y(), -s * p.x() + c * p.y());  // R^-1 p
-            const Eigen::Vector2d cell = query.ToCell(q);
-            map_x.at<float>(r, col) = static_cast<float>(cell.x());
-            map_y.at<float>(r, col) = static_cast<float>(cell.y());
-        }
+CoarseView::CoarseView(const HeightField& f, const CoarseOptions& o)
+    : field(&f), zero_mean(f.ZeroMeanHeights()), polar(PolarSpectrum(zero_mean, o)) {}
+
+cv::Mat TurnedQuery(const CoarseView& place, const CoarseView& query, double yaw_rad) {
+    // Place cell (col, row) -> window point p -> R^-1 p in the query window -> query cell: one
+    // affine map, so one warpAffine.
+    const HeightField& pf = *place.field;
+    const HeightField& qf = *query.field;
+    const Eigen::Vector2d o = pf.CellCentre(0, 0);
+    const double s = pf.cell_size_m();
+    Eigen::Matrix3d cell_to_p;  // (col, row, 1) -> (x, y, 1): x = o.x - row s, y = o.y - col s
+    cell_to_p << 0, -s, o.x(), -s, 0, o.y(), 0, 0, 1;
+    Eigen::Matrix3d rot = Eigen::Matrix3d::Identity();
+    const double c = std::cos(yaw_rad), sn = std::sin(yaw_rad);
+    rot.topLeftCorner<2, 2>() << c, sn, -sn, c;  // R^-1
+    const Eigen::Vector2d q0 = qf.ToCell(Eigen::Vector2d::Zero());
+    const double qs = qf.cell_size_m();
+    Eigen::Matrix3d q_to_cell;  // (x, y, 1) -> (col, row, 1)
+    q_to_cell << 0, -1 / qs, q0.x(), -1 / qs, 0, q0.y(), 0, 0, 1;
+    const Eigen::Matrix3d M = q_to_cell * rot * cell_to_p;
+    cv::Mat affine =
+        (cv::Mat_<double>(2, 3) << M(0, 0), M(0, 1), M(0, 2), M(1, 0), M(1, 1), M(1, 2));
     cv::Mat out;
-    cv::remap(src, out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::warpAffine(query.zero_mean, out, affine, cv::Size(pf.cols(), pf.rows()),
+                   cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
     return out;
 }
 
-std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const HeightField& query,
+std::vector<CoarseCandidate> CoarseRegister(const CoarseView& place, const CoarseView& query,
                                             const CoarseOptions& o) {
-    cv::Mat hann;
-    cv::createHanningWindow(hann, cv::Size(place.cols(), place.rows()), CV_32F);
-    const cv::Mat sp = PolarSpectrum(place, hann, o), sq = PolarSpectrum(query, hann, o);
-    const std::vector<double> corr = AngularCorrelation(sp, sq);
-    const cv::Mat target = place.ZeroMeanHeights();
-    const double s = place.cell_size_m();
+    const cv::Mat& hann = HannFor(place.zero_mean.rows, place.zero_mean.cols);
+    const std::vector<double> corr = AngularCorrelation(place.polar, query.polar);
+    const double s = place.field->cell_size_m();
     std::vector<CoarseCandidate> out;
     for (const Peak& peak : CircularPeaks(corr, o.yaw_peaks)) {
         for (int half = 0; half < 2; ++half) {
@@ -122,7 +176,7 @@ std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const Heig
             const cv::Mat turned = TurnedQuery(place, query, yaw);
             double response = 0.0;
             // place(u) = turned(u - d): the place is the turned query shifted by d cells.
-            const cv::Point2d d = cv::phaseCorrelate(turned, target, hann, &response);
+            const cv::Point2d d = cv::phaseCorrelate(turned, place.zero_mean, hann, &response);
             CoarseCandidate cand;
             cand.pose.yaw_rad = yaw;
             cand.pose.t = Eigen::Vector2d(-d.y * s, -d.x * s);  // x = -(row) s, y = -(col) s
@@ -135,6 +189,11 @@ std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const Heig
         return a.response > b.response;
     });
     return out;
+}
+
+std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const HeightField& query,
+                                            const CoarseOptions& o) {
+    return CoarseRegister(CoarseView(place, o), CoarseView(query, o), o);
 }
 
 }  // namespace coral

@@ -24,12 +24,24 @@ struct CoarseCandidate {
     double yaw_score = 0.0;  // normalised angular correlation at this yaw (-1..1)
 };
 
-// Candidates sorted by response, best first. Both images need the same window geometry.
+// What coarse registration needs of one image, made once per image (a query is compared with
+// several places, a place with many queries).
+struct CoarseView {
+    CoarseView(const HeightField& field, const CoarseOptions& options = {});
+    const HeightField* field;  // not owned
+    cv::Mat zero_mean;         // mean-free heights, 0 where invalid
+    cv::Mat polar;             // unit-norm log-magnitude spectrum on (radius, angle over 180 deg)
+};
+
+// Candidates sorted by response, best first. Both images need the same window geometry and
+// views made with the same options.
+std::vector<CoarseCandidate> CoarseRegister(const CoarseView& place, const CoarseView& query,
+                                            const CoarseOptions& options = {});
 std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const HeightField& query,
                                             const CoarseOptions& options = {});
 
 // The query's zero-mean heights resampled into the place window's cells for a yaw, as the place
 // would see them were the robots at the same spot (0 where the query has no data).
-cv::Mat TurnedQuery(const HeightField& place, const HeightField& query, double yaw_rad);
+cv::Mat TurnedQuery(const CoarseView& place, const CoarseView& query, double yaw_rad);
 
 }  // namespace coral

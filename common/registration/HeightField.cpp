@@ -5,8 +5,12 @@
 
 namespace coral {
 
-HeightField::HeightField(const ElevationImage& image, double smooth_cells)
-    : config_(image.config), cell_(image.config.cell_size_m) {
+HeightField::HeightField(const ElevationImage& image, double smooth_cells, bool gradients)
+    : config_(image.config),
+      cell_(image.config.cell_size_m),
+      // Inverse of WindowCellCentre: x = (x0 - r - 0.5) s, y = (cols/2 - c - 0.5) s.
+      row0_((image.config.forward ? image.config.rows : 0.5 * image.config.rows) - 0.5),
+      col0_(0.5 * image.config.cols - 0.5) {
     // From the grey image (0 = no data), what a map stores for each place: heights clamped to
     // the window's range and quantised alike on both sides of a registration.
     const cv::Mat& g = image.grey;
@@ -29,19 +33,11 @@ HeightField::HeightField(const ElevationImage& image, double smooth_cells)
                 if (valid_.at<uint8_t>(r, c))
                     heights_.at<float>(r, c) = blurred.at<float>(r, c) / w.at<float>(r, c);
     }
-    MakeGradients();
+    if (gradients) MakeGradients();
 }
 
 Eigen::Vector2d HeightField::CellCentre(int r, int c) const {
     return WindowCellCentre(config_, r, c);
-}
-
-Eigen::Vector2d HeightField::ToCell(const Eigen::Vector2d& p) const {
-    // Inverse of WindowCellCentre: x = (x0 - r - 0.5) s, y = (cols/2 - c - 0.5) s.
-    const double x0 = config_.forward ? config_.rows : 0.5 * config_.rows;
-    const double r = x0 - 0.5 - p.x() / cell_;
-    const double c = 0.5 * config_.cols - 0.5 - p.y() / cell_;
-    return {c, r};
 }
 
 bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
@@ -78,6 +74,7 @@ bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
     const Eigen::Vector2d cr = ToCell(p);
     const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
     const int cols = heights_.cols;
+    if (cells_.empty()) return false;
     if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;
     const Cell* a = &cells_[static_cast<size_t>(r0) * cols + c0];
     const Cell* b = a + cols;

@@ -15,7 +15,9 @@ class HeightField {
   public:
     // smooth_cells > 0: Gaussian blur of that sigma (cells) over the valid cells first (a
     // normalised convolution, so the border of the valid area is not pulled towards 0).
-    HeightField(const ElevationImage& image, double smooth_cells = 0.0);
+    // gradients false: no per-cell gradients (SampleWithGradient then always fails); for fields
+    // that are only sampled or correlated.
+    HeightField(const ElevationImage& image, double smooth_cells = 0.0, bool gradients = true);
 
     // Height [m] at window-frame (x, y); false where a surrounding cell is invalid or outside.
     bool Sample(const Eigen::Vector2d& p, double& out) const;
@@ -25,7 +27,9 @@ class HeightField {
 
     // Window-frame x, y of cell (r, c) and back to fractional cell coordinates (column, row).
     Eigen::Vector2d CellCentre(int r, int c) const;
-    Eigen::Vector2d ToCell(const Eigen::Vector2d& p) const;
+    Eigen::Vector2d ToCell(const Eigen::Vector2d& p) const {
+        return {col0_ - p.y() / cell_, row0_ - p.x() / cell_};
+    }
 
     int rows() const { return heights_.rows; }
     int cols() const { return heights_.cols; }
@@ -47,6 +51,7 @@ class HeightField {
     std::vector<Cell> cells_;  // row-major, for SampleWithGradient
     ElevationImageConfig config_;
     double cell_ = 1.0;
+    double row0_ = 0.0, col0_ = 0.0;  // fractional cell (row, column) of the window origin
 };
 
 }  // namespace coral

@@ -5,8 +5,13 @@
 
 namespace coral {
 
-GeometryWindow WindowOf(const ElevationImageConfig& c) {
-    return {c.rows, c.cols, c.cell_size_m, c.forward, c.min_height_m, c.max_height_m};
+GeometryWindow WindowOf(const ElevationImageConfig& c, GeometrySampling sampling) {
+    return {c.rows, c.cols, c.cell_size_m, c.forward, c.min_height_m, c.max_height_m, sampling};
+}
+
+const ElevationImage* ImageForSampling(const PlaceObservation& o, GeometrySampling sampling) {
+    const ElevationImage& image = sampling == GeometrySampling::kMean ? o.geometry : o.elevation;
+    return image.grey.empty() ? nullptr : &image;
 }
 
 ElevationImageConfig ConfigOf(const GeometryWindow& w) {

@@ -7,12 +7,19 @@
 
 #include "common/core/Status.hpp"
 #include "common/elevation/ElevationImage.hpp"
+#include "common/elevation/Observation.hpp"
 #include "common/map/PlaceMap.hpp"
 
 namespace coral {
 
-GeometryWindow WindowOf(const ElevationImageConfig& config);
+GeometryWindow WindowOf(const ElevationImageConfig& config,
+                        GeometrySampling sampling = GeometrySampling::kMean);
 ElevationImageConfig ConfigOf(const GeometryWindow& window);
+
+// The observation's image sampled as `sampling` says (the elevation image for kHighest, the
+// geometry image for kMean); null when the observation has no such image.
+const ElevationImage* ImageForSampling(const PlaceObservation& observation,
+                                       GeometrySampling sampling);
 
 // PNG of image.grey (CV_8UC1 of the window's size); BAD_INPUT otherwise.
 Result<std::vector<uint8_t>> EncodePlaceGeometry(const ElevationImage& image);

@@ -3,6 +3,8 @@
 // (Lucas-Kanade on elevation images) over x, y, yaw and a height offset z, with Huber weights
 // so that cars and people that moved between the two passes count less; coarse to fine over a
 // smoothed and a sharp copy of the place's heights.
+#include <vector>
+
 #include "common/registration/HeightField.hpp"
 #include "common/registration/Pose2.hpp"
 
@@ -33,10 +35,20 @@ struct RefineResult {
     bool ok = false;  // false when too few cells overlap for the system to be solved
 };
 
+// The query's valid cells as window-frame (x, y, height), made once per query: every cell (for
+// the signals), every cell_step-th and every coarse_cell_step-th row and column.
+struct RefineQuery {
+    RefineQuery(const HeightField& query, const RefineOptions& options = {});
+    std::vector<Eigen::Vector3d> all, fine, coarse;
+};
+
 // `place_fine`, `place_coarse`: the place's heights at fine and coarse smoothing (HeightField with
 // fine_smooth_cells / coarse_smooth_cells), made once per place.
 // fine_level false: the smoothed level only (to compare candidates cheaply); the signals are
 // still measured on place_fine.
+RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
+                        const RefineQuery& query, const Pose2& initial,
+                        const RefineOptions& options = {}, bool fine_level = true);
 RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
                         const HeightField& query, const Pose2& initial,
                         const RefineOptions& options = {}, bool fine_level = true);

@@ -1,6 +1,7 @@
 #include "common/registration/Registration.hpp"
 
 #include <cmath>
+#include <string>
 
 namespace coral {
 namespace {
@@ -14,31 +15,45 @@ double Score(const RefineResult& r) { return r.ok ? r.overlap * r.inlier_share :
 
 }  // namespace
 
-PlaceFields::PlaceFields(const ElevationImage& image, const RefineOptions& refine)
-    : raw(image),
-      coarse(image, refine.coarse_smooth_cells),
-      fine(image, refine.fine_smooth_cells),
+PlaceFields::PlaceFields(const ElevationImage& image, const RegistrationOptions& o)
+    : raw(image, 0.0, false),
+      coarse(image, o.refine.coarse_smooth_cells),
+      fine(image, o.refine.fine_smooth_cells),
+      view(raw, o.coarse),
       config(image.config),
       T_lidar_window(image.T_lidar_window) {}
 
-Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const ElevationImage& query,
+QueryFields::QueryFields(const ElevationImage& image, const RegistrationOptions& o)
+    : field(image, 0.0, false),
+      view(field, o.coarse),
+      cells(field, o.refine),
+      config(image.config),
+      T_lidar_window(image.T_lidar_window) {}
+
+Status CheckRegistrable(const ElevationImage& image, const char* role) {
+    if (image.grey.rows != image.config.rows || image.grey.cols != image.config.cols ||
+        image.grey.type() != CV_8UC1 || image.config.rows < 4 || image.config.cols < 4)
+        return Status::BadInput(std::string("registration: the ") + role +
+                                " has no grey image of its window size");
+    return Status::Ok();
+}
+
+Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const QueryFields& query,
                                              const RegistrationOptions& o) {
-    if (!SameWindow(place.config, query.config))
+    if (!SameWindow(place.config, query.config) || place.raw.rows() != query.field.rows() ||
+        place.raw.cols() != query.field.cols())
         return Status::BadInput(
             "registration needs the same elevation window for the place and the query");
-    if (query.grey.rows != query.config.rows || query.grey.cols != query.config.cols ||
-        query.grey.type() != CV_8UC1)
-        return Status::BadInput("registration: the query has no grey image of its window size");
-    const HeightField q(query);
     RegistrationResult best;
     double best_score = -2.0;
-    const std::vector<CoarseCandidate> candidates = CoarseRegister(place.raw, q, o.coarse);
+    const std::vector<CoarseCandidate> candidates =
+        CoarseRegister(place.view, query.view, o.coarse);
     // Candidates compared after the smoothed level (a street looks much the same turned by 180
     // degrees, so the coarse peak alone may pick the wrong one), then the best refined fully.
     int chosen = -1;
     for (size_t i = 0; i < candidates.size() && static_cast<int>(i) < o.refine_candidates; ++i) {
         const RefineResult r =
-            RefinePose(place.coarse, place.fine, q, candidates[i].pose, o.refine, false);
+            RefinePose(place.coarse, place.fine, query.cells, candidates[i].pose, o.refine, false);
         if (Score(r) <= best_score) continue;
         best_score = Score(r);
         best.coarse = candidates[i];
@@ -46,7 +61,8 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Ele
         chosen = static_cast<int>(i);
     }
     if (chosen < 0) return best;
-    const RefineResult r = RefinePose(place.coarse, place.fine, q, best.pose, o.refine, true);
+    const RefineResult r =
+        RefinePose(place.coarse, place.fine, query.cells, best.pose, o.refine, true);
     best.ok = r.ok;
     best.refine = r;
     best.pose = r.pose;
@@ -65,10 +81,9 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Ele
 Result<RegistrationResult> RegisterElevation(const ElevationImage& place,
                                              const ElevationImage& query,
                                              const RegistrationOptions& o) {
-    if (place.grey.rows != place.config.rows || place.grey.cols != place.config.cols ||
-        place.grey.type() != CV_8UC1)
-        return Status::BadInput("registration: the place has no grey image of its window size");
-    return RegisterElevation(PlaceFields(place, o.refine), query, o);
+    if (Status s = CheckRegistrable(place, "place"); !s.ok()) return s;
+    if (Status s = CheckRegistrable(query, "query"); !s.ok()) return s;
+    return RegisterElevation(PlaceFields(place, o), QueryFields(query, o), o);
 }
 
 }  // namespace coral

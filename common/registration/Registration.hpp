@@ -36,14 +36,34 @@ Result<RegistrationResult> RegisterElevation(const ElevationImage& place,
                                              const ElevationImage& query,
                                              const RegistrationOptions& options = {});
 
-// The same with the place's height fields made once (a map place is registered many times).
+// The place's side made once (a map place is registered against many queries): heights as
+// stored, smoothed for the two refinement levels, and the coarse view.
 struct PlaceFields {
-    explicit PlaceFields(const ElevationImage& image, const RefineOptions& refine = {});
+    explicit PlaceFields(const ElevationImage& image, const RegistrationOptions& options = {});
+    PlaceFields(const PlaceFields&) = delete;  // the view points into `raw`
+    PlaceFields& operator=(const PlaceFields&) = delete;
     HeightField raw, coarse, fine;
+    CoarseView view;
     ElevationImageConfig config;
     Eigen::Isometry3d T_lidar_window;
 };
-Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const ElevationImage& query,
+
+// The query's side made once (a query is registered against its top-k candidates).
+struct QueryFields {
+    explicit QueryFields(const ElevationImage& image, const RegistrationOptions& options = {});
+    QueryFields(const QueryFields&) = delete;
+    QueryFields& operator=(const QueryFields&) = delete;
+    HeightField field;
+    CoarseView view;
+    RefineQuery cells;
+    ElevationImageConfig config;
+    Eigen::Isometry3d T_lidar_window;
+};
+
+// The images' grey must match their window (BAD_INPUT otherwise); check before making fields.
+Status CheckRegistrable(const ElevationImage& image, const char* role);
+
+Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const QueryFields& query,
                                              const RegistrationOptions& options = {});
 
 }  // namespace coral

@@ -1,9 +1,10 @@
 #pragma once
 // The yes/no on a registration (issue 14 item 4): do the two windows really overlap at the
-// estimated pose? From unit-free signals of the refined fit: the share of the query's cells that
-// land on the place's, the share of those whose heights agree, how well the fit constrains both
-// horizontal directions (a corridor does not), and how far refinement moved from the coarse
-// estimate (a wrong coarse peak is dragged far or turned).
+// estimated pose? From unit-free signals of the fit: the share of the query's cells that land on
+// the place's, the share of those whose heights agree, the sharpness of the coarse
+// phase-correlation peak, how well the fit constrains both horizontal directions (a corridor does
+// not), and how far refinement moved from the coarse estimate (a wrong coarse peak is dragged far
+// or turned). Their product score is what the calibration thresholds.
 #include "common/registration/Registration.hpp"
 
 namespace coral {
@@ -12,13 +13,19 @@ struct VerificationConfig {
     double min_overlap = 0.5;          // of the query's valid cells
     double min_inlier_share = 0.7;     // of the overlap, |height residual| <= refine.inlier_m
     double min_conditioning = 0.02;    // smallest / largest eigenvalue of the x/y information
-    double max_coarse_shift_m = 3.0;   // refined vs coarse translation
+    double max_coarse_shift_m = 1.25;  // refined vs coarse translation
     double max_coarse_turn_deg = 5.0;  // refined vs coarse yaw
+    // Least RegistrationScore; 0 = not used. Calibrated by
+    // `coral eval --calibrate --verify-k K` (CalibrateVerification) into the model file.
+    double min_score = 0.0;
 
     Status Validate() const;
 };
 
-// overlap x inlier share (0..1): the ranking key among candidates.
+// Phase-correlation peak x overlap x inlier share (0..1), 0 when not registered: the ranking
+// key among verified candidates and the calibrated signal. On the kitti-protocol tours of
+// docs/eval.md it keeps recall 0.87 at verified precision 0.995 where overlap x inlier share
+// alone keeps 0.51.
 double RegistrationScore(const RegistrationResult& r);
 
 // True only when every signal holds.

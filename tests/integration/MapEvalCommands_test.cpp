@@ -13,6 +13,7 @@
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/PlaceMap.hpp"
 #include "common/net/DescriptorModel.hpp"
+#include "common/net/NetYaml.hpp"
 #include "tools/sim/SimDataset.hpp"
 
 namespace fs = std::filesystem;
@@ -135,6 +136,57 @@ TEST_F(MapEvalCommands, EvalWritesTheReportPlotAndCalibration) {
     EXPECT_DOUBLE_EQ((*calibrated)->info().confidence_centre,
                      j["calibration"]["confidence_centre"].get<double>());
     EXPECT_EQ((*calibrated)->info().fingerprint, *fingerprint_);  // maps built with it stay valid
+}
+
+TEST_F(MapEvalCommands, VerifyKCalibratesTheVerificationAndPlotsPoseErrors) {
+    const std::string json = File("pose.json"), png = File("pose-eval.png");
+    // The shipped default's window (robot-centred, 1 m cells).
+    const std::string model = File("verify-calibrated.model");
+    NetConfig centred = *NetPreset("lite");
+    centred.elevation_forward = false;
+    centred.elevation_cell_size_m = 1.0;
+    auto made = DescriptorModel::CreateUntrained(NetConfigToYamlText(centred), 2);
+    ASSERT_TRUE(made.ok()) << made.status().ToString();
+    ASSERT_TRUE((*made)->Save(model).ok());
+    ASSERT_TRUE(WriteModelCalibration(model, 0.5, 2.0, 0.6, 0.31).ok());
+
+    // A descriptor calibration keeps the verification threshold.
+    const Output first = RunCoral("eval --model " + model + " --dataset " + Dataset() + " --json " +
+                                  json + " --calibrate --threads 1");
+    ASSERT_EQ(first.rc, 0) << first.text;
+    auto after_first = DescriptorModel::Load(model);
+    ASSERT_TRUE(after_first.ok());
+    const ModelInfo descriptor_cal = (*after_first)->info();
+    EXPECT_DOUBLE_EQ(descriptor_cal.verify_min_score, 0.31);
+
+    // A verification calibration writes only its threshold, and --plot the pose histograms.
+    const Output out = RunCoral("eval --model " + model + " --dataset " + Dataset() + " --json " +
+                                json + " --plot " + png +
+                                " --calibrate-verification --verify-k 2 --verify-precision 0.9 "
+                                "--threads 1");
+    ASSERT_EQ(out.rc, 0) << out.text;
+    std::ifstream in(json);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    ASSERT_TRUE(j.contains("pose")) << j.dump();
+    EXPECT_DOUBLE_EQ(j["pose"]["min_score"].get<double>(), 0.0);  // a calibration measures all
+    const nlohmann::json& cal = j["pose"]["calibration"];
+    for (const char* key : {"min_score", "reached_target_precision", "verified", "precision",
+                            "recall", "target_precision", "written_to"})
+        EXPECT_TRUE(cal.contains(key)) << key << ": " << cal.dump();
+    EXPECT_DOUBLE_EQ(cal["target_precision"].get<double>(), 0.9);
+    auto calibrated = DescriptorModel::Load(model);
+    ASSERT_TRUE(calibrated.ok()) << calibrated.status().ToString();
+    EXPECT_DOUBLE_EQ((*calibrated)->info().verify_min_score, cal["min_score"].get<double>());
+    EXPECT_DOUBLE_EQ((*calibrated)->info().accept_distance, descriptor_cal.accept_distance);
+    EXPECT_DOUBLE_EQ((*calibrated)->info().confidence_scale, descriptor_cal.confidence_scale);
+    EXPECT_EQ((*calibrated)->info().fingerprint, descriptor_cal.fingerprint);
+    EXPECT_TRUE(fs::exists(File("pose-eval-pose.png"))) << out.text;
+
+    // Without --verify-k there is nothing to calibrate the verification on.
+    const Output refused = RunCoral("eval --model " + model + " --dataset " + Dataset() +
+                                    " --json " + json + " --calibrate-verification");
+    EXPECT_NE(refused.rc, 0);
+    EXPECT_NE(refused.text.find("--verify-k"), std::string::npos) << refused.text;
 }
 
 TEST_F(MapEvalCommands, ScanContextNeedsNoModel) {

@@ -413,7 +413,8 @@ TEST_F(ServiceDefects, ANaNDescriptorMapFileIsRefused) {
         bytes.assign(std::istreambuf_iterator<char>(in), {});
     }
     // Header, fingerprint and the format-2 geometry window (docs/map.md) come first.
-    const size_t first_descriptor = 40 + 2 + map.model_fingerprint.size() + 29;
+    const size_t first_descriptor =
+        40 + 2 + map.model_fingerprint.size() + 30;  // + the geometry window
     const float nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(bytes.data() + first_descriptor + sizeof(float), &nan, 4);  // place 0, value 1
     const uint32_t crc = Crc32c(bytes.data(), bytes.size() - 4);

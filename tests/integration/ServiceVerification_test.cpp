@@ -48,7 +48,7 @@ class TownSource : public coral::testing::PoseOnlySource {
   public:
     Result<PlaceObservation> Build() const override {
         Result<PlaceObservation> obs = PoseOnlySource::Build();
-        if (obs.ok()) obs->elevation = ImageAt(obs->T_world_lidar);
+        if (obs.ok()) obs->elevation = obs->geometry = ImageAt(obs->T_world_lidar);
         return obs;
     }
 };

@@ -59,12 +59,13 @@ TEST_F(NetModelFileTest, RoundTripKeepsDescriptorsAndFingerprint) {
     EXPECT_EQ(a->at(0), b->at(0));  // bit-identical weights
 
     // Calibration fields change, fingerprint stays.
-    ASSERT_TRUE(WriteModelCalibration(path_, 0.7, 12.5, 0.9).ok());
+    ASSERT_TRUE(WriteModelCalibration(path_, 0.7, 12.5, 0.9, 0.42).ok());
     auto calibrated = DescriptorModel::Load(path_);
     ASSERT_TRUE(calibrated.ok());
     EXPECT_DOUBLE_EQ(calibrated.value()->info().accept_distance, 0.7);
     EXPECT_DOUBLE_EQ(calibrated.value()->info().confidence_scale, 12.5);
     EXPECT_DOUBLE_EQ(calibrated.value()->info().confidence_centre, 0.9);
+    EXPECT_DOUBLE_EQ(calibrated.value()->info().verify_min_score, 0.42);
     EXPECT_EQ(calibrated.value()->info().fingerprint, made.value()->info().fingerprint);
 
     // A version 1 file (no confidence centre) still loads, centred on its accept distance.
@@ -77,14 +78,24 @@ TEST_F(NetModelFileTest, RoundTripKeepsDescriptorsAndFingerprint) {
     const size_t config_at = 8 + 4 + 8;
     const size_t notes_at = config_at + 8 + u64_at(config_at);
     const size_t centre_at = notes_at + 8 + u64_at(notes_at) + 16;
-    v1.erase(centre_at, 8);
-    const uint32_t version = 1;
-    const uint64_t total = v1.size();
-    std::memcpy(v1.data() + 8, &version, 4);
-    std::memcpy(v1.data() + 12, &total, 8);
-    const uint64_t sum = net::Fnv1a64(v1.data(), v1.size() - 8);
-    std::memcpy(v1.data() + v1.size() - 8, &sum, 8);
-    Write(v1);
+    auto as_version = [](std::string b, uint32_t version) {
+        const uint64_t total = b.size();
+        std::memcpy(b.data() + 8, &version, 4);
+        std::memcpy(b.data() + 12, &total, 8);
+        const uint64_t sum = net::Fnv1a64(b.data(), b.size() - 8);
+        std::memcpy(b.data() + b.size() - 8, &sum, 8);
+        return b;
+    };
+    // Version 2: no verification threshold (uncalibrated).
+    std::string v2 = v1;
+    v2.erase(centre_at + 8, 8);
+    Write(as_version(v2, 2));
+    auto two = DescriptorModel::Load(path_);
+    ASSERT_TRUE(two.ok()) << two.status().ToString();
+    EXPECT_DOUBLE_EQ(two.value()->info().confidence_centre, 0.9);
+    EXPECT_DOUBLE_EQ(two.value()->info().verify_min_score, 0.0);
+    v1.erase(centre_at, 16);
+    Write(as_version(v1, 1));
     auto old = DescriptorModel::Load(path_);
     ASSERT_TRUE(old.ok()) << old.status().ToString();
     EXPECT_DOUBLE_EQ(old.value()->info().accept_distance, 0.7);
@@ -145,8 +156,8 @@ TEST_F(NetModelFileTest, CorruptTruncatedAndMismatchedFilesAreRejected) {
 // header and the section reader would start past its end): refused by the minimum length.
 TEST_F(NetModelFileTest, DeclaredTotalBelowTheSmallestFileIsRejected) {
     const size_t header = 8 + 4 + 8;
-    for (uint32_t version : {1u, 2u}) {
-        const size_t min_total = header + 3 * 8 + (version == 1 ? 2 : 3) * 8 + 16 + 8;
+    for (uint32_t version : {1u, 2u, 3u}) {
+        const size_t min_total = header + 3 * 8 + (version + 1) * 8 + 16 + 8;
         for (uint64_t total = header; total < min_total; ++total) {
             std::string bytes(total, '\0');
             std::memcpy(bytes.data(), "CORALNN1", 8);

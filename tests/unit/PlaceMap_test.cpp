@@ -74,13 +74,14 @@ void ExpectSameMap(const PlaceMap& a, const PlaceMap& b) {
     EXPECT_EQ(a.geometry_window.forward, b.geometry_window.forward);
     EXPECT_EQ(a.geometry_window.min_height_m, b.geometry_window.min_height_m);
     EXPECT_EQ(a.geometry_window.max_height_m, b.geometry_window.max_height_m);
+    EXPECT_EQ(a.geometry_window.sampling, b.geometry_window.sampling);
 }
 
 constexpr uint64_t kTerabyte = 1ull << 40;
 
 // Byte offset of place `index` in the file SavePlaceMap writes for map (layout: docs/map.md).
 size_t PlaceOffset(const PlaceMap& map, size_t index) {
-    size_t offset = 40 + 2 + map.model_fingerprint.size() + 29;  // + the geometry window
+    size_t offset = 40 + 2 + map.model_fingerprint.size() + 30;  // + the geometry window
     for (size_t i = 0; i < index; ++i)
         offset += 4 * map.descriptor_dim + 12 * 8 + 4 + 8 + 2 + map.places[i].run.size() + 2 +
                   map.places[i].condition.size() + 4 + map.places[i].geometry.size();
@@ -209,6 +210,40 @@ TEST_F(PlaceMapTest, VersionOneFilesStillLoadWithoutGeometry) {
     ASSERT_TRUE(again.ok());
     EXPECT_EQ(again->format_version, kPlaceMapFormatVersion);
     ExpectSameMap(map, *again);
+}
+
+TEST_F(PlaceMapTest, VersionTwoFilesLoadWithHighestCellGeometry) {
+    const PlaceMap map = MakeMap(5, 16, 3);
+    ASSERT_TRUE(SavePlaceMap(map, path_).ok());
+    // A format-2 file is a format-3 one without the window's sampling byte.
+    std::vector<char> b = ReadBytes();
+    b.erase(b.begin() + static_cast<long>(40 + 2 + map.model_fingerprint.size() + 29));
+    b.resize(b.size() - 4);  // the CRC
+    const uint32_t version = 2;
+    std::memcpy(b.data() + 8, &version, 4);
+    const uint64_t size = b.size() + 4;
+    std::memcpy(b.data() + 32, &size, 8);
+    const uint32_t crc = Crc32c(b.data(), b.size());
+    b.insert(b.end(), reinterpret_cast<const char*>(&crc), reinterpret_cast<const char*>(&crc) + 4);
+    WriteBytes(b);
+    auto loaded = LoadPlaceMap(path_, 16);
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    EXPECT_EQ(loaded->format_version, 2u);
+    EXPECT_EQ(loaded->geometry_window.sampling, GeometrySampling::kHighest);
+    PlaceMap expected = map;
+    expected.geometry_window.sampling = GeometrySampling::kHighest;
+    ExpectSameMap(expected, *loaded);
+
+    // An unknown sampling byte in a current file is refused by name.
+    ASSERT_TRUE(SavePlaceMap(map, path_).ok());
+    std::vector<char> bytes = ReadBytes();
+    const uint8_t bad = 7;
+    Patch(bytes, 40 + 2 + map.model_fingerprint.size() + 29, &bad, 1);
+    WriteBytes(bytes);
+    auto refused = LoadPlaceMap(path_);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.status().message().find("geometry sampling"), std::string::npos)
+        << refused.status().message();
 }
 
 TEST_F(PlaceMapTest, BadGeometryIsRefused) {

@@ -41,7 +41,9 @@ TEST(PlaceVerifier, VerifiesTheTruePlaceAndMovesItFirst) {
         matches[i].confidence = 0.2f;
     }
     VerifyConfig config;
-    const float ms = VerifyMatches(config, map, HandMade(town, query_pose), matches);
+    PlaceObservation query;
+    query.geometry = HandMade(town, query_pose);  // the map's geometry is mean-sampled
+    const float ms = VerifyMatches(config, map, query, matches);
     EXPECT_GT(ms, 0.f);
     ASSERT_EQ(matches.size(), 3u);
     EXPECT_EQ(matches[0].place_id, 1);
@@ -63,8 +65,32 @@ TEST(PlaceVerifier, VerifiesTheTruePlaceAndMovesItFirst) {
     std::vector<MatchResult> plain(1);
     plain[0].place_id = 1;
     config.verify_k = 0;
-    VerifyMatches(config, map, HandMade(town, query_pose), plain);
+    VerifyMatches(config, map, query, plain);
     EXPECT_FALSE(plain[0].verified);
+}
+
+TEST(PlaceVerifier, TheQueryImageIsSampledAsTheMapsGeometry) {
+    const testing::Scene town = Town(21);
+    const Eigen::Isometry3d at = testing::StreetPose(town, 0, 0, 0.4);
+    const Eigen::Isometry3d query_pose = testing::StreetPose(town, 2.0, 0.5, 0.45);
+    PlaceMap map;
+    map.descriptor_dim = 1;
+    map.places.push_back(WithGeometry(HandMade(town, at), at));
+    map.geometry_window = WindowOf(HandMade(town, at).config, GeometrySampling::kHighest);
+    VerifyConfig config;
+    PlaceObservation query;  // a format-2 map: its geometry is the highest-cell image
+    query.elevation = HandMade(town, query_pose);
+    std::vector<MatchResult> matches(1);
+    matches[0].place_id = 0;
+    VerifyMatches(config, map, query, matches);
+    EXPECT_TRUE(matches[0].verified);
+
+    // A mean-sampled map and a query without a geometry image: nothing to register with.
+    map.geometry_window.sampling = GeometrySampling::kMean;
+    matches[0] = MatchResult{};
+    VerifyMatches(config, map, query, matches);
+    EXPECT_FALSE(matches[0].verified);
+    EXPECT_TRUE(matches[0].T_place_query.isApprox(Eigen::Isometry3d::Identity()));
 }
 
 }  // namespace

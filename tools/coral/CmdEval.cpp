@@ -6,8 +6,10 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 
 #include "common/core/ProgressBar.hpp"
+#include "common/eval/ErrorHistogram.hpp"
 #include "common/eval/EvalJson.hpp"
 #include "common/eval/PoseEval.hpp"
 #include "common/eval/RecallPlot.hpp"
@@ -27,8 +29,10 @@ struct EvalOptions {
     double kitti_database_s = 170.0;
     double target_precision = 0.99;
     bool calibrate = false;
+    bool calibrate_verification = false;  // only the verification threshold
     bool half_turn = false;
     int verify_k = 0;  // > 0: register the top K of every query (pose report, re-ranking)
+    double verify_precision = 0.995;  // verified precision the calibration aims at
 };
 
 // Top k of the union of two result lists for one query (a place in both keeps its smaller
@@ -76,9 +80,11 @@ int RunEval(const EvalOptions& o) {
     if (o.verify_k > 0 && !learned)
         return Fail(Status::BadInput(
             "--verify-k registers elevation images, which the scancontext path does not build"));
-    if (o.calibrate && !learned)
+    if ((o.calibrate || o.calibrate_verification) && !learned)
         return Fail(Status::BadInput(
             "--calibrate stores the threshold in a model file; scancontext has none"));
+    if (o.calibrate_verification && o.verify_k == 0)
+        return Fail(Status::BadInput("--calibrate-verification needs --verify-k K (K >= 1)"));
     tools::DatasetArgs args = o.inputs;
     if (!learned) args.model.clear();  // Scan Context ignores a model
     auto in = tools::OpenDatasetInputs(args);
@@ -125,7 +131,7 @@ int RunEval(const EvalOptions& o) {
                 frames.push_back({f.frame, {f.stamp, f.T_world_lidar}});
                 descriptors.push_back(std::move(f.descriptor));
                 turned.push_back(std::move(f.turned));
-                if (o.verify_k > 0) elevations.push_back(std::move(f.elevation));
+                if (o.verify_k > 0) elevations.push_back(std::move(f.geometry));
                 poses.push_back(f.T_world_lidar);
             }
             timing.embed_ms += t.embed_ms;
@@ -191,10 +197,15 @@ int RunEval(const EvalOptions& o) {
                                      " m (check --runs, --protocol and --radius-m)"));
 
     nlohmann::json j = ProtocolJson(result, eval_runs);
+    std::optional<VerificationCalibration> verify_cal;
+    std::vector<ErrorSeries> pose_errors;  // for --plot
     if (o.verify_k > 0) {
         PoseEvalConfig pe;
         pe.verify_k = o.verify_k;
         pe.positive_radius_m = o.radius_m;
+        // As the server decides: the model's calibrated threshold; a calibration measures all.
+        const bool calibrating = o.calibrate || o.calibrate_verification;
+        pe.verification.min_score = calibrating ? 0.0 : model->info().verify_min_score;
         PoseEvaluator evaluator(items, elevations, poses, pe);
         const RankFn reranked = evaluator.Wrap(rank);
         const ProtocolResult after = o.protocol == "kitti"
@@ -208,7 +219,26 @@ int RunEval(const EvalOptions& o) {
             pj["per_direction"][name]["recall_at_1"] =
                 result.per_revisit_direction.at(name).recall_at_1();
         }
+        verify_cal =
+            CalibrateVerification(evaluator.outcomes(), pe.verification, o.verify_precision);
+        pj["min_score"] = pe.verification.min_score;
+        pj["calibration"] = VerificationCalibrationJson(*verify_cal);
+        pj["calibration"]["target_precision"] = o.verify_precision;
         j["pose"] = pj;
+        std::map<std::string, ErrorSeries> by_direction;
+        for (const PoseOutcome& po : evaluator.outcomes()) {
+            if (!po.true_place || !po.registered) continue;
+            ErrorSeries& s = by_direction[po.direction];
+            s.translation.push_back(po.translation_error_m);
+            s.yaw.push_back(po.yaw_error_deg);
+        }
+        for (auto& [name, s] : by_direction) {
+            s.label = (name == "same"      ? "same way"
+                       : name == "reverse" ? "reversed"
+                                           : name) +
+                      std::string(" (") + std::to_string(s.translation.size()) + ")";
+            pose_errors.push_back(std::move(s));
+        }
         const PoseSummary all = SummarisePoses(evaluator.outcomes());
         std::printf(
             "pose (top %d registered, %.2f ms each): recall@1 %.4f -> %.4f re-ranked; true top-1 "
@@ -243,15 +273,30 @@ int RunEval(const EvalOptions& o) {
     if (learned) {
         const Calibration cal = Calibrate(result.open_set, o.target_precision);
         j["calibration"] = CalibrationJson(cal);
-        if (o.calibrate) {
-            if (!cal.valid)
+        if (o.calibrate || o.calibrate_verification) {
+            if (o.calibrate && !cal.valid)
                 return Fail(
                     Status::BadInput("calibration failed: no threshold gives any correct match"));
-            if (Status s = WriteModelCalibration(o.inputs.model, cal.accept_distance,
-                                                 cal.confidence_scale, cal.confidence_centre);
+            // Without --verify-k the model keeps the verification threshold it has, with
+            // --calibrate-verification its descriptor calibration.
+            const ModelInfo& had = model->info();
+            const double min_score = verify_cal ? verify_cal->min_score : had.verify_min_score;
+            const bool descriptor = o.calibrate;
+            if (Status s = WriteModelCalibration(
+                    o.inputs.model, descriptor ? cal.accept_distance : had.accept_distance,
+                    descriptor ? cal.confidence_scale : had.confidence_scale,
+                    descriptor ? cal.confidence_centre : had.confidence_centre, min_score);
                 !s.ok())
                 return Fail(s);
-            j["calibration"]["written_to"] = o.inputs.model;
+            if (descriptor) j["calibration"]["written_to"] = o.inputs.model;
+            if (verify_cal) {
+                j["pose"]["calibration"]["written_to"] = o.inputs.model;
+                std::printf(
+                    "verification calibrated: min_score %.4f (verified precision %.4f, "
+                    "recall %.4f, %s target %.3f)\n",
+                    verify_cal->min_score, verify_cal->precision, verify_cal->recall,
+                    verify_cal->reached_target ? "reached" : "max F1, missed", o.verify_precision);
+            }
         }
     }
     {
@@ -272,6 +317,13 @@ int RunEval(const EvalOptions& o) {
                      std::to_string(result.pairs.size()) + " run pairs, " +
                      std::to_string(result.overall.num_queries) + " queries)";
         if (Status s = PlotRecallCurves(curves, plot, o.plot); !s.ok()) return Fail(s);
+        if (!pose_errors.empty()) {
+            ErrorHistogramConfig hist;
+            hist.title = "Relative-pose errors of true top-1 matches (" + result.protocol +
+                         ", top " + std::to_string(o.verify_k) + " verified)";
+            const std::string path = PosePlotPath(o.plot);
+            if (Status s = PlotErrorHistograms(pose_errors, hist, path); !s.ok()) return Fail(s);
+        }
     }
     std::printf(
         "%s %s: recall@1 %.4f, recall@1%% %.4f (N=%d), %d queries over %zu pairs, db %d; "
@@ -321,7 +373,9 @@ tools::Registration reg{
             ->capture_default_str()
             ->check(CLI::IsMember({"coral", "ele-only", "vis-only", "scancontext"}));
         sub->add_option("--json", o->json, "Report to write")->required();
-        sub->add_option("--plot", o->plot, "Also draw recall@N curves to this PNG");
+        sub->add_option("--plot", o->plot,
+                        "Also draw recall@N curves to this PNG (with --verify-k also the "
+                        "pose-error histograms to its name with -pose before .png)");
         sub->add_flag("--half-turn", o->half_turn,
                       "Also match each query turned by 180 degrees (robot-centred windows; "
                       "twice the network time per query): revisits driven the other way");
@@ -333,7 +387,15 @@ tools::Registration reg{
             ->check(CLI::Range(0, 100));
         sub->add_flag("--calibrate", o->calibrate,
                       "Store the distance at --target-precision and the confidence logistic in the "
-                      "model file");
+                      "model file; with --verify-k also the verification threshold at "
+                      "--verify-precision");
+        sub->add_flag("--calibrate-verification", o->calibrate_verification,
+                      "Store only the verification threshold (needs --verify-k); the model's "
+                      "descriptor calibration stays");
+        sub->add_option("--verify-precision", o->verify_precision,
+                        "Verified precision the verification calibration aims at")
+            ->capture_default_str()
+            ->check(CLI::Range(0.5, 1.0));
         sub->add_option("--target-precision", o->target_precision,
                         "Precision of the accept threshold")
             ->capture_default_str()

@@ -96,7 +96,9 @@ Status WriteCache(const std::string& path, uint64_t key, const NetConfig& m, con
 
 Result<SampleSet> BuildRun(const Dataset& dataset, const RunInfo& run, const TrainConfig& c,
                            int dataset_index, ProgressBar* progress) {
-    ObservationBuilder builder(c.observation);
+    ObservationConfig observation = c.observation;
+    observation.geometry = false;  // the network's input only
+    ObservationBuilder builder(observation);
     SampleSet set;
     for (int i = c.accumulate_from; i < run.num_frames; ++i) {
         const bool use = (i - c.accumulate_from) % c.frame_step == 0;
