@@ -14,8 +14,10 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
     const ElevationImage* query = ImageForSampling(observation, map.geometry_window.sampling);
     if (n == 0 || !query || !CheckRegistrable(*query, "query").ok()) return 0.f;
     const QueryFields query_fields(*query, config.registration);  // once for all candidates
+    std::vector<std::pair<int, MatchResult>> ranked(n);           // (RankTier, match)
     for (size_t i = 0; i < n; ++i) {
-        MatchResult& m = matches[i];
+        ranked[i].second = matches[i];
+        MatchResult& m = ranked[i].second;
         if (m.place_id < 0 || m.place_id >= static_cast<int>(map.places.size())) continue;
         const Place& place = map.places[m.place_id];
         Result<ElevationImage> stored =
@@ -27,17 +29,18 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
         if (!r.ok() || !r->ok) continue;
         m.T_place_query = r->T_place_query;
         m.registration_score = static_cast<float>(RegistrationScore(*r));
-        m.verified = Verified(*r, config.verification);
+        ranked[i].first = RankTier(*r, config.verification);
+        m.verified = ranked[i].first == 2;
         if (m.verified) {
             m.confidence = std::max(m.confidence, static_cast<float>(config.verified_confidence));
             m.accepted = true;
         }
     }
-    std::stable_sort(matches.begin(), matches.begin() + static_cast<std::ptrdiff_t>(n),
-                     [](const MatchResult& a, const MatchResult& b) {
-                         return RanksBefore(a.verified, a.registration_score, b.verified,
-                                            b.registration_score);
-                     });
+    std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) {
+        return RanksBefore(a.first, a.second.registration_score, b.first,
+                           b.second.registration_score);
+    });
+    for (size_t i = 0; i < n; ++i) matches[i] = std::move(ranked[i].second);
     return std::chrono::duration<float, std::milli>(std::chrono::steady_clock::now() - start)
         .count();
 }

@@ -1,9 +1,10 @@
 #pragma once
 // Geometric verification of a query's best matches (issue 14): each of the first verify_k
-// matches whose place stores geometry (map format 2) is registered against the query's
-// elevation image (common/registration); the match gets T_place_query, `verified` and its
-// registration score, and verified matches move first, best score first (the rest keep their
-// descriptor order). Places without geometry stay unverified with T_place_query = identity.
+// matches whose place stores geometry (map format 2 on) is registered against the query's
+// geometry image (common/registration); the match gets T_place_query, `verified` and its
+// registration score; verified matches move first, then plausible ones (RankTier), each best
+// score first (the rest keep their descriptor order). Places without geometry stay unverified
+// with T_place_query = identity.
 #include <vector>
 
 #include "common/elevation/Observation.hpp"

@@ -21,7 +21,7 @@ double Quantile(std::vector<double> v, double q) {
 
 PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
     PoseSummary s;
-    std::vector<double> t, yaw;
+    std::vector<double> t, yaw, vt, vyaw;
     int success = 0, verified_true = 0, with_true = 0;
     for (const PoseOutcome& o : outcomes) {
         ++s.queries;
@@ -35,6 +35,10 @@ PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
         if (!o.registered) continue;
         t.push_back(o.translation_error_m);
         yaw.push_back(o.yaw_error_deg);
+        if (o.verified) {
+            vt.push_back(o.translation_error_m);
+            vyaw.push_back(o.yaw_error_deg);
+        }
         if (o.translation_error_m <= 2.0 && o.yaw_error_deg <= 5.0) ++success;
     }
     s.translation_median_m = Quantile(t, 0.5);
@@ -44,6 +48,10 @@ PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
     s.success_rate = s.true_top1 > 0 ? static_cast<double>(success) / s.true_top1 : 0.0;
     s.verified_precision = s.verified > 0 ? static_cast<double>(verified_true) / s.verified : 0.0;
     s.verified_recall = with_true > 0 ? static_cast<double>(verified_true) / with_true : 0.0;
+    s.verified_translation_median_m = Quantile(vt, 0.5);
+    s.verified_translation_p95_m = Quantile(vt, 0.95);
+    s.verified_yaw_median_deg = Quantile(vyaw, 0.5);
+    s.verified_yaw_p95_deg = Quantile(vyaw, 0.95);
     return s;
 }
 
@@ -120,7 +128,8 @@ const PoseEvaluator::Registered& PoseEvaluator::RegisterPair(
     ++registrations_;
     if (r.ok()) {
         out.reg = *r;
-        out.verified = Verified(out.reg, config_.verification);
+        out.tier = RankTier(out.reg, config_.verification);
+        out.verified = out.tier == 2;
         out.score = RegistrationScore(out.reg);
     }
     return cache_.emplace(key, std::move(out)).first->second;
@@ -143,9 +152,9 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
             std::unique_ptr<QueryFields> query_fields;
             for (size_t c = 0; c < n; ++c)
                 top.push_back({cands[c], &RegisterPair(db[cands[c].place], q, query_fields)});
-            // Verified first, by score; then the others in their descriptor order.
+            // Verified, then plausible, each by score; then the rest in descriptor order.
             std::stable_sort(top.begin(), top.end(), [](const Scored& a, const Scored& b) {
-                return RanksBefore(a.reg->verified, a.reg->score, b.reg->verified, b.reg->score);
+                return RanksBefore(a.reg->tier, a.reg->score, b.reg->tier, b.reg->score);
             });
             for (size_t c = 0; c < top.size(); ++c) cands[c] = top[c].match;
 
@@ -200,6 +209,10 @@ nlohmann::json PoseSummaryJson(const PoseSummary& s) {
     j["verified"] = s.verified;
     j["verified_precision"] = s.verified_precision;
     j["verified_recall"] = s.verified_recall;
+    j["verified_translation_error_m"] = {{"median", s.verified_translation_median_m},
+                                         {"p95", s.verified_translation_p95_m}};
+    j["verified_yaw_error_deg"] = {{"median", s.verified_yaw_median_deg},
+                                   {"p95", s.verified_yaw_p95_deg}};
     return j;
 }
 

@@ -40,6 +40,9 @@ struct PoseSummary {
     int verified = 0;
     double verified_precision = 0;  // verified top-1 that are true places
     double verified_recall = 0;     // of queries with a true place: verified true top-1
+    // The errors of the verified true top-1 only: the poses a SLAM system would take.
+    double verified_translation_median_m = 0, verified_translation_p95_m = 0;
+    double verified_yaw_median_deg = 0, verified_yaw_p95_deg = 0;
 };
 
 PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes);
@@ -88,6 +91,7 @@ class PoseEvaluator {
     struct Registered {
         RegistrationResult reg;
         bool verified = false;
+        int tier = 0;  // RankTier
         double score = 0.0;
     };
     const Registered& RegisterPair(int place, int query,

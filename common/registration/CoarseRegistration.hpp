@@ -13,7 +13,7 @@ namespace coral {
 
 struct CoarseOptions {
     int angle_bins = 180;     // over 180 degrees: 1 degree per bin (sub-bin by a parabola)
-    int yaw_peaks = 2;        // best angular peaks kept; each gives theta and theta + 180
+    int yaw_peaks = 3;        // best angular peaks kept; each gives theta and theta + 180
     double min_radius = 2.0;  // spectrum band used [frequency bins]: below, the window dominates
     double max_radius_share = 0.45;  // of the image side
 };

@@ -13,7 +13,7 @@ namespace coral {
 struct RegistrationOptions {
     CoarseOptions coarse;
     RefineOptions refine;
-    int refine_candidates = 2;  // coarse candidates refined on the smoothed level; the best is
+    int refine_candidates = 4;  // coarse candidates refined on the smoothed level; the best is
                                 // then refined on the sharp one
 };
 

@@ -32,4 +32,11 @@ bool Verified(const RegistrationResult& r, const VerificationConfig& c) {
            RegistrationScore(r) >= c.min_score;
 }
 
+int RankTier(const RegistrationResult& r, const VerificationConfig& c) {
+    if (Verified(r, c)) return 2;
+    VerificationConfig gates = c;
+    gates.min_score = 0.0;
+    return Verified(r, gates) ? 1 : 0;
+}
+
 }  // namespace coral

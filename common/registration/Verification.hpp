@@ -31,11 +31,18 @@ double RegistrationScore(const RegistrationResult& r);
 // True only when every signal holds.
 bool Verified(const RegistrationResult& r, const VerificationConfig& config);
 
-// The re-ranking order of candidates (a strict weak order for a stable sort): verified ones
-// first, by score; unverified ones keep their order among themselves.
-inline bool RanksBefore(bool verified_a, double score_a, bool verified_b, double score_b) {
-    if (verified_a != verified_b) return verified_a;
-    return verified_a && score_a > score_b;
+// A candidate's re-ranking tier: 2 verified, 1 plausible (every threshold but min_score holds:
+// the registration converged where it should, but the calibrated score is not reached), 0 not
+// registered or failing a threshold.
+int RankTier(const RegistrationResult& r, const VerificationConfig& config);
+
+// The re-ranking order of candidates (a strict weak order for a stable sort): higher tiers
+// first, by score within tiers 2 and 1; tier-0 candidates keep their order among themselves.
+// Ranking plausible registrations above the rest lifts true places the descriptor ranked second
+// without claiming them: only tier 2 is `verified`.
+inline bool RanksBefore(int tier_a, double score_a, int tier_b, double score_b) {
+    if (tier_a != tier_b) return tier_a > tier_b;
+    return tier_a > 0 && score_a > score_b;
 }
 
 }  // namespace coral
