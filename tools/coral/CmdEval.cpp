@@ -320,7 +320,7 @@ int RunEval(const EvalOptions& o) {
         if (!pose_errors.empty()) {
             ErrorHistogramConfig hist;
             hist.title = "Relative-pose errors of true top-1 matches (" + result.protocol +
-                         ", top " + std::to_string(o.verify_k) + " verified)";
+                         ", top " + std::to_string(o.verify_k) + " registered)";
             const std::string path = PosePlotPath(o.plot);
             if (Status s = PlotErrorHistograms(pose_errors, hist, path); !s.ok()) return Fail(s);
         }
