@@ -21,7 +21,7 @@ double Quantile(std::vector<double> v, double q) {
 
 PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
     PoseSummary s;
-    std::vector<double> t, yaw, vt, vyaw;
+    std::vector<double> t, yaw, vt, vyaw, horizontal, vertical;
     int success = 0, verified_true = 0, with_true = 0;
     for (const PoseOutcome& o : outcomes) {
         ++s.queries;
@@ -34,6 +34,8 @@ PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
         ++s.true_top1;
         if (!o.registered) continue;
         t.push_back(o.translation_error_m);
+        horizontal.push_back(o.horizontal_error_m);
+        vertical.push_back(o.vertical_error_m);
         yaw.push_back(o.yaw_error_deg);
         if (o.verified) {
             vt.push_back(o.translation_error_m);
@@ -43,6 +45,9 @@ PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
     }
     s.translation_median_m = Quantile(t, 0.5);
     s.translation_p95_m = Quantile(t, 0.95);
+    s.horizontal_median_m = Quantile(horizontal, 0.5);
+    s.horizontal_p95_m = Quantile(horizontal, 0.95);
+    s.vertical_median_m = Quantile(vertical, 0.5);
     s.yaw_median_deg = Quantile(yaw, 0.5);
     s.yaw_p95_deg = Quantile(yaw, 0.95);
     s.success_rate = s.true_top1 > 0 ? static_cast<double>(success) / s.true_top1 : 0.0;
@@ -179,8 +184,13 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
                 o.verified = top.front().reg->verified;
                 if (best.ok) {
                     const Eigen::Isometry3d truth = pose_[p].inverse() * pose_[q];
-                    o.translation_error_m =
-                        (best.T_place_query.translation() - truth.translation()).norm();
+                    const Eigen::Vector3d e =
+                        best.T_place_query.translation() - truth.translation();
+                    o.translation_error_m = e.norm();
+                    // Split along gravity: the error in the world frame's axes.
+                    const Eigen::Vector3d e_world = pose_[p].linear() * e;
+                    o.horizontal_error_m = e_world.head<2>().norm();
+                    o.vertical_error_m = std::abs(e_world.z());
                     const Eigen::Matrix3d dR =
                         best.T_place_query.linear().transpose() * truth.linear();
                     o.yaw_error_deg = std::abs(YawOf(dR)) * 180.0 / M_PI;
@@ -204,6 +214,8 @@ nlohmann::json PoseSummaryJson(const PoseSummary& s) {
     j["queries"] = s.queries;
     j["true_top1"] = s.true_top1;
     j["translation_error_m"] = {{"median", s.translation_median_m}, {"p95", s.translation_p95_m}};
+    j["horizontal_error_m"] = {{"median", s.horizontal_median_m}, {"p95", s.horizontal_p95_m}};
+    j["vertical_error_m"] = {{"median", s.vertical_median_m}};
     j["yaw_error_deg"] = {{"median", s.yaw_median_deg}, {"p95", s.yaw_p95_deg}};
     j["success_rate"] = s.success_rate;
     j["verified"] = s.verified;

@@ -25,6 +25,8 @@ struct PoseOutcome {
     bool registered = false;
     bool verified = false;
     double translation_error_m = 0.0;  // |t_est - t_true| (3-D) [m]
+    double horizontal_error_m = 0.0;   // of its x, y in the place's heading frame [m]
+    double vertical_error_m = 0.0;     // |z_est - z_true| [m]
     double yaw_error_deg = 0.0;
     // The top-1's registration, for calibrating the verification (CalibrateVerification).
     RegistrationResult registration;
@@ -35,6 +37,8 @@ struct PoseSummary {
     int queries = 0;
     int true_top1 = 0;  // top-1 matches that are true places (the error statistics' sample)
     double translation_median_m = 0, translation_p95_m = 0;
+    double horizontal_median_m = 0, horizontal_p95_m = 0;  // x, y only
+    double vertical_median_m = 0;                          // z only
     double yaw_median_deg = 0, yaw_p95_deg = 0;
     double success_rate = 0;  // of true top-1: <= 2 m and <= 5 deg
     int verified = 0;

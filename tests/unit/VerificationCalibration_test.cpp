@@ -2,6 +2,7 @@
 // of it (common/registration/Verification.hpp) and the pose-error histogram of `coral eval --plot`.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
@@ -67,6 +68,23 @@ TEST(VerificationCalibration, FallsBackToMaxF1WhenTheTargetIsNeverReached) {
     const VerificationCalibration none = CalibrateVerification({}, {}, 0.99);
     EXPECT_FALSE(none.reached_target);
     EXPECT_EQ(none.verified, 0);
+}
+
+TEST(PoseSummary, SplitsTheTranslationErrorAlongGravity) {
+    std::vector<PoseOutcome> outcomes(3, Outcome(0.9, true));
+    const double h[3] = {0.1, 0.2, 0.4}, v[3] = {0.3, 0.0, 0.1};
+    for (int i = 0; i < 3; ++i) {
+        outcomes[i].horizontal_error_m = h[i];
+        outcomes[i].vertical_error_m = v[i];
+        outcomes[i].translation_error_m = std::hypot(h[i], v[i]);
+    }
+    outcomes.push_back(Outcome(0.9, false));  // a wrong top-1 does not count
+    outcomes.back().horizontal_error_m = 30.0;
+    const PoseSummary s = SummarisePoses(outcomes);
+    EXPECT_EQ(s.true_top1, 3);
+    EXPECT_DOUBLE_EQ(s.horizontal_median_m, 0.2);
+    EXPECT_DOUBLE_EQ(s.vertical_median_m, 0.1);
+    EXPECT_NEAR(s.translation_median_m, std::hypot(0.1, 0.3), 1e-12);
 }
 
 TEST(ErrorHistogram, DrawsBothPanelsToThePoseFile) {
