@@ -191,9 +191,4 @@ std::vector<CoarseCandidate> CoarseRegister(const CoarseView& place, const Coars
     return out;
 }
 
-std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const HeightField& query,
-                                            const CoarseOptions& o) {
-    return CoarseRegister(CoarseView(place, o), CoarseView(query, o), o);
-}
-
 }  // namespace coral

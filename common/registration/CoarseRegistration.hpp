@@ -37,8 +37,6 @@ struct CoarseView {
 // views made with the same options.
 std::vector<CoarseCandidate> CoarseRegister(const CoarseView& place, const CoarseView& query,
                                             const CoarseOptions& options = {});
-std::vector<CoarseCandidate> CoarseRegister(const HeightField& place, const HeightField& query,
-                                            const CoarseOptions& options = {});
 
 // The query's zero-mean heights resampled into the place window's cells for a yaw, as the place
 // would see them were the robots at the same spot (0 where the query has no data).

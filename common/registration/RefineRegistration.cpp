@@ -142,10 +142,4 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
     return out;
 }
 
-RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
-                        const HeightField& query, const Pose2& initial, const RefineOptions& o,
-                        bool fine_level) {
-    return RefinePose(place_coarse, place_fine, RefineQuery(query, o), initial, o, fine_level);
-}
-
 }  // namespace coral

@@ -49,8 +49,5 @@ struct RefineQuery {
 RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
                         const RefineQuery& query, const Pose2& initial,
                         const RefineOptions& options = {}, bool fine_level = true);
-RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
-                        const HeightField& query, const Pose2& initial,
-                        const RefineOptions& options = {}, bool fine_level = true);
 
 }  // namespace coral
