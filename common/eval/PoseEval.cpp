@@ -63,13 +63,12 @@ PoseSummary SummarisePoses(const std::vector<PoseOutcome>& outcomes) {
 VerificationCalibration CalibrateVerification(const std::vector<PoseOutcome>& outcomes,
                                               const VerificationConfig& base,
                                               double target_precision) {
-    VerificationConfig gates = base;
-    gates.min_score = 0.0;
     std::vector<std::pair<double, bool>> scored;  // (score, top-1 is a true place)
     int with_true = 0;
     for (const PoseOutcome& o : outcomes) {
         if (o.has_true_place) ++with_true;
-        if (o.registered && Verified(o.registration, gates))
+        // Tier 1 or 2: every threshold of `base` but min_score holds.
+        if (o.registered && RankTier(o.registration, base) >= 1)
             scored.emplace_back(RegistrationScore(o.registration), o.true_place);
     }
     std::sort(scored.begin(), scored.end(),

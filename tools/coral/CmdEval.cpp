@@ -219,14 +219,14 @@ int RunEval(const EvalOptions& o) {
             pj["per_direction"][name]["recall_at_1"] =
                 result.per_revisit_direction.at(name).recall_at_1();
         }
-        verify_cal =
-            CalibrateVerification(evaluator.outcomes(), pe.verification, o.verify_precision);
+        const std::vector<PoseOutcome> outcomes = evaluator.outcomes();
+        verify_cal = CalibrateVerification(outcomes, pe.verification, o.verify_precision);
         pj["min_score"] = pe.verification.min_score;
         pj["calibration"] = VerificationCalibrationJson(*verify_cal);
         pj["calibration"]["target_precision"] = o.verify_precision;
         j["pose"] = pj;
         std::map<std::string, ErrorSeries> by_direction;
-        for (const PoseOutcome& po : evaluator.outcomes()) {
+        for (const PoseOutcome& po : outcomes) {
             if (!po.true_place || !po.registered) continue;
             ErrorSeries& s = by_direction[po.direction];
             s.translation.push_back(po.translation_error_m);
@@ -239,7 +239,7 @@ int RunEval(const EvalOptions& o) {
                       std::string(" (") + std::to_string(s.translation.size()) + ")";
             pose_errors.push_back(std::move(s));
         }
-        const PoseSummary all = SummarisePoses(evaluator.outcomes());
+        const PoseSummary all = SummarisePoses(outcomes);
         std::printf(
             "pose (top %d registered, %.2f ms each): recall@1 %.4f -> %.4f re-ranked; true top-1 "
             "%d: translation error median %.3f m, p95 %.3f m; yaw error median %.3f deg, p95 "
