@@ -236,6 +236,10 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
                    " --json " + File("x.json"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--verify-k"), std::string::npos) << out.text;
+    out = RunCoral("eval --verify-k 2 --verify-precision 2 --model " + Model() + " --dataset " +
+                   Dataset() + " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--verify-precision"), std::string::npos) << out.text;
     out = RunCoral("sim --small --route spiral --out " + File("spiral"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--route must be loop or tour"), std::string::npos) << out.text;

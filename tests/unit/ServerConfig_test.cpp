@@ -59,7 +59,20 @@ log_level: debug
     EXPECT_DOUBLE_EQ(c->verification.thresholds.min_overlap, 0.4);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.max_coarse_turn_deg, 3.0);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.min_inlier_share, 0.7);  // default kept
+    EXPECT_FALSE(c->verification.min_score.has_value());  // unset: the model's calibration
     EXPECT_TRUE(ValidateServerConfig(*c).ok());
+}
+
+TEST(ServerConfig, MinScoreOverridesTheModelsCalibrationOnlyWhenSet) {
+    auto c = LoadServerConfig(Write("model: m.pt\nverification: {min_score: 0.3}\n"));
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    ASSERT_TRUE(c->verification.min_score.has_value());
+    EXPECT_DOUBLE_EQ(*c->verification.min_score, 0.3);
+    EXPECT_DOUBLE_EQ(c->verification.thresholds.min_score, 0.3);
+    c = LoadServerConfig(Write("model: m.pt\nverification: {min_score: 1.5}\n"));
+    const Status s = c.ok() ? ValidateServerConfig(*c) : c.status();
+    EXPECT_FALSE(s.ok());
+    EXPECT_NE(s.message().find("min_score"), std::string::npos) << s.message();
 }
 
 TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
