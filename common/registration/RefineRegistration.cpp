@@ -28,6 +28,7 @@ Normal Linearise(const HeightField& place, const std::vector<Eigen::Vector3d>& c
                  const Pose2& pose, double z, const RefineOptions& o) {
     Normal n;
     const Rigid T(pose);
+    const double inv_r2 = o.proximity_m > 0 ? 0.5 / (o.proximity_m * o.proximity_m) : 0.0;
     // The upper triangle of J^T W J and J^T W r summed in scalars (a 4 x 4 outer product per
     // cell through Eigen costs more than the sampling).
     double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0,
@@ -35,12 +36,14 @@ Normal Linearise(const HeightField& place, const std::vector<Eigen::Vector3d>& c
     for (const Eigen::Vector3d& q : cells) {
         double h;
         Eigen::Vector2d g;
-        if (!place.SampleWithGradient(T(q.x(), q.y()), h, g)) continue;
+        const Eigen::Vector2d p = T(q.x(), q.y());
+        if (!place.SampleWithGradient(p, h, g)) continue;
         const double res = h - q.z() - z;
         const double dx = -T.s * q.x() - T.c * q.y(), dy = T.c * q.x() - T.s * q.y();
         const double j0 = g.x() * dx + g.y() * dy, j1 = g.x(), j2 = g.y();  // j3 = -1
         const double a = std::abs(res);
-        const double w = a <= o.huber_m ? 1.0 : o.huber_m / a;
+        double w = a <= o.huber_m ? 1.0 : o.huber_m / a;
+        if (inv_r2 > 0) w /= 1.0 + (q.x() * q.x() + q.y() * q.y() + p.squaredNorm()) * inv_r2;
         const double w0 = w * j0, w1 = w * j1, w2 = w * j2, wr = w * res;
         h00 += w0 * j0, h01 += w0 * j1, h02 += w0 * j2, h03 -= w0;
         h11 += w1 * j1, h12 += w1 * j2, h13 -= w1;
@@ -80,6 +83,29 @@ std::vector<Eigen::Vector3d> Cells(const HeightField& query, int step) {
     return out;
 }
 
+constexpr int kMinCells = 20;
+
+// Gauss-Newton steps on one level from (pose, z); false when the system cannot be solved
+// (too few cells, or a step that is not finite), with pose and z at the last good step.
+bool Iterate(const HeightField& place, const std::vector<Eigen::Vector3d>& cells,
+             const RefineOptions& o, Pose2& pose, double& z, int& iterations) {
+    for (int it = 0; it < o.iterations; ++it) {
+        const Normal n = Linearise(place, cells, pose, z, o);
+        if (n.cells < kMinCells) return false;
+        // Levenberg damping keeps flat directions (no gradient) where they are.
+        Eigen::Matrix4d A = n.H;
+        A.diagonal() += 1e-3 * n.H.diagonal() + Eigen::Vector4d::Constant(1e-6 * n.cells);
+        const Eigen::Vector4d step = A.ldlt().solve(-n.b);
+        if (!step.allFinite()) return false;
+        pose.yaw_rad = WrapAngle(pose.yaw_rad + step[0]);
+        pose.t += step.segment<2>(1);
+        z += step[3];
+        ++iterations;
+        if (std::abs(step[0]) < 1e-5 && step.segment<2>(1).norm() < 1e-3) break;
+    }
+    return true;
+}
+
 }  // namespace
 
 RefineQuery::RefineQuery(const HeightField& query, const RefineOptions& o)
@@ -93,29 +119,15 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
     RefineResult out;
     out.pose = initial;
     out.z_m = MedianOffset(place_fine, query.coarse, initial);
-    const int min_cells = 20;
     for (const HeightField* place : {&place_coarse, &place_fine}) {
         if (place == &place_fine && !fine_level) break;
         const std::vector<Eigen::Vector3d>& cells =
             place == &place_coarse ? query.coarse : query.fine;
-        for (int it = 0; it < o.iterations; ++it) {
-            const Normal n = Linearise(*place, cells, out.pose, out.z_m, o);
-            if (n.cells < min_cells) return out;
-            // Levenberg damping keeps flat directions (no gradient) where they are.
-            Eigen::Matrix4d A = n.H;
-            A.diagonal() += 1e-3 * n.H.diagonal() + Eigen::Vector4d::Constant(1e-6 * n.cells);
-            const Eigen::Vector4d step = A.ldlt().solve(-n.b);
-            if (!step.allFinite()) return out;
-            out.pose.yaw_rad = WrapAngle(out.pose.yaw_rad + step[0]);
-            out.pose.t += step.segment<2>(1);
-            out.z_m += step[3];
-            ++out.iterations;
-            if (std::abs(step[0]) < 1e-5 && step.segment<2>(1).norm() < 1e-3) break;
-        }
+        if (!Iterate(*place, cells, o, out.pose, out.z_m, out.iterations)) return out;
     }
     // Signals at the final pose.
     const Normal n = Linearise(place_fine, query.fine, out.pose, out.z_m, o);
-    if (n.cells < min_cells) return out;
+    if (n.cells < kMinCells) return out;
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(n.H.block<2, 2>(1, 1));
     const double lmax = eig.eigenvalues()[1];
     out.translation_conditioning = lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0;
@@ -140,6 +152,19 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
     out.rms_m = inliers > 0 ? std::sqrt(sq / inliers) : 0.0;
     out.ok = true;
     return out;
+}
+
+bool PolishPose(const HeightField& place_fine, const RefineQuery& query, const RefineOptions& o,
+                double proximity_m, Pose2& pose, double& z_m) {
+    RefineOptions weighted = o;
+    weighted.proximity_m = proximity_m;
+    Pose2 p = pose;
+    double z = z_m;
+    int iterations = 0;
+    if (!Iterate(place_fine, query.fine, weighted, p, z, iterations)) return false;
+    pose = p;
+    z_m = z;
+    return true;
 }
 
 }  // namespace coral

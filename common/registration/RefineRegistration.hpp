@@ -2,7 +2,8 @@
 // Refinement of a coarse pose to a sub-cell one: Gauss-Newton on the height differences
 // (Lucas-Kanade on elevation images) over x, y, yaw and a height offset z, with Huber weights
 // so that cars and people that moved between the two passes count less; coarse to fine over a
-// smoothed and a sharp copy of the place's heights.
+// smoothed and a sharp copy of the place's heights. PolishPose then refines the pose once more
+// with proximity weights (the cells both robots saw from near count most).
 #include <vector>
 
 #include "common/registration/HeightField.hpp"
@@ -18,6 +19,9 @@ struct RefineOptions {
     double fine_smooth_cells = 0.5;
     int cell_step = 1;         // use every n-th cell in each direction (fine level)
     int coarse_cell_step = 2;  // the same on the smoothed level
+    // A cell at distance a from the query's origin and b from the place's weighs
+    // 1 / (1 + (a^2 + b^2) / (2 r^2)) beside its Huber weight, r = proximity_m (0 = all alike).
+    double proximity_m = 0.0;
 };
 
 struct RefineResult {
@@ -49,5 +53,14 @@ struct RefineQuery {
 RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
                         const RefineQuery& query, const Pose2& initial,
                         const RefineOptions& options = {}, bool fine_level = true);
+
+// Gauss-Newton on the sharp level only, from (pose, z_m), with proximity weights of radius
+// proximity_m (RefineOptions::proximity_m). Far cells were seen sparsely and from one side only,
+// differently on a pass the other way, and pull the estimate towards zero offset; near ones fix
+// the pose better (tour4 reversed cross-run median 0.317 -> 0.260 m at 8 m) but, weighted, also
+// fit wrong places better, so the verification's signals stay those of RefinePose. False (pose
+// and z_m untouched) when the system cannot be solved.
+bool PolishPose(const HeightField& place_fine, const RefineQuery& query, const RefineOptions& o,
+                double proximity_m, Pose2& pose, double& z_m);
 
 }  // namespace coral

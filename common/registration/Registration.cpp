@@ -70,6 +70,8 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Que
     if (!best.ok) return best;
     best.coarse_shift_m = (best.pose.t - best.coarse.pose.t).norm();
     best.coarse_turn_rad = std::abs(WrapAngle(best.pose.yaw_rad - best.coarse.pose.yaw_rad));
+    if (o.pose_proximity_m > 0)
+        PolishPose(place.fine, query.cells, o.refine, o.pose_proximity_m, best.pose, best.z_m);
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::AngleAxisd(best.pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T.translation() << best.pose.t.x(), best.pose.t.y(), best.z_m;

@@ -15,18 +15,21 @@ struct RegistrationOptions {
     RefineOptions refine;
     int refine_candidates = 4;  // coarse candidates refined on the smoothed level; the best is
                                 // then refined on the sharp one
+    // The reported pose: PolishPose with this proximity radius [m] from the refined pose (0 =
+    // the refined pose as it is). The verification signals come from the refinement before.
+    double pose_proximity_m = 12.0;
 };
 
 struct RegistrationResult {
     bool ok = false;  // a pose was estimated (false: too little overlap to solve)
-    Pose2 pose;       // query window -> place window (refined)
+    Pose2 pose;       // query window -> place window (refined, then polished)
     double z_m = 0.0;
     Eigen::Isometry3d T_place_window_query_window = Eigen::Isometry3d::Identity();
     // Place LiDAR <- query LiDAR: T_lidar_window(place) * T_window * T_lidar_window(query)^-1.
     Eigen::Isometry3d T_place_query = Eigen::Isometry3d::Identity();
     CoarseCandidate coarse;  // the candidate the result was refined from
     RefineResult refine;
-    double coarse_shift_m = 0.0;   // refined vs coarse translation [m]
+    double coarse_shift_m = 0.0;   // refined (before the polish) vs coarse translation [m]
     double coarse_turn_rad = 0.0;  // refined vs coarse yaw [rad]
 };
 
