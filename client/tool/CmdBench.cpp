@@ -80,6 +80,7 @@ int RunBench(BenchOptions& o) {
     j["rate_hz"] = o.stream.rate_hz;
     j["duration_s"] = o.duration_s;
     j["wall_s"] = wall_s;
+    j["throughput_qps"] = wall_s > 0 ? j["answered"].get<int>() / wall_s : 0.0;
     j["query_every"] = o.stream.query_every;
     j["per_robot"] = robots;
     auto status = clients.front()->Status(std::chrono::milliseconds(2000));
@@ -95,12 +96,12 @@ int RunBench(BenchOptions& o) {
     std::printf(
         "bench: %d robots, sent %d, answered %d, lost %d, timeouts %d, errors %d, latency p50 %.1f "
         "p90 %.1f "
-        "p99 %.1f max %.1f ms, server compute share %.2f, recall@1 %.3f\n",
+        "p99 %.1f max %.1f ms, transport p50 %.1f ms, server compute share %.2f, recall@1 %.3f\n",
         o.robots, j["sent"].get<int>(), j["answered"].get<int>(), j["lost"].get<int>(),
         j["timeouts"].get<int>(), j["errors"].get<int>(), j["latency_ms"]["p50"].get<double>(),
         j["latency_ms"]["p90"].get<double>(), j["latency_ms"]["p99"].get<double>(),
-        j["latency_ms"]["max"].get<double>(), j["server_compute_share"].get<double>(),
-        j["recall_at_1"].get<double>());
+        j["latency_ms"]["max"].get<double>(), j["transport_ms"]["p50"].get<double>(),
+        j["server_compute_share"].get<double>(), j["recall_at_1"].get<double>());
     return j["lost"].get<int>() == 0 ? 0 : 4;
 }
 

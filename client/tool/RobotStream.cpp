@@ -163,7 +163,7 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
 
 nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
     int answered = 0, lost = 0, timeouts = 0, errors = 0, ok = 0, scored = 0, hits = 0;
-    std::vector<double> latency, queue, elevation, network, search, verify, total, batch;
+    std::vector<double> latency, queue, elevation, network, search, verify, total, batch, transport;
     std::map<std::string, int> statuses;
     std::map<uint64_t, int> versions;
     for (const auto& r : records) {
@@ -187,6 +187,9 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
         search.push_back(r.result.server.search_ms);
         verify.push_back(r.result.server.verify_ms);
         total.push_back(r.result.server.total_ms);
+        // What the server's own clock did not see: DDS transport both ways, (de)serialisation
+        // and the client's and server's bookkeeping outside the request's timing.
+        transport.push_back(std::max(0.0, r.result.latency_ms - r.result.server.total_ms));
         batch.push_back(r.result.server.batch_size);
         if (r.has_positive) {
             ++scored;
@@ -217,6 +220,7 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
                       {"total_p50", Percentile(total, 0.5)},
                       {"total_p99", Percentile(total, 0.99)},
                       {"batch_mean", Mean(batch)}};
+    j["transport_ms"] = {{"p50", Percentile(transport, 0.5)}, {"mean", Mean(transport)}};
     // Share of the end-to-end latency the server spent computing (elevation + network + search +
     // verification).
     j["server_compute_share"] = Mean(latency) > 0 ? compute / Mean(latency) : 0.0;

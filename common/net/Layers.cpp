@@ -27,10 +27,36 @@ ConvBnImpl::ConvBnImpl(int in, int out, int kernel, int stride, bool relu_) : re
 }
 
 torch::Tensor ConvBnImpl::forward(const torch::Tensor& x) {
+    if (folded_weight.defined() && !is_training()) {
+        const auto& o = conv->options;
+        torch::Tensor y = F::conv2d(
+            x, folded_weight,
+            F::Conv2dFuncOptions().bias(folded_bias).stride(o.stride()).padding(o.padding()));
+        CountConv(conv, y);
+        return relu ? torch::relu_(y) : y;
+    }
     torch::Tensor y = conv(x);
     CountConv(conv, y);
     y = bn(y);
     return relu ? torch::relu(y) : y;
+}
+
+void ConvBnImpl::FoldBatchNorm() {
+    TORCH_CHECK(!is_training(), "FoldBatchNorm needs eval mode");
+    torch::NoGradGuard no_grad;
+    const torch::Tensor scale = bn->weight / torch::sqrt(bn->running_var + bn->options.eps());
+    folded_weight = (conv->weight * scale.view({-1, 1, 1, 1})).contiguous();
+    folded_bias = (bn->bias - bn->running_mean * scale).contiguous();
+}
+
+void ConvBnImpl::train(bool on) {
+    if (on) folded_weight = folded_bias = torch::Tensor();
+    torch::nn::Module::train(on);
+}
+
+void FoldBatchNorms(torch::nn::Module& module) {
+    for (const auto& m : module.modules(/*include_self=*/true))
+        if (auto* cb = dynamic_cast<ConvBnImpl*>(m.get())) cb->FoldBatchNorm();
 }
 
 BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {

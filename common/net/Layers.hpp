@@ -25,11 +25,21 @@ class FlopScope {
 struct ConvBnImpl : torch::nn::Module {
     ConvBnImpl(int in, int out, int kernel, int stride, bool relu);
     torch::Tensor forward(const torch::Tensor& x);
+    // Inference: the batch norm's running statistics folded into the convolution (w' = w g / s,
+    // b' = beta - mean g / s with s = sqrt(var + eps)), one convolution with a bias instead of
+    // two passes. Used in eval mode only; train(true) drops it (the statistics change again).
+    void FoldBatchNorm();
+    void train(bool on = true) override;
     torch::nn::Conv2d conv{nullptr};
     torch::nn::BatchNorm2d bn{nullptr};
     bool relu;
+    torch::Tensor folded_weight, folded_bias;  // undefined unless folded
 };
 TORCH_MODULE(ConvBn);
+
+// FoldBatchNorm() on every ConvBn below `module`, which must be in eval mode (BAD use otherwise:
+// throws). For inference-only copies of a network (DescriptorModel, bench-model).
+void FoldBatchNorms(torch::nn::Module& module);
 
 // ResNet basic block: two 3x3 convs with an identity (or 1x1 projection) shortcut.
 struct BasicBlockImpl : torch::nn::Module {

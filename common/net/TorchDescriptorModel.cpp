@@ -15,6 +15,7 @@ class TorchDescriptorModel final : public DescriptorModel {
     TorchDescriptorModel(net::CoralVlad net, ModelInfo info)
         : net_(std::move(net)), info_(std::move(info)) {
         net_->eval();
+        net::FoldBatchNorms(*net_);  // inference only: one convolution per ConvBn
     }
     const ModelInfo& info() const override { return info_; }
 

@@ -1,4 +1,6 @@
-// coral bench-model: parameters, GFLOPs and measured milliseconds per descriptor of a preset.
+// coral bench-model: parameters, GFLOPs and measured milliseconds per descriptor of a preset or a
+// model file, with the machine's SGEMM rate measured in the same run and, with --profile, the
+// milliseconds of each stage.
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
@@ -12,7 +14,9 @@
 #include "common/net/CoralVlad.hpp"
 #include "common/net/ModelFile.hpp"
 #include "common/net/NetYaml.hpp"
+#include "common/net/SgemmRate.hpp"
 #include "tools/coral/Command.hpp"
+#include "tools/coral/ModelProfile.hpp"
 
 namespace {
 
@@ -20,6 +24,9 @@ struct Options {
     std::string preset = "lite";
     std::string config;
     std::string variant;
+    std::string model;
+    bool profile = false;
+    bool fold = true;
     int batch = 1;
     int threads = 0;
     double seconds = 3.0;
@@ -51,7 +58,18 @@ int Run(const Options& o) {
     if (o.threads > 0) at::set_num_threads(o.threads);
     torch::manual_seed(1);
     coral::net::CoralVlad net(config.value());
+    if (!o.model.empty()) {
+        auto loaded = coral::net::LoadModelFile(o.model);
+        if (!loaded.ok()) {
+            std::cerr << "coral bench-model: " << loaded.status().ToString() << "\n";
+            return 2;
+        }
+        net = loaded->net;
+        config = net->config;
+    }
     net->eval();
+    if (o.fold) coral::net::FoldBatchNorms(*net);
+    const coral::net::SgemmRate sgemm = coral::net::MeasureSgemm(at::get_num_threads());
     const int64_t params = coral::net::CountParameters(*net);
     c10::InferenceMode guard;
     double flops = 0;
@@ -72,11 +90,22 @@ int Run(const Options& o) {
         elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     }
     const double ms = 1000.0 * elapsed / (iters * o.batch);
-    nlohmann::json j = {{"preset", config->preset}, {"variant", coral::ToString(config->variant)},
-                        {"batch", o.batch},         {"threads", at::get_num_threads()},
-                        {"parameters", params},     {"gflops_per_descriptor", flops / 1e9},
-                        {"ms_per_descriptor", ms},  {"gflops_per_s", flops / 1e9 / (ms / 1000.0)},
-                        {"iterations", iters}};
+    std::vector<coral::tools::StageTime> stages;
+    if (o.profile) stages = coral::tools::ProfileStages(*net, input, std::min(o.seconds, 1.0));
+    nlohmann::json j = {{"preset", config->preset},
+                        {"variant", coral::ToString(config->variant)},
+                        {"batch", o.batch},
+                        {"folded", o.fold},
+                        {"threads", at::get_num_threads()},
+                        {"parameters", params},
+                        {"gflops_per_descriptor", flops / 1e9},
+                        {"ms_per_descriptor", ms},
+                        {"gflops_per_s", flops / 1e9 / (ms / 1000.0)},
+                        {"iterations", iters},
+                        {"share_of_sgemm", flops / 1e9 / (ms / 1000.0) / sgemm.gflops},
+                        {"sgemm", coral::net::SgemmJson(sgemm)}};
+    if (!o.model.empty()) j["model"] = o.model;
+    for (const auto& s : stages) j["stages_ms_per_batch"][s.stage] = s.ms;
     if (o.json) {
         std::cout << j.dump(2) << "\n";
     } else {
@@ -84,7 +113,12 @@ int Run(const Options& o) {
                   << "), batch " << o.batch << ", " << at::get_num_threads() << " threads\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
-                  << "ms / descriptor:     " << ms << "\n";
+                  << "ms / descriptor:     " << ms << "\n"
+                  << "GFLOP/s:             " << flops / 1e9 / (ms / 1000.0) << " ("
+                  << flops / 1e9 / (ms / 1000.0) / sgemm.gflops << " of SGEMM)\n"
+                  << coral::net::SgemmLine(sgemm) << "\n";
+        for (const auto& s : stages)
+            std::cout << "  " << s.stage << ": " << s.ms << " ms per batch of " << o.batch << "\n";
     }
     return 0;
 }
@@ -101,6 +135,13 @@ coral::tools::Registration reg{
         sub->add_option("--config", opts->config,
                         "Training/model YAML whose `model:` map to measure (instead of --preset)")
             ->check(CLI::ExistingFile);
+        sub->add_option("--model", opts->model,
+                        "Model file to measure (its network and weights; instead of --preset)")
+            ->check(CLI::ExistingFile);
+        sub->add_flag("--profile", opts->profile,
+                      "Also time each stage (visual, projection, structural, NetVLAD, MLP)");
+        sub->add_flag("--fold,!--no-fold", opts->fold,
+                      "Fold batch norms into the convolutions, as the server does (default on)");
         sub->add_option("--variant", opts->variant,
                         "Override the fusion variant (con-four, sum-four, con-first, sum-first, "
                         "ele-only, vis-only)");

@@ -1,0 +1,74 @@
+// Inference-only rewrites of the network keep its output: batch norms folded into the
+// convolutions give the descriptors of the plain eval-mode network, and training drops the fold.
+#include <gtest/gtest.h>
+
+#include "common/net/BenchInput.hpp"
+#include "common/net/CoralVlad.hpp"
+#include "tests/unit/NetTestUtil.hpp"
+
+namespace coral {
+namespace {
+
+// Batch norms with statistics and affine parameters far from the identity, so that a wrong fold
+// shows.
+void RandomiseBatchNorms(torch::nn::Module& module) {
+    torch::NoGradGuard no_grad;
+    for (const auto& m : module.modules())
+        if (auto* cb = dynamic_cast<net::ConvBnImpl*>(m.get())) {
+            const int64_t n = cb->bn->running_mean.size(0);
+            cb->bn->running_mean.copy_(torch::randn({n}));
+            cb->bn->running_var.copy_(torch::rand({n}) * 3.0 + 0.2);
+            cb->bn->weight.copy_(torch::randn({n}));
+            cb->bn->bias.copy_(torch::randn({n}));
+        }
+}
+
+TEST(NetFoldBatchNorms, SameDescriptorsAsTheUnfoldedNetwork) {
+    for (FusionVariant v :
+         {FusionVariant::kConFour, FusionVariant::kEleOnly, FusionVariant::kVisOnly}) {
+        torch::manual_seed(3);
+        NetConfig config = test::TinyNetConfig(v);
+        config.structural_turns = v == FusionVariant::kConFour ? 2 : 1;
+        net::CoralVlad model(config);
+        RandomiseBatchNorms(*model);
+        model->eval();
+        const net::NetInput in = net::RandomInput(config, 3, 5);
+        c10::InferenceMode guard;
+        const torch::Tensor plain = model->forward(in);
+        net::FoldBatchNorms(*model);
+        const torch::Tensor folded = model->forward(in);
+        EXPECT_LT((plain - folded).abs().max().item<float>(), 2e-5) << ToString(v);
+        EXPECT_GT(plain.abs().sum().item<float>(), 0.f);
+    }
+}
+
+TEST(NetFoldBatchNorms, TrainingDropsTheFold) {
+    torch::manual_seed(4);
+    const NetConfig config = test::TinyNetConfig();
+    net::CoralVlad model(config);
+    RandomiseBatchNorms(*model);
+    model->eval();
+    net::FoldBatchNorms(*model);
+    model->train();
+    for (const auto& m : model->modules())
+        if (auto* cb = dynamic_cast<net::ConvBnImpl*>(m.get())) {
+            EXPECT_FALSE(cb->folded_weight.defined());
+        }
+    // New statistics while training: eval mode must use them, not the old fold.
+    RandomiseBatchNorms(*model);
+    model->eval();
+    const net::NetInput in = net::RandomInput(config, 2, 6);
+    torch::NoGradGuard no_grad;
+    const torch::Tensor plain = model->forward(in);
+    net::FoldBatchNorms(*model);
+    EXPECT_LT((plain - model->forward(in)).abs().max().item<float>(), 2e-5);
+}
+
+TEST(NetFoldBatchNorms, RefusesATrainingNetwork) {
+    net::CoralVlad model(test::TinyNetConfig());
+    model->train();
+    EXPECT_THROW(net::FoldBatchNorms(*model), c10::Error);
+}
+
+}  // namespace
+}  // namespace coral
