@@ -13,6 +13,7 @@
 #include "common/elevation/ElevationImage.hpp"
 #include "common/elevation/ElevationMap.hpp"
 #include "common/elevation/Projection.hpp"
+#include "common/net/SgemmRate.hpp"
 #include "tests/unit/SyntheticStreet.hpp"
 
 namespace {
@@ -79,6 +80,8 @@ Timing TimeIntegrate(const coral::ElevationMapConfig& cfg, const coral::LidarClo
 }  // namespace
 
 int main(int argc, char** argv) {
+    // The machine's reference rate, so that the figures below are also ratios (bench/README.md).
+    std::printf("%s\n", coral::net::SgemmLine(coral::net::MeasureSgemm(1)).c_str());
     coral::LidarCloud a, b;
     Eigen::Isometry3d T_a = Eigen::Isometry3d::Identity(), T_b = Eigen::Isometry3d::Identity();
     std::string source;

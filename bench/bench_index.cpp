@@ -14,6 +14,7 @@
 
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/SyntheticRoute.hpp"
+#include "common/net/SgemmRate.hpp"
 
 namespace {
 
@@ -76,6 +77,8 @@ std::vector<Variant> Variants(bool sweep, const std::string& kmeans_list) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // The machine's reference rate, so that the figures below are also ratios (bench/README.md).
+    std::printf("%s\n", coral::net::SgemmLine(coral::net::MeasureSgemm(1)).c_str());
     std::vector<size_t> sizes = {10000, 100000};
     size_t num_queries = 1000;
     bool sweep = false;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/elevation/ObservationBuilder.hpp"
+#include "common/net/SgemmRate.hpp"
 #include "common/registration/PlaceGeometry.hpp"
 #include "common/registration/Registration.hpp"
 #include "common/registration/Verification.hpp"
@@ -43,6 +44,8 @@ coral::ElevationImage Observe(const coral::testing::Scene& scene, const Eigen::I
 }  // namespace
 
 int main(int argc, char** argv) {
+    // The machine's reference rate, so that the figures below are also ratios (bench/README.md).
+    std::printf("%s\n", coral::net::SgemmLine(coral::net::MeasureSgemm(1)).c_str());
     const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 50;
     const coral::testing::Scene street = coral::testing::MakeStreet();
     std::mt19937 rng(3);

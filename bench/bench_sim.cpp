@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "common/net/SgemmRate.hpp"
 #include "tools/sim/CameraSim.hpp"
 #include "tools/sim/LidarSim.hpp"
 #include "tools/sim/SimDataset.hpp"
@@ -25,6 +26,8 @@ static double Ms(Clock::time_point a) {
 }
 
 int main(int argc, char** argv) {
+    // The machine's reference rate, so that the figures below are also ratios (bench/README.md).
+    std::printf("%s\n", coral::net::SgemmLine(coral::net::MeasureSgemm(1)).c_str());
     std::string lidar = "hdl64", camera = "640x480";
     int frames = 10;
     for (int i = 1; i + 1 < argc; i += 2) {

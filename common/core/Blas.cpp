@@ -1,5 +1,6 @@
 #include "common/core/Blas.hpp"
 
+#include <dlfcn.h>
 #include <link.h>
 
 #include <cstdio>
@@ -43,6 +44,28 @@ bool WarnIfNotOpenBlas() {
                  "**********************************************************************\n\n",
                  blas.empty() ? "no BLAS library loaded" : blas.c_str());
     return false;
+}
+
+namespace {
+template <typename Fn>
+Fn BlasSymbol(const char* name) {
+    // The process's global scope: libtorch pulled the BLAS in, so its symbols are there.
+    return reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, name));
+}
+}  // namespace
+
+bool SetBlasThreads(int n) {
+    using SetFn = void (*)(int);
+    static const SetFn set = BlasSymbol<SetFn>("openblas_set_num_threads");
+    if (!set || n < 1) return false;
+    set(n);
+    return true;
+}
+
+int BlasThreads() {
+    using GetFn = int (*)();
+    static const GetFn get = BlasSymbol<GetFn>("openblas_get_num_threads");
+    return get ? get() : 0;
 }
 
 }  // namespace coral

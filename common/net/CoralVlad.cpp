@@ -1,5 +1,7 @@
 #include "common/net/CoralVlad.hpp"
 
+#include <optional>
+
 namespace coral::net {
 namespace F = torch::nn::functional;
 
@@ -74,12 +76,14 @@ torch::Tensor StructuralStreamImpl::forward(const torch::Tensor& elevation,
                                             const torch::Tensor& bev, const torch::Tensor& mask) {
     const bool concat = variant == FusionVariant::kConFour || variant == FusionVariant::kConFirst;
     std::vector<torch::Tensor> merged;
+    std::optional<MaskedPyramid> pooled;
+    if (bev.defined()) pooled.emplace(bev, mask);
     torch::Tensor x = elevation;
     for (int g = 0; g < 5; ++g) {
         x = groups[g]->as<torch::nn::SequentialImpl>()->forward(x);
         if (fusion_index[g] >= 0) {
             // V_i = Conv1x1(Pool(V)) matched to S_i, then F_i = [V_i, S_i] or V_i + S_i.
-            torch::Tensor v = MaskedPool(bev, mask, x.size(2), x.size(3));
+            torch::Tensor v = pooled->At(x.size(2), x.size(3));
             v = fusion[fusion_index[g]]->as<ConvBnImpl>()->forward(v);
             x = concat ? torch::cat({x, v}, 1) : x + v;
         }

@@ -116,6 +116,24 @@ torch::Tensor MaskedPool(const torch::Tensor& bev, const torch::Tensor& mask, in
     return sum / weight.clamp_min(1e-3);
 }
 
+MaskedPyramid::MaskedPyramid(torch::Tensor bev, torch::Tensor mask)
+    : bev_(std::move(bev)), mask_(std::move(mask)), sum_(bev_), weight_(mask_) {}
+
+torch::Tensor MaskedPyramid::At(int64_t rows, int64_t cols) {
+    if (bev_.size(2) == rows && bev_.size(3) == cols) return bev_;  // as MaskedPool
+    // Exact only when the full map splits into equal blocks at the target size.
+    const bool blocks = bev_.size(2) % rows == 0 && bev_.size(3) % cols == 0;
+    if (blocks && sum_.size(2) == 2 * rows && sum_.size(3) == 2 * cols) {
+        sum_ = F::avg_pool2d(sum_, F::AvgPool2dFuncOptions(2));
+        weight_ = F::avg_pool2d(weight_, F::AvgPool2dFuncOptions(2));
+    } else if (sum_.size(2) != rows || sum_.size(3) != cols) {
+        const std::vector<int64_t> size{rows, cols};
+        sum_ = F::adaptive_avg_pool2d(bev_, F::AdaptiveAvgPool2dFuncOptions(size));
+        weight_ = F::adaptive_avg_pool2d(mask_, F::AdaptiveAvgPool2dFuncOptions(size));
+    }
+    return sum_ / weight_.clamp_min(1e-3);
+}
+
 NetVladImpl::NetVladImpl(int dim_, int clusters_) : dim(dim_), clusters(clusters_) {
     assign = register_module(
         "assign", torch::nn::Conv2d(torch::nn::Conv2dOptions(dim, clusters, 1).bias(true)));

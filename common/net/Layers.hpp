@@ -73,6 +73,21 @@ torch::Tensor ProjectToBev(const torch::Tensor& visual, const torch::Tensor& gri
 torch::Tensor MaskedPool(const torch::Tensor& bev, const torch::Tensor& mask, int64_t rows,
                          int64_t cols);
 
+// MaskedPool to successively smaller sizes (the fused groups of the structural stream, each half
+// the one before): a level that halves the previous one and divides the full map into equal
+// blocks is pooled from the previous level (a mean of equal-sized block means is the block
+// mean), a quarter of the work of pooling the full map again; any other size from the full
+// map. Equals MaskedPool at every size.
+class MaskedPyramid {
+  public:
+    MaskedPyramid(torch::Tensor bev, torch::Tensor mask);
+    torch::Tensor At(int64_t rows, int64_t cols);
+
+  private:
+    torch::Tensor bev_, mask_;
+    torch::Tensor sum_, weight_;  // mean of bev and of mask at the last size asked for
+};
+
 // NetVLAD (Arandjelovic et al.): soft assignment to K clusters, residual sums, intra- and
 // global L2 normalisation. Output [B, K*D].
 struct NetVladImpl : torch::nn::Module {

@@ -11,8 +11,9 @@
 namespace coral::net {
 
 SgemmRate MeasureSgemm(int threads, int n) {
-    const int previous = at::get_num_threads();
+    const int previous = at::get_num_threads(), previous_blas = BlasThreads();
     at::set_num_threads(std::max(1, threads));
+    SetBlasThreads(std::max(1, threads));  // torch::mm runs in OpenBLAS's own pool
     c10::InferenceMode guard;
     const torch::Tensor a = torch::rand({n, n}), b = torch::rand({n, n});
     torch::Tensor c = torch::mm(a, b);  // warm-up (and the BLAS's thread start)
@@ -28,6 +29,7 @@ SgemmRate MeasureSgemm(int threads, int n) {
     r.threads = at::get_num_threads();
     r.gflops = 2.0 * n * n * static_cast<double>(n) / best / 1e9;
     at::set_num_threads(previous);
+    if (previous_blas > 0) SetBlasThreads(previous_blas);
     return r;
 }
 

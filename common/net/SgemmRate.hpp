@@ -13,7 +13,8 @@ struct SgemmRate {
     double gflops = 0.0;  // best of a few repeats
 };
 
-// Measured on `threads` libtorch intra-op threads (the previous count is restored).
+// Measured on `threads` threads of libtorch and of OpenBLAS (whose pool runs the product); the
+// previous counts are restored.
 SgemmRate MeasureSgemm(int threads, int n = 2048);
 std::string SgemmLine(const SgemmRate& r);  // "SGEMM 2048^3: 95.2 GFLOP/s on 1 thread (...)"
 nlohmann::json SgemmJson(const SgemmRate& r);

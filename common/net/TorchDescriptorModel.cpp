@@ -1,6 +1,7 @@
 // DescriptorModel on libtorch: preprocessing (Preprocess.hpp) and one batched forward pass.
 #include <torch/torch.h>
 
+#include "common/core/Blas.hpp"
 #include "common/net/CoralVlad.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
@@ -87,7 +88,11 @@ Result<std::shared_ptr<DescriptorModel>> DescriptorModel::CreateUntrained(
 }
 
 void SetTorchThreads(int n) {
-    if (n > 0) at::set_num_threads(n);
+    if (n <= 0) return;
+    at::set_num_threads(n);
+    // libtorch parallelises the network itself (OpenMP, oneDNN); BLAS calls inside it then run
+    // on the calling thread instead of waking a second pool for the same cores.
+    SetBlasThreads(1);
 }
 
 }  // namespace coral

@@ -45,6 +45,20 @@ TEST(NetMaskedPool, IgnoresMaskedCells) {
                 1e-5);  // a plain mean would give 1
 }
 
+TEST(NetMaskedPyramid, EqualsMaskedPoolAtEverySize) {
+    torch::manual_seed(2);
+    const torch::Tensor mask = (torch::rand({2, 1, 80, 80}) < 0.4).to(torch::kFloat);
+    const torch::Tensor bev = torch::randn({2, 3, 80, 80}) * mask;
+    net::MaskedPyramid pyramid(bev, mask);
+    // The structural stream's sizes (each halving the one before), then sizes that do not halve.
+    for (int64_t n : {80, 40, 20, 10, 5, 5, 30, 12, 6}) {
+        const torch::Tensor want = net::MaskedPool(bev, mask, n, n);
+        const torch::Tensor got = pyramid.At(n, n);
+        ASSERT_EQ(got.sizes(), want.sizes()) << n;
+        EXPECT_LT((got - want).abs().max().item<float>(), 1e-5) << n;
+    }
+}
+
 TEST(NetVlad, MatchesDirectComputation) {
     const int D = 3, K = 2, N = 2;
     torch::manual_seed(11);

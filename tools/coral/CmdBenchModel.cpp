@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
+#include <torch/csrc/autograd/profiler_legacy.h>
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -12,6 +13,7 @@
 #include "common/core/InputFile.hpp"
 #include "common/net/BenchInput.hpp"
 #include "common/net/CoralVlad.hpp"
+#include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
 #include "common/net/NetYaml.hpp"
 #include "common/net/SgemmRate.hpp"
@@ -25,6 +27,7 @@ struct Options {
     std::string config;
     std::string variant;
     std::string model;
+    std::string trace;
     bool profile = false;
     bool fold = true;
     int batch = 1;
@@ -55,7 +58,7 @@ int Run(const Options& o) {
         std::cerr << "coral bench-model: " << config.status().ToString() << "\n";
         return 2;
     }
-    if (o.threads > 0) at::set_num_threads(o.threads);
+    coral::SetTorchThreads(o.threads);  // as the server's model_threads (OpenBLAS at 1)
     torch::manual_seed(1);
     coral::net::CoralVlad net(config.value());
     if (!o.model.empty()) {
@@ -90,6 +93,10 @@ int Run(const Options& o) {
         elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     }
     const double ms = 1000.0 * elapsed / (iters * o.batch);
+    if (!o.trace.empty()) {  // libtorch's per-op profile of 20 passes (chrome://tracing)
+        torch::autograd::profiler::RecordProfile profile(o.trace);
+        for (int i = 0; i < 20; ++i) net->forward(input);
+    }
     std::vector<coral::tools::StageTime> stages;
     if (o.profile) stages = coral::tools::ProfileStages(*net, input, std::min(o.seconds, 1.0));
     nlohmann::json j = {{"preset", config->preset},
@@ -110,7 +117,8 @@ int Run(const Options& o) {
         std::cout << j.dump(2) << "\n";
     } else {
         std::cout << "preset " << config->preset << " (" << coral::ToString(config->variant)
-                  << "), batch " << o.batch << ", " << at::get_num_threads() << " threads\n"
+                  << "), batch " << o.batch << ", " << at::get_num_threads()
+                  << " libtorch threads, " << coral::BlasThreads() << " OpenBLAS\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
                   << "ms / descriptor:     " << ms << "\n"
@@ -140,6 +148,9 @@ coral::tools::Registration reg{
             ->check(CLI::ExistingFile);
         sub->add_flag("--profile", opts->profile,
                       "Also time each stage (visual, projection, structural, NetVLAD, MLP)");
+        sub->add_option("--trace", opts->trace,
+                        "Write libtorch's per-op profile of 20 forward passes to this JSON file "
+                        "(chrome://tracing format)");
         sub->add_flag("--fold,!--no-fold", opts->fold,
                       "Fold batch norms into the convolutions, as the server does (default on)");
         sub->add_option("--variant", opts->variant,
