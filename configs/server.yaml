@@ -13,7 +13,8 @@ dds:
   profiles_xml: ""               # a Fast DDS XML file (configs/dds/*.xml) replaces the above
   participant_profile: ""
 model: models/coral-lite.coral
-model_threads: 0                 # libtorch intra-op threads; 0 = its default (all cores)
+model_threads: 1                 # libtorch intra-op threads per worker call (0 = its default); with
+                                 # worker_threads 2 one query per core (bench/README.md)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
 map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
 allowed_map_dirs: [maps]
@@ -25,7 +26,7 @@ index:
 elevation:                       # common/elevation (docs/elevation.md); the image window (rows, cols,
   image: {}                      # cell_size_m, forward) always comes from the model file
 queue:
-  worker_threads: 1              # each worker runs batched network calls on all intra-op threads
+  worker_threads: 2              # recognition workers, each a batched network call + verification
   max_batch: 4                   # queued requests embedded together in one call
   capacity: 32                   # beyond this many waiting requests: OVERLOADED
   default_deadline_ms: 2000
