@@ -65,30 +65,29 @@ Status WriteLinePlot(const std::vector<double>& x, const std::vector<LineSeries>
     }
     cv::Mat img(c.height, c.width, CV_8UC3, cv::Scalar(255, 255, 255));
     const cv::Rect plot(100, 60, c.width - 140, c.height - 140);
-    auto px = [&](double xv, double yv) {
-        return cv::Point(
-            plot.x + static_cast<int>((fx(xv) - xlo) / (xhi - xlo) * plot.width),
-            plot.y + plot.height - static_cast<int>((fy(yv) - y0) / (y1 - y0) * plot.height));
+    // Pixel column of a data x, pixel row of a data y.
+    auto col = [&](double xv) {
+        return plot.x + static_cast<int>((fx(xv) - xlo) / (xhi - xlo) * plot.width);
     };
-    // Grid: y ticks, x ticks at the data's x values.
+    auto row = [&](double yv) {
+        return plot.y + plot.height - static_cast<int>((fy(yv) - y0) / (y1 - y0) * plot.height);
+    };
+    auto px = [&](double xv, double yv) { return cv::Point(col(xv), row(yv)); };
+    // Grid: y ticks (decades on a log axis, round steps otherwise), x ticks at the data's x.
+    std::vector<double> ticks;
     if (c.log10_y) {
-        for (double e = y0; e <= y1 + 1e-9; e += 1) {
-            const double v = std::pow(10.0, e);
-            cv::line(img, px(x.front(), v), {plot.x + plot.width, px(x.front(), v).y},
-                     {225, 225, 225}, 1);
-            draw::Text(img, Number(v), {plot.x - 10, px(x.front(), v).y + 5}, 0.42);
-        }
+        for (double e = y0; e <= y1 + 1e-9; e += 1) ticks.push_back(std::pow(10.0, e));
     } else {
         const double step = NiceStep(y1 - y0);
-        for (double v = y0; v <= y1 + 1e-9; v += step) {
-            const int py =
-                plot.y + plot.height - static_cast<int>((v - y0) / (y1 - y0) * plot.height);
-            cv::line(img, {plot.x, py}, {plot.x + plot.width, py}, {225, 225, 225}, 1);
-            draw::Text(img, Number(v), {plot.x - 45, py + 5}, 0.42);
-        }
+        for (double v = y0; v <= y1 + 1e-9; v += step) ticks.push_back(v);
+    }
+    for (double v : ticks) {
+        const int py = row(v);
+        cv::line(img, {plot.x, py}, {plot.x + plot.width, py}, {225, 225, 225}, 1);
+        draw::Text(img, Number(v), {plot.x - (c.log10_y ? 10 : 45), py + 5}, 0.42);
     }
     for (double xv : x) {
-        const int pxv = plot.x + static_cast<int>((fx(xv) - xlo) / (xhi - xlo) * plot.width);
+        const int pxv = col(xv);
         cv::line(img, {pxv, plot.y}, {pxv, plot.y + plot.height}, {225, 225, 225}, 1);
         draw::Text(img, Number(xv), {pxv, plot.y + plot.height + 20}, 0.42, true);
     }

@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 
 #include <torch/csrc/autograd/profiler_legacy.h>
-#include <chrono>
 #include <fstream>
 #include <iostream>
 
@@ -82,17 +81,10 @@ int Run(const Options& o) {
         flops = scope.flops();
     }
     const coral::net::NetInput input = coral::net::RandomInput(config.value(), o.batch, 2);
-    for (int i = 0; i < 2; ++i) net->forward(input);  // warm-up
-    using Clock = std::chrono::steady_clock;
-    int iters = 0;
-    const auto start = Clock::now();
-    double elapsed = 0;
-    while (iters < 3 || elapsed < o.seconds) {
-        net->forward(input);
-        ++iters;
-        elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-    }
-    const double ms = 1000.0 * elapsed / (iters * o.batch);
+    const coral::tools::Repeated timed =
+        coral::tools::RepeatFor([&] { net->forward(input); }, o.seconds, /*warmups=*/2);
+    const int iters = timed.runs;
+    const double ms = timed.ms / o.batch;
     if (!o.trace.empty()) {  // libtorch's per-op profile of 20 passes (chrome://tracing)
         torch::autograd::profiler::RecordProfile profile(o.trace);
         for (int i = 0; i < 20; ++i) net->forward(input);

@@ -2,37 +2,37 @@
 
 #include <algorithm>
 #include <chrono>
-#include <functional>
 
 namespace coral::tools {
-namespace {
 
-double TimeMs(const std::function<void()>& fn, double seconds) {
+Repeated RepeatFor(const std::function<void()>& fn, double seconds, int warmups) {
     using Clock = std::chrono::steady_clock;
-    fn();  // warm-up
-    int iters = 0;
+    for (int i = 0; i < warmups; ++i) fn();
+    Repeated r;
     const auto start = Clock::now();
     double elapsed = 0.0;
-    while (iters < 3 || elapsed < seconds) {
+    while (r.runs < 3 || elapsed < seconds) {
         fn();
-        ++iters;
+        ++r.runs;
         elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     }
-    return 1000.0 * elapsed / iters;
+    r.ms = 1000.0 * elapsed / r.runs;
+    return r;
 }
 
+namespace {
+double TimeMs(const std::function<void()>& fn, double seconds) { return RepeatFor(fn, seconds).ms; }
 }  // namespace
 
 std::vector<StageTime> ProfileStages(net::CoralVladImpl& net, const net::NetInput& in,
                                      double seconds) {
     std::vector<StageTime> out;
-    torch::Tensor visual, bev;
+    torch::Tensor visual;
     if (net.visual) {
         visual = net.visual->forward(in.image);
         out.push_back({"visual stream", TimeMs([&] { net.visual->forward(in.image); }, seconds)});
     }
     if (net.visual && net.structural) {
-        bev = net::ProjectToBev(visual, in.grid, in.mask);
         out.push_back({"projection (grid sample)",
                        TimeMs([&] { net::ProjectToBev(visual, in.grid, in.mask); }, seconds)});
     }

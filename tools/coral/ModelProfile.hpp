@@ -1,13 +1,20 @@
 #pragma once
-// Where the milliseconds of one forward pass go (`coral bench-model --profile`): each stage of
-// CoralVladImpl::forward run alone on the previous stage's output, repeated for a minimum time.
+// Timing for `coral bench-model` (RepeatFor) and where the milliseconds of one forward pass go
+// (`--profile`): each stage of CoralVladImpl::forward run alone on the previous stage's output.
+#include <functional>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "common/net/CoralVlad.hpp"
 
 namespace coral::tools {
+
+// Runs fn `warmups` times, then repeatedly until at least `seconds` and 3 runs have passed.
+struct Repeated {
+    double ms = 0.0;  // per run
+    int runs = 0;
+};
+Repeated RepeatFor(const std::function<void()>& fn, double seconds, int warmups = 1);
 
 struct StageTime {
     std::string stage;
