@@ -246,3 +246,29 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(PlotCommand, DrawsCsvColumnsAndNamesWhatIsWrong) {
+    const fs::path dir = fs::temp_directory_path() / ("coral_plot_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const std::string csv = (dir / "summary.csv").string(), png = (dir / "latency.png").string();
+    std::ofstream(csv) << "robots,p50 ms,p99 ms\n1,40.0,73.5\n2,44.9,74.4\n4,77.2,147.4\n";
+    Output out = RunCoral("plot --csv " + csv +
+                          " --x robots --y 'p50 ms' --y 'p99 ms' --log2-x "
+                          "--log-y --out " +
+                          png);
+    ASSERT_EQ(out.rc, 0) << out.text;
+    EXPECT_TRUE(fs::exists(png));
+
+    out = RunCoral("plot --csv " + csv + " --x robots --y 'p90 ms' --out " + png);
+    EXPECT_EQ(out.rc, 2);
+    EXPECT_NE(out.text.find("no column 'p90 ms'"), std::string::npos) << out.text;
+    std::ofstream(csv) << "robots,p50 ms\n1,40.0\nmany,44.9\n";
+    out = RunCoral("plot --csv " + csv + " --x robots --y 'p50 ms' --out " + png);
+    EXPECT_EQ(out.rc, 2);
+    EXPECT_NE(out.text.find("row 3: 'robots' is not a number"), std::string::npos) << out.text;
+    fs::remove_all(dir);
+}
+
+}  // namespace
