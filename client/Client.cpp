@@ -223,11 +223,23 @@ struct Client::Impl {
         }
     }
 
+    // The answer to a request this identity may not send (no writer: security permissions).
+    template <typename Result, typename Request>
+    static std::future<Result> Refused(const Request&) {
+        std::promise<Result> promise;
+        Result r;
+        r.status = coral::Status::Denied(
+            "this client's DDS Security permissions do not allow sending this request");
+        promise.set_value(std::move(r));
+        return promise.get_future();
+    }
+
     // Registers the request under a fresh id, writes it, and keeps its sample identity for
     // matching the reply. `prepare` runs under the lock (read-your-writes stamps).
     template <typename Result, typename Request, typename WriterT, typename Prepare>
     std::future<Result> Send(std::map<uint64_t, Pending<Result>>& pending_map, WriterT& writer,
                              Request& request, std::chrono::milliseconds timeout, Prepare prepare) {
+        if (!writer) return Refused<Result>(request);
         std::future<Result> future;
         uint64_t id;
         {
@@ -242,7 +254,7 @@ struct Client::Impl {
         request.request_id(id);
         changed.notify_all();
         SampleIdentity identity;
-        const bool written = writer.Write(request, &identity);
+        const bool written = writer->Write(request, &identity);
         std::unique_lock<std::mutex> lock(mutex);
         auto it = pending_map.find(id);
         if (it == pending_map.end()) return future;  // already answered
@@ -267,7 +279,7 @@ struct Client::Impl {
         request.robot_id(robot);
         request.k(k);
         request.deadline_ms(deadline_ms);
-        return Send(recognize_pending, *recognize_writer, request, timeout,
+        return Send(recognize_pending, recognize_writer, request, timeout,
                     [&](msg::RecognizeRequest& r) {
                         auto pub = published.find(robot);
                         if (pub == published.end()) return;
@@ -283,7 +295,7 @@ struct Client::Impl {
         request.op(op);
         request.path(path);
         request.robot_id(robot);
-        return Send(map_pending, *map_writer, request, timeout, [](msg::MapRequest&) {});
+        return Send(map_pending, map_writer, request, timeout, [](msg::MapRequest&) {});
     }
 };
 
@@ -292,29 +304,53 @@ Client::Client(const ClientConfig& config) : impl_(std::make_unique<Impl>()) {
     s.config = config;
     s.client_id = config.client_id.empty() ? DefaultClientId() : config.client_id;
     s.participant = std::make_unique<dds::Participant>(config.domain, "coral-client " + s.client_id,
-                                                       config.transport);
+                                                       config.transport, config.security);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
-    s.scan_writer = s.participant->CreateWriter<msg::ScanWithPosePubSubType>(
-        topics.scan, dds::ReliableWriterQos(8));
-    s.camera_writer = s.participant->CreateWriter<msg::CameraFramePubSubType>(
-        topics.camera, dds::ReliableWriterQos(8));
-    s.recognize_writer = s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(
-        topics.recognize_request, dds::ReliableWriterQos(256));
-    s.map_writer = s.participant->CreateWriter<msg::MapRequestPubSubType>(
-        topics.map_request, dds::ReliableWriterQos(64));
-    s.recognize_reader = s.participant->CreateReader<msg::RecognizeReplyPubSubType>(
-        topics.recognize_reply, dds::ReliableReaderQos(256),
-        [&s](msg::RecognizeReply&& m, const dds::SampleInfo& info) {
-            s.OnRecognizeReply(m, info);
-        });
-    s.map_reader = s.participant->CreateReader<msg::MapReplyPubSubType>(
-        topics.map_reply, dds::ReliableReaderQos(64),
-        [&s](msg::MapReply&& m, const dds::SampleInfo& info) { s.OnMapReply(m, info); });
+    // With security, the permissions decide which endpoints this identity may have (a robot
+    // sends no map requests, an admin no scans): a denied one stays null.
+    auto optional = [&](auto create) -> decltype(create()) {
+        if (!config.security.enabled) return create();
+        try {
+            return create();
+        } catch (const std::runtime_error&) {
+            return nullptr;
+        }
+    };
+    s.scan_writer = optional([&] {
+        return s.participant->CreateWriter<msg::ScanWithPosePubSubType>(topics.scan,
+                                                                        dds::ReliableWriterQos(8));
+    });
+    s.camera_writer = optional([&] {
+        return s.participant->CreateWriter<msg::CameraFramePubSubType>(topics.camera,
+                                                                       dds::ReliableWriterQos(8));
+    });
+    s.recognize_writer = optional([&] {
+        return s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(
+            topics.recognize_request, dds::ReliableWriterQos(256));
+    });
+    s.map_writer = optional([&] {
+        return s.participant->CreateWriter<msg::MapRequestPubSubType>(topics.map_request,
+                                                                      dds::ReliableWriterQos(64));
+    });
+    s.recognize_reader = optional([&] {
+        return s.participant->CreateReader<msg::RecognizeReplyPubSubType>(
+            topics.recognize_reply, dds::ReliableReaderQos(256),
+            [&s](msg::RecognizeReply&& m, const dds::SampleInfo& info) {
+                s.OnRecognizeReply(m, info);
+            });
+    });
+    s.map_reader = optional([&] {
+        return s.participant->CreateReader<msg::MapReplyPubSubType>(
+            topics.map_reply, dds::ReliableReaderQos(64),
+            [&s](msg::MapReply&& m, const dds::SampleInfo& info) { s.OnMapReply(m, info); });
+    });
     auto status_qos = dds::ReliableReaderQos(1);
     status_qos.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-    s.status_reader = s.participant->CreateReader<msg::ServerStatusPubSubType>(
-        topics.status, status_qos,
-        [&s](msg::ServerStatus&& m, const dds::SampleInfo&) { s.OnStatus(m); });
+    s.status_reader = optional([&] {
+        return s.participant->CreateReader<msg::ServerStatusPubSubType>(
+            topics.status, status_qos,
+            [&s](msg::ServerStatus&& m, const dds::SampleInfo&) { s.OnStatus(m); });
+    });
     s.reaper = std::thread([&s] { s.Reap(); });
 }
 
@@ -354,11 +390,13 @@ bool Client::WaitForServer(std::chrono::milliseconds timeout) {
     Impl& s = *impl_;
     const auto until = SteadyClock::now() + timeout;
     for (;;) {
-        if (s.recognize_writer->MatchedReaders() > 0 && s.recognize_reader->MatchedWriters() > 0 &&
-            s.map_writer->MatchedReaders() > 0 && s.map_reader->MatchedWriters() > 0 &&
-            s.scan_writer->MatchedReaders() > 0 && s.camera_writer->MatchedReaders() > 0) {
+        // An endpoint this identity may not have (security permissions) is not waited for.
+        auto writer = [](const auto& w) { return !w || w->MatchedReaders() > 0; };
+        auto reader = [](const auto& r) { return !r || r->MatchedWriters() > 0; };
+        if (writer(s.recognize_writer) && reader(s.recognize_reader) && writer(s.map_writer) &&
+            reader(s.map_reader) && writer(s.scan_writer) && writer(s.camera_writer)) {
             std::lock_guard<std::mutex> lock(s.mutex);
-            if (s.latest_status) return true;
+            if (s.latest_status || !s.status_reader) return true;
         }
         if (SteadyClock::now() >= until) return false;
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -391,6 +429,8 @@ template <typename Impl>
 coral::Status WriteScan(Impl& impl, const std::string& robot, msg::ScanWithPose& m,
                         TimestampNs stamp) {
     m.cloud().header(m.header());
+    if (!impl.scan_writer)
+        return coral::Status::Denied("this client's DDS Security permissions do not allow scans");
     if (!impl.scan_writer->Write(m)) return coral::Status::Internal("DDS write of the scan failed");
     std::lock_guard<std::mutex> lock(impl.mutex);
     auto& pub = impl.published[robot];
@@ -423,6 +463,9 @@ coral::Status Client::PublishCamera(const std::string& robot, const cv::Mat& ima
                                     const CameraIntrinsics& intrinsics,
                                     const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
+    if (!impl_->camera_writer)
+        return coral::Status::Denied(
+            "this client's DDS Security permissions do not allow camera frames");
     msg::CameraFrame m;
     m.robot_id(robot);
     m.header().stamp(msgconv::TimeToMsg(stamp));

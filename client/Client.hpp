@@ -24,6 +24,9 @@ struct ClientConfig {
     int domain = 0;
     std::string topic_prefix = "coral";
     dds::TransportConfig transport;
+    // DDS Security identity (docs/security.md); off by default. With it on, an endpoint the
+    // identity's permissions deny is left out: calls that need it return DENIED.
+    dds::SecurityConfig security;
     std::string client_id;  // empty = "<host>-<pid>-<n>"
 };
 
@@ -94,7 +97,8 @@ class Client {
 
     const std::string& client_id() const;
     // True once a server's request readers and reply writers are matched and its first
-    // ServerStatus has arrived (or false at timeout).
+    // ServerStatus has arrived (or false at timeout). Endpoints this identity may not have
+    // (security permissions) are not waited for.
     bool WaitForServer(std::chrono::milliseconds timeout);
 
     // Sensor data for robot `robot`. Later Recognize calls on this client wait until the

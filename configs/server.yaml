@@ -49,5 +49,12 @@ verification:                    # registration of the best matches (docs/servic
   max_coarse_shift_m: 1.25       # refinement moved the coarse estimate at most this far
   max_coarse_turn_deg: 5.0
   # min_score: 0.2               # least peak x overlap x inlier share; unset = the model's calibration
+security:                        # DDS Security (docs/security.md); needed on any shared network
+  enabled: false
+  enclave: ""                    # scripts/make-keystore's DIR/enclaves/coral-server
+  # identity_ca, certificate, private_key, permissions_ca, governance, permissions: explicit
+  # files instead of (or relative to) the enclave
+  admin_subjects: []             # RFC 2253 subjects that may LOAD/SAVE/ADD_CURRENT, e.g.
+                                 # ["CN=coral-admin,O=CORAL"]; only with enabled: true
 status_period_s: 1.0
 log_level: info

@@ -18,7 +18,8 @@ foreach(idl ${CORAL_IDL_FILES})
     VERBATIM)
 endforeach()
 
-add_library(coral_idl STATIC ${GEN_SOURCES} convert/MsgConvert.cpp dds/DdsConfig.cpp dds/Participant.cpp)
+add_library(coral_idl STATIC ${GEN_SOURCES} convert/MsgConvert.cpp dds/DdsConfig.cpp dds/Participant.cpp
+                             dds/Security.cpp)
 target_include_directories(coral_idl PUBLIC ${GEN_DIR} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 target_link_libraries(coral_idl PUBLIC fastrtps fastcdr coral_core ${OpenCV_LIBS} Eigen3::Eigen)
 set_target_properties(coral_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -23,16 +23,6 @@ const char* ToString(MapOp op) {
     return "unknown";
 }
 
-MapAuthorizer AllowOperations(const std::vector<std::string>& operations) {
-    return [operations](const MapJob& job) {
-        const std::string op = ToString(job.op);
-        if (std::find(operations.begin(), operations.end(), op) != operations.end())
-            return Status::Ok();
-        return Status::Denied("map operation '" + op +
-                              "' is not allowed by this server (map_operations)");
-    };
-}
-
 MapService::MapService(MapManager& maps, SessionTable& sessions,
                        std::shared_ptr<const DescriptorModel> model, MapPathPolicy paths,
                        MapAuthorizer authorize, int capacity, ReplyFn reply)

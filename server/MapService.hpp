@@ -2,32 +2,19 @@
 // Map requests (LOAD, SAVE, ADD_CURRENT, INFO): authorised by a hook, paths checked by the
 // MapPathPolicy, served one at a time on their own thread so that recognition never waits on
 // them. LOAD replies when the background load has finished (or was refused).
-#include <fastrtps/rtps/common/SampleIdentity.h>
-
 #include <functional>
 #include <memory>
 #include <thread>
 
 #include "common/net/DescriptorModel.hpp"
 #include "server/BoundedQueue.hpp"
+#include "server/MapAuthorizer.hpp"
+#include "server/MapJob.hpp"
 #include "server/MapManager.hpp"
 #include "server/MapPathPolicy.hpp"
 #include "server/SessionTable.hpp"
 
 namespace coral::server {
-
-enum class MapOp { kLoad, kSave, kAddCurrent, kInfo };
-const char* ToString(MapOp op);  // "load", "save", "add_current", "info"
-
-struct MapJob {
-    std::string client_id;
-    uint64_t request_id = 0;
-    MapOp op = MapOp::kInfo;
-    std::string path;
-    std::string robot_id;
-    std::string peer;  // the requesting DDS writer (GUID), for authorisation and logs
-    eprosima::fastrtps::rtps::SampleIdentity identity;
-};
 
 struct MapOutcome {
     Status status;
@@ -35,11 +22,6 @@ struct MapOutcome {
     uint32_t num_places = 0;
     std::string map_path;
 };
-
-// Decides whether a map request may run. With DDS Security this is where a permissions check
-// on the peer's identity goes; the default allows the operations named in the config.
-using MapAuthorizer = std::function<Status(const MapJob&)>;
-MapAuthorizer AllowOperations(const std::vector<std::string>& operations);
 
 class MapService {
   public:

@@ -236,6 +236,8 @@ struct Server::Impl {
         job.robot_id = m.robot_id();
         job.identity = info.sample_identity;
         job.peer = dds::GuidText(info.sample_identity.writer_guid());
+        const auto& prefix = info.sample_identity.writer_guid().guidPrefix.value;
+        std::copy(std::begin(prefix), std::end(prefix), job.peer_prefix.begin());
         Status valid = ValidateMapRequest(m);
         if (!valid.ok()) {
             MapOutcome outcome;
@@ -301,8 +303,8 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     Impl& s = *impl_;
     if (!config.map_path.empty()) ThrowIfError(s.maps.Load(config.map_path));
 
-    s.participant =
-        std::make_unique<dds::Participant>(config.domain, config.server_id, config.transport);
+    s.participant = std::make_unique<dds::Participant>(config.domain, config.server_id,
+                                                       config.transport, config.security.dds);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
     s.recognize_reply = s.participant->CreateWriter<msg::RecognizeReplyPubSubType>(
         topics.recognize_reply, dds::ReliableWriterQos(256));
@@ -334,9 +336,15 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     s.recognizer = std::make_unique<Recognizer>(
         rc, s.model, s.sessions, s.maps,
         [&s](const RecognizeJob& j, const RecognizeOutcome& o) { s.ReplyRecognize(j, o); });
+    MapAuthorizer authorize = AllowOperations(config.map_operations);
+    if (config.security.dds.enabled) {
+        authorize = ValueOrThrow(AdminsOnly(config.security.admin_subjects, std::move(authorize)));
+        if (config.security.admin_subjects.empty())
+            spdlog::warn("security: no admin_subjects, so no one may LOAD, SAVE or ADD_CURRENT");
+    }
     s.map_service = std::make_unique<MapService>(
-        s.maps, s.sessions, s.model, MapPathPolicy(config.allowed_map_dirs),
-        AllowOperations(config.map_operations), config.queue.map_op_capacity,
+        s.maps, s.sessions, s.model, MapPathPolicy(config.allowed_map_dirs), std::move(authorize),
+        config.queue.map_op_capacity,
         [&s](const MapJob& j, const MapOutcome& o) { s.ReplyMap(j, o); });
 
     // A publisher that leaves the domain releases its robots' sessions (kept, unbound), so a
@@ -362,9 +370,10 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
         [&s](msg::MapRequest&& m, const dds::SampleInfo& info) { s.OnMapRequest(m, info); });
 
     s.status_thread = std::thread([&s] { s.StatusLoop(); });
-    spdlog::info("coral-server '{}' on DDS domain {}, topics {}/*, model {}, map version {}",
-                 config.server_id, config.domain, config.topic_prefix, s.model->info().fingerprint,
-                 s.maps.version());
+    spdlog::info(
+        "coral-server '{}' on DDS domain {}, topics {}/*, model {}, map version {}, security {}",
+        config.server_id, config.domain, config.topic_prefix, s.model->info().fingerprint,
+        s.maps.version(), config.security.dds.enabled ? "on" : "off");
 }
 
 Server::~Server() { Stop(); }

@@ -42,11 +42,20 @@ struct VerificationSection {
     std::optional<double> min_score;
 };
 
+// The `security:` section (docs/security.md): DDS Security for the server's participant and the
+// identities map operations other than INFO need.
+struct SecuritySection {
+    dds::SecurityConfig dds;  // enabled, enclave or explicit files
+    // RFC 2253 subjects ("CN=coral-admin,O=CORAL") that may LOAD, SAVE and ADD_CURRENT.
+    std::vector<std::string> admin_subjects;
+};
+
 struct ServerConfig {
     std::string server_id = "coral-server";
     int domain = 0;
     std::string topic_prefix = "coral";
     dds::TransportConfig transport;  // also names the optional XML profile
+    SecuritySection security;        // off by default
     std::string model_path;
     int model_threads = 0;  // libtorch intra-op threads (0 = libtorch's default)
     std::string map_path;   // loaded at start-up (not subject to allowed_map_dirs)

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "common/elevation/ElevationYaml.hpp"
+#include "server/MapAuthorizer.hpp"
 #include "server/ServerConfig.hpp"
 
 namespace coral::server {
@@ -66,6 +67,22 @@ void ReadDds(const YAML::Node& n, ServerConfig& c) {
     Read(n, "initial_peers", "dds", c.transport.initial_peers);
     Read(n, "profiles_xml", "dds", c.transport.profiles_xml);
     Read(n, "participant_profile", "dds", c.transport.participant_profile);
+}
+
+void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
+    CheckKeys(n, "security",
+              {"enabled", "enclave", "identity_ca", "certificate", "private_key", "permissions_ca",
+               "governance", "permissions", "admin_subjects"});
+    dds::SecurityConfig& d = c.dds;
+    Read(n, "enabled", "security", d.enabled);
+    Read(n, "enclave", "security", d.enclave);
+    Read(n, "identity_ca", "security", d.identity_ca);
+    Read(n, "certificate", "security", d.certificate);
+    Read(n, "private_key", "security", d.private_key);
+    Read(n, "permissions_ca", "security", d.permissions_ca);
+    Read(n, "governance", "security", d.governance);
+    Read(n, "permissions", "security", d.permissions);
+    Read(n, "admin_subjects", "security", c.admin_subjects);
 }
 
 void ReadIndex(const YAML::Node& n, IndexConfig& c) {
@@ -168,6 +185,17 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
         return bad("dds.profiles_xml needs dds.participant_profile");
     }
+    if (c.security.dds.enabled) {
+        if (auto files = dds::ResolveSecurityFiles(c.security.dds); !files.ok())
+            return bad(files.status().message());
+        for (const auto& subject : c.security.admin_subjects) {
+            if (auto prefix = AuthenticatedPrefixOf(subject); !prefix.ok())
+                return bad("security.admin_subjects: " + prefix.status().message());
+        }
+    } else if (!c.security.admin_subjects.empty()) {
+        // Without authentication a participant's identity is whatever it claims.
+        return bad("security.admin_subjects needs security.enabled: true");
+    }
     return Status::Ok();
 }
 
@@ -178,7 +206,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         CheckKeys(root, "",
                   {"server_id", "dds", "model", "model_threads", "map", "map_max_bytes",
                    "allowed_map_dirs", "map_operations", "index", "elevation", "queue", "sessions",
-                   "verification", "status_period_s", "log_level"});
+                   "verification", "status_period_s", "log_level", "security"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
@@ -187,6 +215,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         Read(root, "map_max_bytes", "", c.map_max_bytes);
         Read(root, "allowed_map_dirs", "", c.allowed_map_dirs);
         Read(root, "map_operations", "", c.map_operations);
+        ReadSecurity(root["security"], c.security);
         ReadIndex(root["index"], c.index);
         if (root["elevation"]) {
             auto elevation = ObservationConfigFromYaml(root["elevation"], "elevation");

@@ -23,6 +23,10 @@ void AddDdsOptions(CLI::App* sub, DdsOptions& o, bool json_flag) {
                     "Fast DDS XML profiles file (overrides the transport options)")
         ->check(CLI::ExistingFile);
     sub->add_option("--dds-profile", o.profile, "Participant profile name in --dds-xml");
+    sub->add_option("--enclave", o.enclave,
+                    "DDS Security: this client's enclave folder made by scripts/make-keystore "
+                    "(cert, key, CA, governance, permissions); turns security on")
+        ->check(CLI::ExistingDirectory);
     sub->add_option("--discovery-ms", o.discovery_ms,
                     "How long to wait for the server to be discovered [ms]")
         ->check(CLI::Range(0, 600000))
@@ -44,6 +48,12 @@ ClientConfig MakeClientConfig(const DdsOptions& o, const std::string& client_id)
     c.transport.participant_profile = o.profile;
     if (!o.profiles_xml.empty() && o.profile.empty()) {
         throw CLI::ValidationError("--dds-profile", "is needed with --dds-xml");
+    }
+    if (!o.enclave.empty()) {
+        c.security.enabled = true;
+        c.security.enclave = o.enclave;
+        auto files = dds::ResolveSecurityFiles(c.security, "--enclave");
+        if (!files.ok()) throw CLI::ValidationError("--enclave", files.status().message());
     }
     return c;
 }

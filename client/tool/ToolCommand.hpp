@@ -25,6 +25,7 @@ struct DdsOptions {
     std::vector<std::string> peers;
     std::string profiles_xml;
     std::string profile;
+    std::string enclave;      // DDS Security enclave folder (scripts/make-keystore); empty = off
     int discovery_ms = 5000;  // how long to wait for the server to be discovered
     bool json = false;
 };

@@ -24,7 +24,18 @@ bool ParseTransportKind(const std::string& text, TransportKind& kind) {
     return true;
 }
 
-DomainParticipantQos MakeParticipantQos(const std::string& name, const TransportConfig& config) {
+namespace {
+
+void AddSecurity(const SecurityConfig& security, DomainParticipantQos& qos) {
+    auto resolved = ResolveSecurityFiles(security);
+    if (!resolved.ok()) throw std::runtime_error(resolved.status().message());
+    ApplySecurity(*resolved, qos);
+}
+
+}  // namespace
+
+DomainParticipantQos MakeParticipantQos(const std::string& name, const TransportConfig& config,
+                                        const SecurityConfig& security) {
     DomainParticipantQos qos = PARTICIPANT_QOS_DEFAULT;
     if (!config.profiles_xml.empty()) {
         auto* factory = DomainParticipantFactory::get_instance();
@@ -37,6 +48,7 @@ DomainParticipantQos MakeParticipantQos(const std::string& name, const Transport
                                      "' in " + config.profiles_xml);
         }
         qos.name(name);
+        AddSecurity(security, qos);
         return qos;
     }
     qos.name(name);
@@ -62,6 +74,7 @@ DomainParticipantQos MakeParticipantQos(const std::string& name, const Transport
         locator.kind = LOCATOR_KIND_UDPv4;
         qos.wire_protocol().builtin.initialPeersList.push_back(locator);
     }
+    AddSecurity(security, qos);
     return qos;
 }
 

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "idl/dds/Security.hpp"
+
 namespace coral::dds {
 
 enum class TransportKind { kShmAndUdp, kShmOnly, kUdpOnly };
@@ -30,9 +32,10 @@ struct TransportConfig {
 // Parses "shm+udp", "shm", "udp"; returns false for anything else.
 bool ParseTransportKind(const std::string& text, TransportKind& kind);
 
-// Throws std::runtime_error when an XML profile is named but cannot be loaded (start-up path).
-eprosima::fastdds::dds::DomainParticipantQos MakeParticipantQos(const std::string& name,
-                                                                const TransportConfig& config);
+// Throws std::runtime_error when an XML profile is named but cannot be loaded, or when enabled
+// security names missing files (start-up path). Security applies on top of an XML profile too.
+eprosima::fastdds::dds::DomainParticipantQos MakeParticipantQos(
+    const std::string& name, const TransportConfig& config, const SecurityConfig& security = {});
 
 // RELIABLE + VOLATILE + KEEP_LAST(depth), realloc memory policy for unbounded sequences.
 eprosima::fastdds::dds::DataWriterQos ReliableWriterQos(int depth);

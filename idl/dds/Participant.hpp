@@ -155,8 +155,10 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
 class Participant {
   public:
-    // Throws std::runtime_error if the participant cannot be created (start-up path).
-    Participant(int domain, const std::string& name, const TransportConfig& transport);
+    // Throws std::runtime_error if the participant cannot be created (start-up path). With
+    // security enabled, denied writers and readers (permissions) throw from CreateWriter/Reader.
+    Participant(int domain, const std::string& name, const TransportConfig& transport,
+                const SecurityConfig& security = {});
     ~Participant();
     Participant(const Participant&) = delete;
     Participant& operator=(const Participant&) = delete;
