@@ -4,6 +4,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "common/registration/PhaseCorrelation.hpp"
+
 namespace coral {
 namespace {
 
@@ -57,23 +59,10 @@ const PolarTaps& TapsFor(int rows, int cols, const CoarseOptions& o) {
     return cache.back();
 }
 
-const cv::Mat& HannFor(int rows, int cols) {
-    thread_local std::vector<cv::Mat> cache;
-    for (const cv::Mat& h : cache)
-        if (h.rows == rows && h.cols == cols) return h;
-    cv::Mat h;
-    cv::createHanningWindow(h, cv::Size(cols, rows), CV_32F);
-    if (cache.size() >= 4) cache.erase(cache.begin());
-    cache.push_back(h);
-    return cache.back();
-}
-
 // log(1 + |F|) of the windowed zero-mean heights, sampled on (radius, angle) with angles over
 // [0, pi) of the window frame's frequency plane (rows = radii, cols = angles), each radius row
 // made zero-mean and the whole unit-norm.
-cv::Mat PolarSpectrum(const cv::Mat& zero_mean, const CoarseOptions& o) {
-    cv::Mat img = zero_mean.mul(HannFor(zero_mean.rows, zero_mean.cols)), spectrum;
-    cv::dft(img, spectrum, cv::DFT_COMPLEX_OUTPUT);
+cv::Mat PolarSpectrum(const cv::Mat& spectrum, const CoarseOptions& o) {
     cv::Mat planes[2], mag;
     cv::split(spectrum, planes);
     cv::magnitude(planes[0], planes[1], mag);
@@ -134,10 +123,20 @@ std::vector<Peak> CircularPeaks(const std::vector<double>& c, int count) {
     return peaks;
 }
 
+// True when the window's origin is its centre, so that a half turn maps cell n to N-1-n.
+bool Centred(const HeightField& f) {
+    const Eigen::Vector2d c = f.ToCell(Eigen::Vector2d::Zero());
+    return std::abs(c.x() - 0.5 * (f.cols() - 1)) < 1e-9 &&
+           std::abs(c.y() - 0.5 * (f.rows() - 1)) < 1e-9;
+}
+
 }  // namespace
 
 CoarseView::CoarseView(const HeightField& f, const CoarseOptions& o)
-    : field(&f), zero_mean(f.ZeroMeanHeights()), polar(PolarSpectrum(zero_mean, o)) {}
+    : field(&f),
+      zero_mean(f.ZeroMeanHeights()),
+      spectrum(WindowedSpectrum(zero_mean)),
+      polar(PolarSpectrum(spectrum, o)) {}
 
 cv::Mat TurnedQuery(const CoarseView& place, const CoarseView& query, double yaw_rad) {
     // Place cell (col, row) -> window point p -> R^-1 p in the query window -> query cell: one
@@ -166,24 +165,31 @@ cv::Mat TurnedQuery(const CoarseView& place, const CoarseView& query, double yaw
 
 std::vector<CoarseCandidate> CoarseRegister(const CoarseView& place, const CoarseView& query,
                                             const CoarseOptions& o) {
-    const cv::Mat& hann = HannFor(place.zero_mean.rows, place.zero_mean.cols);
     const std::vector<double> corr = AngularCorrelation(place.polar, query.polar);
     const double s = place.field->cell_size_m();
+    const bool centred = Centred(*place.field) && Centred(*query.field);
     std::vector<CoarseCandidate> out;
+    auto add = [&](double yaw, const PhaseShift& shift, double yaw_score) {
+        CoarseCandidate cand;
+        cand.pose.yaw_rad = WrapAngle(yaw);
+        // place(u) = turned(u - d): x = -(row) s, y = -(col) s.
+        cand.pose.t = Eigen::Vector2d(-shift.shift.y * s, -shift.shift.x * s);
+        cand.response = shift.response;
+        cand.yaw_score = yaw_score;
+        out.push_back(cand);
+    };
     for (const Peak& peak : CircularPeaks(corr, o.yaw_peaks)) {
-        for (int half = 0; half < 2; ++half) {
-            const double yaw = WrapAngle(M_PI * peak.bin / o.angle_bins + half * M_PI);
-            const cv::Mat turned = TurnedQuery(place, query, yaw);
-            double response = 0.0;
-            // place(u) = turned(u - d): the place is the turned query shifted by d cells.
-            const cv::Point2d d = cv::phaseCorrelate(turned, place.zero_mean, hann, &response);
-            CoarseCandidate cand;
-            cand.pose.yaw_rad = yaw;
-            cand.pose.t = Eigen::Vector2d(-d.y * s, -d.x * s);  // x = -(row) s, y = -(col) s
-            cand.response = response;
-            cand.yaw_score = peak.value;
-            out.push_back(cand);
-        }
+        const double yaw = M_PI * peak.bin / o.angle_bins;
+        const PhaseShiftPair pair =
+            PhaseCorrelate(WindowedSpectrum(TurnedQuery(place, query, yaw)), place.spectrum);
+        add(yaw, pair.as_is, peak.value);
+        // Turned a further 180 degrees: the reflection through the centre, from the same spectrum.
+        add(yaw + M_PI,
+            centred ? pair.turned
+                    : PhaseCorrelate(WindowedSpectrum(TurnedQuery(place, query, yaw + M_PI)),
+                                     place.spectrum)
+                          .as_is,
+            peak.value);
     }
     std::sort(out.begin(), out.end(), [](const CoarseCandidate& a, const CoarseCandidate& b) {
         return a.response > b.response;

@@ -2,8 +2,9 @@
 // Coarse registration of two robot-centred elevation images: yaw from the angular correlation of
 // their magnitude spectra (translation-free, so the robots may stand metres apart; a spectrum
 // repeats every 180 degrees, so every yaw peak theta also gives theta + 180: reversed passes),
-// then x/y for each yaw by phase correlation with sub-cell peak interpolation (OpenCV
-// phaseCorrelate). Fourier-Mellin without the scale (Reddy & Chatterji 1996).
+// then x/y for each yaw by phase correlation with sub-cell peak interpolation against the place's
+// spectrum made once (PhaseCorrelation: theta + 180 from the same transform). Fourier-Mellin
+// without the scale (Reddy & Chatterji 1996).
 #include <vector>
 
 #include "common/registration/HeightField.hpp"
@@ -30,6 +31,7 @@ struct CoarseView {
     CoarseView(const HeightField& field, const CoarseOptions& options = {});
     const HeightField* field;  // not owned
     cv::Mat zero_mean;         // mean-free heights, 0 where invalid
+    cv::Mat spectrum;          // complex DFT of zero_mean times the Hann window
     cv::Mat polar;             // unit-norm log-magnitude spectrum on (radius, angle over 180 deg)
 };
 

@@ -40,18 +40,6 @@ Eigen::Vector2d HeightField::CellCentre(int r, int c) const {
     return WindowCellCentre(config_, r, c);
 }
 
-bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
-    const Eigen::Vector2d cr = ToCell(p);
-    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
-    if (c0 < 0 || r0 < 0 || c0 + 1 >= heights_.cols || r0 + 1 >= heights_.rows) return false;
-    if (!valid(r0, c0) || !valid(r0, c0 + 1) || !valid(r0 + 1, c0) || !valid(r0 + 1, c0 + 1))
-        return false;
-    const double a = cr.x() - c0, b = cr.y() - r0;
-    out = (1 - a) * (1 - b) * height(r0, c0) + a * (1 - b) * height(r0, c0 + 1) +
-          (1 - a) * b * height(r0 + 1, c0) + a * b * height(r0 + 1, c0 + 1);
-    return true;
-}
-
 void HeightField::MakeGradients() {
     const int rows = heights_.rows, cols = heights_.cols;
     cells_.assign(static_cast<size_t>(rows) * cols, Cell{});
@@ -67,24 +55,6 @@ void HeightField::MakeGradients() {
             cell.gy = static_cast<float>((height(r, c - 1) - height(r, c + 1)) / (2 * cell_));
             cell.ok = true;
         }
-}
-
-bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
-                                     Eigen::Vector2d& grad) const {
-    const Eigen::Vector2d cr = ToCell(p);
-    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
-    const int cols = heights_.cols;
-    if (cells_.empty()) return false;
-    if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;
-    const Cell* a = &cells_[static_cast<size_t>(r0) * cols + c0];
-    const Cell* b = a + cols;
-    if (!a[0].ok || !a[1].ok || !b[0].ok || !b[1].ok) return false;
-    const float u = static_cast<float>(cr.x() - c0), v = static_cast<float>(cr.y() - r0);
-    const float w00 = (1 - u) * (1 - v), w01 = u * (1 - v), w10 = (1 - u) * v, w11 = u * v;
-    h = w00 * a[0].h + w01 * a[1].h + w10 * b[0].h + w11 * b[1].h;
-    grad = {w00 * a[0].gx + w01 * a[1].gx + w10 * b[0].gx + w11 * b[1].gx,
-            w00 * a[0].gy + w01 * a[1].gy + w10 * b[0].gy + w11 * b[1].gy};
-    return true;
 }
 
 cv::Mat HeightField::ZeroMeanHeights() const {

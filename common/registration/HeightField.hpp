@@ -4,6 +4,7 @@
 // bilinear samples that exist only where all four surrounding cells are valid, and the
 // metric gradient by central differences of those samples.
 #include <Eigen/Core>
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -53,5 +54,36 @@ class HeightField {
     double cell_ = 1.0;
     double row0_ = 0.0, col0_ = 0.0;  // fractional cell (row, column) of the window origin
 };
+
+// Inline: the refinement's inner loops call these for every query cell of every iteration.
+inline bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
+    const Eigen::Vector2d cr = ToCell(p);
+    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
+    if (c0 < 0 || r0 < 0 || c0 + 1 >= heights_.cols || r0 + 1 >= heights_.rows) return false;
+    if (!valid(r0, c0) || !valid(r0, c0 + 1) || !valid(r0 + 1, c0) || !valid(r0 + 1, c0 + 1))
+        return false;
+    const double a = cr.x() - c0, b = cr.y() - r0;
+    out = (1 - a) * (1 - b) * height(r0, c0) + a * (1 - b) * height(r0, c0 + 1) +
+          (1 - a) * b * height(r0 + 1, c0) + a * b * height(r0 + 1, c0 + 1);
+    return true;
+}
+
+inline bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
+                                            Eigen::Vector2d& grad) const {
+    const Eigen::Vector2d cr = ToCell(p);
+    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
+    const int cols = heights_.cols;
+    if (cells_.empty()) return false;
+    if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;
+    const Cell* a = &cells_[static_cast<size_t>(r0) * cols + c0];
+    const Cell* b = a + cols;
+    if (!a[0].ok || !a[1].ok || !b[0].ok || !b[1].ok) return false;
+    const float u = static_cast<float>(cr.x() - c0), v = static_cast<float>(cr.y() - r0);
+    const float w00 = (1 - u) * (1 - v), w01 = u * (1 - v), w10 = (1 - u) * v, w11 = u * v;
+    h = w00 * a[0].h + w01 * a[1].h + w10 * b[0].h + w11 * b[1].h;
+    grad = {w00 * a[0].gx + w01 * a[1].gx + w10 * b[0].gx + w11 * b[1].gx,
+            w00 * a[0].gy + w01 * a[1].gy + w10 * b[0].gy + w11 * b[1].gy};
+    return true;
+}
 
 }  // namespace coral

@@ -125,12 +125,15 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
             place == &place_coarse ? query.coarse : query.fine;
         if (!Iterate(*place, cells, o, out.pose, out.z_m, out.iterations)) return out;
     }
-    // Signals at the final pose.
-    const Normal n = Linearise(place_fine, query.fine, out.pose, out.z_m, o);
-    if (n.cells < kMinCells) return out;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(n.H.block<2, 2>(1, 1));
-    const double lmax = eig.eigenvalues()[1];
-    out.translation_conditioning = lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0;
+    // Signals at the final pose; the conditioning only after the sharp level (candidates are
+    // compared on overlap and inliers alone).
+    if (fine_level) {
+        const Normal n = Linearise(place_fine, query.fine, out.pose, out.z_m, o);
+        if (n.cells < kMinCells) return out;
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(n.H.block<2, 2>(1, 1));
+        const double lmax = eig.eigenvalues()[1];
+        out.translation_conditioning = lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0;
+    }
     const Rigid T(out.pose);
     int inliers = 0;
     double sq = 0;
@@ -144,6 +147,7 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
             sq += res * res;
         }
     }
+    if (out.overlap_cells < kMinCells) return out;
     const int valid = static_cast<int>(query.all.size());
     out.query_cells = valid;
     out.overlap = valid > 0 ? static_cast<double>(out.overlap_cells) / valid : 0.0;

@@ -48,8 +48,8 @@ struct RefineQuery {
 
 // `place_fine`, `place_coarse`: the place's heights at fine and coarse smoothing (HeightField with
 // fine_smooth_cells / coarse_smooth_cells), made once per place.
-// fine_level false: the smoothed level only (to compare candidates cheaply); the signals are
-// still measured on place_fine.
+// fine_level false: the smoothed level only (to compare candidates cheaply); overlap and inliers
+// are still measured on place_fine, the conditioning is left 0.
 RefineResult RefinePose(const HeightField& place_coarse, const HeightField& place_fine,
                         const RefineQuery& query, const Pose2& initial,
                         const RefineOptions& options = {}, bool fine_level = true);
