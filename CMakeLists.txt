@@ -15,6 +15,7 @@ option(CORAL_BUILD_BENCH "Build the benchmark programs" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(CoralTargets)
+include(CoralSanitize)
 
 # Every dependency comes from a Debian 12 package (scripts/setup installs them).
 find_package(Threads REQUIRED)

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstring>
 
 namespace coral::server {
 
@@ -40,8 +41,19 @@ Status ValidateRecognizeRequest(const coral::msg::RecognizeRequest& request, int
     return Status::Ok();
 }
 
+uint32_t MapOperationValue(const coral::msg::MapRequest& request) {
+    static_assert(sizeof(coral::msg::MapOperation) == sizeof(uint32_t));
+    uint32_t value = 0;
+    // The non-const op() returns a reference: no load of the enum, only of its bytes.
+    std::memcpy(&value, &const_cast<coral::msg::MapRequest&>(request).op(), sizeof(value));
+    return value;
+}
+
 Status ValidateMapRequest(const coral::msg::MapRequest& request) {
     if (Status s = ValidateId(request.client_id(), "client_id"); !s.ok()) return s;
+    const uint32_t op = MapOperationValue(request);
+    if (op > coral::msg::MAP_INFO)
+        return Status::BadInput("op = " + std::to_string(op) + " is not a map operation");
     switch (request.op()) {
         case coral::msg::MAP_LOAD:
         case coral::msg::MAP_SAVE:
@@ -56,8 +68,7 @@ Status ValidateMapRequest(const coral::msg::MapRequest& request) {
         case coral::msg::MAP_INFO:
             return Status::Ok();
     }
-    return Status::BadInput("unknown map operation " +
-                            std::to_string(static_cast<int>(request.op())));
+    return Status::Ok();  // not reached: op was checked above
 }
 
 Status ValidateCovariance(const std::array<double, 36>& c) {

@@ -11,3 +11,10 @@ foreach(area IN ITEMS unit integration multihost)
     coral_add_test(${file} DEPS ${CORAL_TEST_DEPS} LABELS ${area})
   endforeach()
 endforeach()
+add_subdirectory(fuzz)
+
+# The short version of scripts/soak (docs/reliability.md): 2 robots for 15 s, 8 robots querying
+# after every frame for 5 s, then 15 s of recovery, on 40 simulated frames.
+add_test(NAME soak-short COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak)
+set_tests_properties(soak-short PROPERTIES LABELS "integration;soak" TIMEOUT 600
+  ENVIRONMENT "CORAL_BIN_DIR=${PROJECT_BINARY_DIR}/bin;CORAL_SOAK_SKIP_SETUP=1;CORAL_SOAK_OUT=${PROJECT_BINARY_DIR}/soak-short;CORAL_SOAK_DOMAIN=69;SOAK_ROBOTS=2;OVERLOAD_ROBOTS=8;SOAK_FRAMES=40;SOAK_DURATION=15;OVERLOAD_DURATION=5;RECOVERY_DURATION=15")

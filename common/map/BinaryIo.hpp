@@ -40,6 +40,7 @@ class ByteReader {
             failed_ = true;
             return;
         }
+        if (n == 0) return;  // dst may be null (an empty vector's data()): memcpy forbids it
         std::memcpy(dst, data_ + pos_, n);
         pos_ += n;
     }

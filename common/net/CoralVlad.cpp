@@ -158,6 +158,63 @@ torch::Tensor CoralVladImpl::forward(const NetInput& in) {
     return F::normalize(mlp->forward(v), F::NormalizeFuncOptions().dim(1));
 }
 
+namespace {
+
+// The weights of MakeStage(in, out, blocks, stride): blocks basic blocks of two 3x3 convolutions.
+double StageWeights(double in, double out, double blocks) {
+    return blocks < 1 ? 0 : 9 * in * out + 9 * out * out * (2 * blocks - 1);
+}
+
+}  // namespace
+
+// Mirrors the constructors above.
+double MinParameterCount(const NetConfig& c) {
+    double n = 0;
+    if (UsesVision(c.variant)) {
+        n += 3.0 * 49 * c.visual_stem_channels;
+        double in = c.visual_stem_channels;
+        for (size_t s = 0; s < c.visual_channels.size() && s < c.visual_blocks.size(); ++s) {
+            n += StageWeights(in, c.visual_channels[s], c.visual_blocks[s]);
+            in = c.visual_channels[s];
+            n += in * c.visual_fpn_channels;  // FPN lateral
+        }
+        n += 9.0 * c.visual_fpn_channels * c.visual_fpn_channels;  // FPN smooth
+    }
+    double vlad_dim = c.visual_fpn_channels;
+    if (UsesStructure(c.variant)) {
+        const bool concat =
+            c.variant == FusionVariant::kConFour || c.variant == FusionVariant::kConFirst;
+        const bool fuses_all =
+            c.variant == FusionVariant::kConFour || c.variant == FusionVariant::kSumFour;
+        const bool fuses_first =
+            c.variant == FusionVariant::kConFirst || c.variant == FusionVariant::kSumFirst;
+        double in = 1;
+        for (size_t g = 0; g < c.structural_channels.size() && g < c.structural_convs.size(); ++g) {
+            const double width = c.structural_channels[g];
+            if (g == 0)
+                n += c.structural_convs[0] < 1
+                         ? 0
+                         : 9 * width * (1 + width * (c.structural_convs[0] - 1));
+            else
+                n += StageWeights(in, width, c.structural_convs[g] / 2);
+            double out = width;
+            if ((fuses_all && g >= 1) || (fuses_first && g == 1)) {
+                n += double(c.visual_fpn_channels) * width;
+                if (concat) out = 2 * width;
+            }
+            if (g >= 2) n += out * c.structural_fpn_channels;  // FPN lateral
+            in = out;
+        }
+        n += 9.0 * c.structural_fpn_channels * c.structural_fpn_channels;
+        vlad_dim = c.structural_fpn_channels;
+    }
+    n += 2 * vlad_dim * c.netvlad_clusters;  // assignment convolution and centroids
+    const double vlad_out = vlad_dim * c.netvlad_clusters;
+    n += c.mlp_hidden > 0 ? vlad_out * c.mlp_hidden + double(c.mlp_hidden) * c.descriptor_dim
+                          : vlad_out * c.descriptor_dim;
+    return n;
+}
+
 int64_t CountParameters(torch::nn::Module& module) {
     int64_t n = 0;
     for (const auto& p : module.parameters()) n += p.numel();

@@ -56,6 +56,11 @@ struct CoralVladImpl : torch::nn::Module {
 TORCH_MODULE(CoralVlad);
 
 int64_t CountParameters(torch::nn::Module& module);
+// A lower bound on CountParameters(CoralVlad(config)) from the config alone: the convolution and
+// linear weights, without biases, batch norms and shortcuts. It lets a loader refuse a config
+// whose network the file's weights section cannot hold before building it (a damaged or hostile
+// config could otherwise ask for terabytes). Double: the products of absurd sizes overflow int64.
+double MinParameterCount(const NetConfig& config);
 
 }  // namespace coral::net
 

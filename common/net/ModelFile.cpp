@@ -129,7 +129,10 @@ Status LoadWeights(const std::string& weights, CoralVlad& net, const std::string
         std::vector<int64_t> dims(ndim);
         int64_t numel = 1;
         for (auto& d : dims) {
-            if (!r.Pod(d) || d < 0) return truncated;
+            // The elements must fit in what is left, which also keeps the product from
+            // overflowing.
+            if (!r.Pod(d) || d < 0 || (d > 0 && numel > static_cast<int64_t>(r.left()) / d))
+                return truncated;
             numel *= d;
         }
         auto it = want.find(name);
@@ -323,6 +326,14 @@ Result<LoadedModel> DecodeModel(const std::string& bytes, const std::string& pat
         return Status::BadInput(path + ": fingerprint does not match config and weights");
     Result<NetConfig> config = NetConfigFromYamlText(d->config_text);
     if (!config.ok()) return Status::BadInput(path + ": " + config.status().message());
+    // Building the network allocates its weights: a config that needs more than the weights
+    // section holds is refused first, so what is allocated stays in proportion to the file.
+    const double min_weights = MinParameterCount(config.value());
+    if (min_weights * sizeof(float) > static_cast<double>(d->weights.size()))
+        return Status::BadInput(path + ": the config needs at least " +
+                                std::to_string(static_cast<uint64_t>(std::min(min_weights, 1e19))) +
+                                " weights but the weights section holds " +
+                                std::to_string(d->weights.size()) + " bytes");
     LoadedModel out;
     out.net = CoralVlad(config.value());
     if (Status s = LoadWeights(d->weights, out.net, path); !s.ok()) return s;

@@ -24,6 +24,7 @@
 #include <string>
 
 #include "idl/dds/DdsConfig.hpp"
+#include "idl/dds/SafeType.hpp"
 
 namespace coral::dds {
 
@@ -193,7 +194,7 @@ class Participant {
         std::lock_guard<std::mutex> lock(mutex_);
         auto it = topics_.find(name);
         if (it != topics_.end()) return it->second;
-        eprosima::fastdds::dds::TypeSupport type(new PubSub());
+        eprosima::fastdds::dds::TypeSupport type(new SafeType<PubSub>());
         type.register_type(participant_);
         auto* topic = participant_->create_topic(name, type.get_type_name(),
                                                  eprosima::fastdds::dds::TOPIC_QOS_DEFAULT);

@@ -1,0 +1,60 @@
+# coral-server configuration (keys: docs/service.md). Relative paths are relative to the
+# working directory coral-server is started from (the repository root in the README).
+server_id: coral-server
+dds:
+  domain: 0
+  topic_prefix: coral            # topics coral/scan, coral/camera, coral/recognize/{request,reply}, ...
+  transport: shm+udp             # shm+udp | shm | udp (udp across hosts or network namespaces)
+  shm_segment_mb: 32             # megabyte scans need a large segment (FACTS.md section 5)
+  shm_max_message_mb: 4
+  udp_buffer_mb: 4               # socket buffers; net.core.rmem_max must allow this
+  udp_interfaces: []             # addresses UDP may use; empty = all
+  initial_peers: []              # unicast discovery peers when multicast is unavailable
+  profiles_xml: ""               # a Fast DDS XML file (configs/dds/*.xml) replaces the above
+  participant_profile: ""
+model: models/coral-lite.coral
+model_threads: 1                 # libtorch intra-op threads per worker call (0 = its default); with
+                                 # worker_threads 2 one query per core (bench/README.md)
+map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
+map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
+allowed_map_dirs: [maps]
+map_operations: [load, save, add_current, info]
+index:
+  kind: auto                     # auto | linear | kmeans | kdtree
+  auto_flann_min_places: 20000
+  checks: 1024
+elevation:                       # common/elevation (docs/elevation.md); the image window (rows, cols,
+  image: {}                      # cell_size_m, forward) always comes from the model file
+queue:
+  worker_threads: 2              # recognition workers, each a batched network call + verification
+  max_batch: 4                   # queued requests embedded together in one call
+  capacity: 32                   # beyond this many waiting requests: OVERLOADED
+  default_deadline_ms: 2000
+  max_deadline_ms: 60000
+  sync_wait_ms: 500              # longest wait for a robot's just-published scan (read-your-writes)
+  map_op_capacity: 16
+sessions:
+  max_robots: 16
+  max_per_participant: 8         # robot ids one DDS participant may publish for
+  probation_s: 10                # when full, a newcomer displaces a session that answered no query
+  timeout_s: 60
+  ingest_threads: 1
+  ingest_queue_per_robot: 32     # a robot publishing faster than integration drops its own oldest
+  ingest_queue_per_thread: 64
+verification:                    # registration of the best matches (docs/service.md, issue 14)
+  verify_k: 5                    # matches registered per query (0 = off); verified ones move first
+  min_overlap: 0.5               # share of the query's cells that land on the place's
+  min_inlier_share: 0.7          # of those, share whose heights agree within 0.3 m
+  min_conditioning: 0.02         # both horizontal directions constrained (not a bare corridor)
+  max_coarse_shift_m: 1.25       # refinement moved the coarse estimate at most this far
+  max_coarse_turn_deg: 5.0
+  # min_score: 0.2               # least peak x overlap x inlier share; unset = the model's calibration
+security:                        # DDS Security (docs/security.md); needed on any shared network
+  enabled: false
+  enclave: ""                    # scripts/make-keystore's DIR/enclaves/coral-server
+  # identity_ca, certificate, private_key, permissions_ca, governance, permissions: explicit
+  # files instead of (or relative to) the enclave
+  admin_subjects: []             # RFC 2253 subjects that may LOAD/SAVE/ADD_CURRENT, e.g.
+                                 # ["CN=coral-admin,O=CORAL"]; only with enabled: true
+status_period_s: 1.0
+log_level: info
