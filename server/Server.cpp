@@ -231,14 +231,15 @@ struct Server::Impl {
         MapJob job;
         job.client_id = m.client_id();
         job.request_id = m.request_id();
-        job.op = MapOpFromMsg(m.op());
+        Status valid = ValidateMapRequest(m);
+        // op() only once valid: reading the enum outside its values is UB (MapOperationValue).
+        if (valid.ok()) job.op = MapOpFromMsg(m.op());
         job.path = m.path();
         job.robot_id = m.robot_id();
         job.identity = info.sample_identity;
         job.peer = dds::GuidText(info.sample_identity.writer_guid());
         const auto& prefix = info.sample_identity.writer_guid().guidPrefix.value;
         std::copy(std::begin(prefix), std::end(prefix), job.peer_prefix.begin());
-        Status valid = ValidateMapRequest(m);
         if (!valid.ok()) {
             MapOutcome outcome;
             outcome.status = valid;

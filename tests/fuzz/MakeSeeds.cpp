@@ -11,6 +11,7 @@
 #include "coralPubSubTypes.h"
 #include "idl/convert/MsgConvert.hpp"
 #include "tests/fuzz/FuzzSupport.hpp"
+#include "tests/unit/NetTestUtil.hpp"
 
 namespace fs = std::filesystem;
 using namespace coral;
@@ -113,19 +114,13 @@ void MapSeed(const fs::path& out) {
         throw std::runtime_error("cannot write the map seed");
 }
 
-// The smallest network the config allows, so that its file stays a few KB.
+// A structural stream of one channel a layer, so that the file stays a few KB.
 void ModelSeed(const fs::path& out) {
-    NetConfig c = NetPreset("lite").value();
-    c.variant = FusionVariant::kEleOnly;
-    c.image_width = c.image_height = 16;
+    NetConfig c = test::TinyNetConfig(FusionVariant::kEleOnly);
     c.elevation_rows = c.elevation_cols = 16;
-    c.visual_stem_channels = c.visual_fpn_channels = 1;
-    c.visual_channels = {1, 1, 1, 1};
-    c.visual_blocks = {1, 1, 1, 1};
     c.structural_convs = {1, 2, 2, 2, 2};
     c.structural_channels = {1, 1, 1, 1, 1};
-    c.structural_fpn_channels = 1;
-    c.netvlad_clusters = 1;
+    c.structural_fpn_channels = c.netvlad_clusters = 1;
     c.mlp_hidden = 0;
     c.descriptor_dim = 4;
     net::CoralVlad net(c);
