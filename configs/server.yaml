@@ -41,6 +41,9 @@ sessions:
   ingest_threads: 1
   ingest_queue_per_robot: 32     # a robot publishing faster than integration drops its own oldest
   ingest_queue_per_thread: 64
+  max_future_s: 86400            # scans and frames stamped further ahead of the server's clock are refused
+  restart_back_s: 10             # a stamp this far before the robot's previous one restarts its session;
+                                 # a smaller step back (or a repeated stamp) is refused as BAD_INPUT
 verification:                    # registration of the best matches (docs/service.md, issue 14)
   verify_k: 5                    # matches registered per query (0 = off); verified ones move first
   min_overlap: 0.5               # share of the query's cells that land on the place's

@@ -21,6 +21,7 @@ class ElevationSource : public ObservationSource {
         return builder_.SetCamera(image, intrinsics, T_lidar_camera, stamp);
     }
     Result<PlaceObservation> Build() const override { return builder_.Build(); }
+    void Reset() override { builder_.Reset(); }
 
   private:
     ObservationBuilder builder_;

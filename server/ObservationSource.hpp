@@ -22,6 +22,8 @@ class ObservationSource {
                              const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) = 0;
     // NOT_READY while there is nothing to describe yet.
     virtual Result<PlaceObservation> Build() const = 0;
+    // Forgets every scan and the camera frame (a robot that restarted its clock).
+    virtual void Reset() = 0;
 };
 
 using ObservationSourceFactory = std::function<std::unique_ptr<ObservationSource>()>;

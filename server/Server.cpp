@@ -76,8 +76,10 @@ struct Server::Impl {
          ObservationSourceFactory sources)
         : config(c),
           model(std::move(m)),
-          sessions(SessionLimits{c.sessions.max_robots, c.sessions.max_per_participant,
-                                 c.sessions.probation_s},
+          sessions(SessionLimits{c.sessions.max_robots,
+                                 c.sessions.max_per_participant,
+                                 c.sessions.probation_s,
+                                 {c.sessions.max_future_s, c.sessions.restart_back_s}},
                    std::move(sources)),
           maps(c.index, model->info().fingerprint, model->info().descriptor_dim, c.map_max_bytes) {}
 

@@ -31,6 +31,10 @@ struct SessionConfig {
     int ingest_threads = 1;            // threads integrating scans (robots hashed to threads)
     int ingest_queue_per_robot = 32;   // pending scans+frames per robot; its oldest dropped
     int ingest_queue_per_thread = 64;  // pending per ingest thread; the longest queue drops
+    double max_future_s = 86400.0;     // stamps further ahead of the server's clock are refused
+    double restart_back_s = 10.0;      // a stamp this much before the robot's previous one
+                                       // starts its session over (a restarted clock); a smaller
+                                       // step back is refused
 };
 
 // The `verification:` section: how many of the best matches are registered and the thresholds

@@ -109,9 +109,10 @@ void ReadQueue(const YAML::Node& n, QueueConfig& c) {
 }
 
 void ReadSessions(const YAML::Node& n, SessionConfig& c) {
-    CheckKeys(n, "sessions",
-              {"max_robots", "max_per_participant", "probation_s", "timeout_s", "ingest_threads",
-               "ingest_queue_per_robot", "ingest_queue_per_thread"});
+    CheckKeys(
+        n, "sessions",
+        {"max_robots", "max_per_participant", "probation_s", "timeout_s", "ingest_threads",
+         "ingest_queue_per_robot", "ingest_queue_per_thread", "max_future_s", "restart_back_s"});
     Read(n, "max_robots", "sessions", c.max_robots);
     Read(n, "max_per_participant", "sessions", c.max_per_participant);
     Read(n, "probation_s", "sessions", c.probation_s);
@@ -119,6 +120,8 @@ void ReadSessions(const YAML::Node& n, SessionConfig& c) {
     Read(n, "timeout_s", "sessions", c.timeout_s);
     Read(n, "ingest_threads", "sessions", c.ingest_threads);
     Read(n, "ingest_queue_per_thread", "sessions", c.ingest_queue_per_thread);
+    Read(n, "max_future_s", "sessions", c.max_future_s);
+    Read(n, "restart_back_s", "sessions", c.restart_back_s);
 }
 
 void ReadVerification(const YAML::Node& n, VerificationSection& c) {
@@ -155,6 +158,8 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (c.queue.map_op_capacity < 1) return bad("queue.map_op_capacity must be at least 1");
     if (c.sessions.max_robots < 1) return bad("sessions.max_robots must be at least 1");
     if (!(c.sessions.timeout_s > 0)) return bad("sessions.timeout_s must be positive");
+    if (!(c.sessions.max_future_s > 0) || !(c.sessions.restart_back_s > 0))
+        return bad("sessions.max_future_s and sessions.restart_back_s must be positive");
     if (c.sessions.ingest_threads < 1 || c.sessions.ingest_threads > 64)
         return bad("sessions.ingest_threads must lie in 1..64");
     if (c.sessions.ingest_queue_per_thread < 1)

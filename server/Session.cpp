@@ -1,20 +1,24 @@
 #include "server/Session.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 namespace coral::server {
 
-Session::Session(std::string robot_id, std::string owner, std::unique_ptr<ObservationSource> source)
+Session::Session(std::string robot_id, std::string owner, std::unique_ptr<ObservationSource> source,
+                 StampRules rules)
     : robot_id_(std::move(robot_id)),
       created_(SteadyClock::now()),
       source_(std::move(source)),
+      rules_(rules),
       owner_(std::move(owner)),
       last_seen_(created_) {}
 
 Status Session::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
                         TimestampNs stamp, const PoseCovariance* covariance) {
     std::lock_guard<std::mutex> lock(mutex_);
-    Status status = source_->AddScan(cloud, T_world_lidar, stamp, covariance);
+    Status status = AdmitStamp(stamp, stats_.last_scan_stamp, "scan");
+    if (status.ok()) status = source_->AddScan(cloud, T_world_lidar, stamp, covariance);
     if (status.ok()) {
         ++stats_.scans;
         stats_.last_scan_stamp = std::max(stats_.last_scan_stamp, stamp);
@@ -30,7 +34,8 @@ Status Session::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_worl
 Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                           const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
     std::lock_guard<std::mutex> lock(mutex_);
-    Status status = source_->SetCamera(image, intrinsics, T_lidar_camera, stamp);
+    Status status = AdmitStamp(stamp, stats_.last_camera_stamp, "camera frame");
+    if (status.ok()) status = source_->SetCamera(image, intrinsics, T_lidar_camera, stamp);
     if (status.ok()) {
         ++stats_.cameras;
         stats_.last_camera_stamp = std::max(stats_.last_camera_stamp, stamp);
@@ -41,6 +46,35 @@ Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsi
     }
     last_seen_ = SteadyClock::now();
     return status;
+}
+
+Status Session::AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what) {
+    const double now_s =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    const double ahead_s = static_cast<double>(stamp) * 1e-9 - now_s;
+    char text[160];
+    if (ahead_s > rules_.max_future_s) {
+        std::snprintf(text, sizeof text,
+                      "header.stamp of the %s is %.0f s ahead of the server's clock (more than "
+                      "sessions.max_future_s = %.0f)",
+                      what, ahead_s, rules_.max_future_s);
+        return Status::BadInput(text);
+    }
+    if (previous == 0 || stamp > previous) return Status::Ok();
+    const double back_s = static_cast<double>(previous - stamp) * 1e-9;
+    if (back_s > rules_.restart_back_s) {
+        // The robot restarted its clock: what was integrated belongs to another timeline.
+        source_->Reset();
+        stats_.last_scan_stamp = stats_.last_camera_stamp = 0;
+        lost_scan_ = lost_camera_ = Lost{};
+        ++stats_.restarts;
+        return Status::Ok();
+    }
+    std::snprintf(text, sizeof text,
+                  "header.stamp of the %s goes backwards: %lld ns is not after the robot's "
+                  "previous one at %lld ns",
+                  what, static_cast<long long>(stamp), static_cast<long long>(previous));
+    return Status::BadInput(text);
 }
 
 void Session::MarkLost(bool is_scan, TimestampNs stamp, const Status& why) {

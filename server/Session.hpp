@@ -19,10 +19,21 @@ struct SessionStats {
     int64_t scans_rejected = 0;  // refused (conversion, stamp order, pose jump, ...)
     int64_t scans_dropped = 0;   // dropped before integration (ingest queue full)
     int64_t cameras = 0;
-    int64_t queries = 0;  // recognise requests answered OK
+    int64_t queries = 0;   // recognise requests answered OK
+    int64_t restarts = 0;  // jumps back in time that started the session over
     TimestampNs last_scan_stamp = 0;
     TimestampNs last_camera_stamp = 0;
     std::string last_error;  // why the last scan or frame was refused or dropped
+};
+
+// What a robot's stamps must do (issue 16 item 2): a scan or frame stamped more than
+// max_future_s ahead of the server's clock is refused; one not after the stream's previous is
+// refused too, unless it is more than restart_back_s earlier: the robot restarted its clock
+// (a replay from the start, a reboot with sim time), so the session starts over, as ROS's tf
+// clears its buffer on a jump back in time.
+struct StampRules {
+    double max_future_s = 86400.0;
+    double restart_back_s = 10.0;
 };
 
 // Where the data a request waits for stands: pending (keep waiting), or done with the status
@@ -34,7 +45,8 @@ struct SyncCheck {
 
 class Session {
   public:
-    Session(std::string robot_id, std::string owner, std::unique_ptr<ObservationSource> source);
+    Session(std::string robot_id, std::string owner, std::unique_ptr<ObservationSource> source,
+            StampRules rules = {});
 
     const std::string& robot_id() const { return robot_id_; }
     Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
@@ -67,10 +79,13 @@ class Session {
     };
     SyncCheck CheckOne(const char* what, TimestampNs min, TimestampNs integrated,
                        const Lost& lost) const;
+    // BAD_INPUT for a stamp the rules refuse; restarts the session on a jump back (mutex_ held).
+    Status AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what);
 
     const std::string robot_id_;
     const SteadyClock::time_point created_;
     std::unique_ptr<ObservationSource> source_;
+    const StampRules rules_;
     mutable std::mutex mutex_;
     std::string owner_;
     SessionStats stats_;

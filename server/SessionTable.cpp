@@ -75,7 +75,7 @@ Result<std::shared_ptr<Session>> SessionTable::Admit(const std::string& robot_id
                                   "sessions.probation_s and all sessions.max_robots were taken"));
         sessions_.erase(victim);
     }
-    auto session = std::make_shared<Session>(robot_id, owner, factory_());
+    auto session = std::make_shared<Session>(robot_id, owner, factory_(), limits_.stamps);
     sessions_.emplace(robot_id, session);
     refused_.erase(robot_id);  // its entry in refused_order_ ages out harmlessly (seq)
     return session;

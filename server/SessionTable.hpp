@@ -24,6 +24,7 @@ struct SessionLimits {
     int max_robots = 16;
     int max_per_participant = 8;
     double probation_s = 10.0;
+    StampRules stamps;
 };
 
 class SessionTable {

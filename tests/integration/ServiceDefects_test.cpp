@@ -26,6 +26,7 @@
 #include "idl/dds/Topics.hpp"
 #include "server/Server.hpp"
 #include "tests/integration/InProcessDoubles.hpp"
+#include "tests/integration/RawPeer.hpp"
 #include "tests/unit/ServerDoubles.hpp"
 
 namespace coral {
@@ -36,13 +37,10 @@ namespace msg = coral::msg;
 using namespace std::chrono_literals;
 using testing::At;
 using testing::LineMap;
+using testing::Loopback;
+using testing::RawPeer;
+using testing::ScanMsg;
 constexpr int kDomain = 66;
-
-dds::TransportConfig Loopback() {
-    dds::TransportConfig t;
-    t.udp_interfaces = {"127.0.0.1"};
-    return t;
-}
 
 // The pose-only source with two test hooks: a scan whose first point has x == 666 throws (a
 // defect deep in integration), and every scan can be made slow (integration falling behind).
@@ -55,78 +53,6 @@ class HookedSource : public testing::PoseOnlySource {
         if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms.load()));
         return PoseOnlySource::AddScan(cloud, T, stamp, cov);
     }
-};
-
-msg::ScanWithPose ScanMsg(const std::string& robot, TimestampNs stamp, const Eigen::Isometry3d& T,
-                          const LidarCloud& cloud = {LidarPoint{1.f, 0.f, 0.f, 0.f}}) {
-    msg::ScanWithPose m;
-    m.robot_id(robot);
-    m.header().stamp(msgconv::TimeToMsg(stamp));
-    msgconv::CloudToMsg(cloud, m.cloud());
-    m.T_world_lidar(msgconv::PoseToMsg(T));
-    return m;
-}
-
-// A participant that writes raw messages and asks with raw requests (its own client id).
-class RawPeer {
-  public:
-    RawPeer(int domain, const std::string& prefix)
-        : participant_(domain, "raw-peer", Loopback()), topics_(dds::Topics::WithPrefix(prefix)) {
-        scan_ = participant_.CreateWriter<msg::ScanWithPosePubSubType>(topics_.scan,
-                                                                       dds::ReliableWriterQos(64));
-        camera_ = participant_.CreateWriter<msg::CameraFramePubSubType>(topics_.camera,
-                                                                        dds::ReliableWriterQos(64));
-        request_ = participant_.CreateWriter<msg::RecognizeRequestPubSubType>(
-            topics_.recognize_request, dds::ReliableWriterQos(64));
-        reply_ = participant_.CreateReader<msg::RecognizeReplyPubSubType>(
-            topics_.recognize_reply, dds::ReliableReaderQos(256),
-            [this](msg::RecognizeReply&& m, const dds::SampleInfo&) {
-                if (m.client_id() != "raw-peer") return;
-                std::lock_guard<std::mutex> lock(mutex_);
-                replies_[m.request_id()] = m;
-                cv_.notify_all();
-            });
-    }
-    bool WaitMatched(std::chrono::milliseconds timeout) {
-        const auto until = std::chrono::steady_clock::now() + timeout;
-        while (std::chrono::steady_clock::now() < until) {
-            if (scan_->MatchedReaders() > 0 && camera_->MatchedReaders() > 0 &&
-                request_->MatchedReaders() > 0 && reply_->MatchedWriters() > 0)
-                return true;
-            std::this_thread::sleep_for(10ms);
-        }
-        return false;
-    }
-    void Write(const msg::ScanWithPose& m) { ASSERT_TRUE(scan_->Write(m)); }
-    void Write(const msg::CameraFrame& m) { ASSERT_TRUE(camera_->Write(m)); }
-    std::optional<msg::RecognizeReply> Ask(const std::string& robot, TimestampNs min_scan,
-                                           TimestampNs min_camera, std::chrono::seconds timeout) {
-        msg::RecognizeRequest r;
-        r.client_id("raw-peer");
-        r.request_id(++next_id_);
-        r.robot_id(robot);
-        r.k(1);
-        r.deadline_ms(10000);
-        r.min_scan_stamp(msgconv::TimeToMsg(min_scan));
-        r.min_camera_stamp(msgconv::TimeToMsg(min_camera));
-        request_->Write(r);
-        std::unique_lock<std::mutex> lock(mutex_);
-        if (!cv_.wait_for(lock, timeout, [&] { return replies_.count(next_id_) > 0; }))
-            return std::nullopt;
-        return replies_[next_id_];
-    }
-
-  private:
-    dds::Participant participant_;
-    dds::Topics topics_;
-    std::unique_ptr<dds::Writer<msg::ScanWithPosePubSubType>> scan_;
-    std::unique_ptr<dds::Writer<msg::CameraFramePubSubType>> camera_;
-    std::unique_ptr<dds::Writer<msg::RecognizeRequestPubSubType>> request_;
-    std::unique_ptr<dds::Reader<msg::RecognizeReplyPubSubType>> reply_;
-    std::mutex mutex_;
-    std::condition_variable cv_;
-    std::map<uint64_t, msg::RecognizeReply> replies_;
-    uint64_t next_id_ = 0;
 };
 
 class ServiceDefects : public ::testing::Test {

@@ -29,7 +29,7 @@ map_operations: [info]
 index: {kind: linear}
 elevation: {image: {rows: 64, cols: 64}}
 queue: {worker_threads: 2, max_batch: 8, capacity: 5}
-sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3}
+sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3, max_future_s: 60, restart_back_s: 2}
 map_max_bytes: 1048576
 verification: {verify_k: 5, min_overlap: 0.4, max_coarse_turn_deg: 3}
 status_period_s: 0.5
@@ -54,6 +54,8 @@ log_level: debug
     EXPECT_EQ(c->sessions.max_per_participant, 2);
     EXPECT_DOUBLE_EQ(c->sessions.probation_s, 4.0);
     EXPECT_EQ(c->sessions.ingest_queue_per_robot, 3);
+    EXPECT_DOUBLE_EQ(c->sessions.max_future_s, 60.0);
+    EXPECT_DOUBLE_EQ(c->sessions.restart_back_s, 2.0);
     EXPECT_EQ(c->map_max_bytes, 1048576u);
     EXPECT_EQ(c->verification.verify_k, 5);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.min_overlap, 0.4);
@@ -110,6 +112,13 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     bad.model_path = "m.pt";
     bad.sessions.probation_s = -1;
     EXPECT_NE(ValidateServerConfig(bad).message().find("probation_s"), std::string::npos);
+    bad = ServerConfig();
+    bad.model_path = "m.pt";
+    bad.sessions.restart_back_s = 0;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("restart_back_s"), std::string::npos);
+    bad.sessions.restart_back_s = 10;
+    bad.sessions.max_future_s = -1;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("max_future_s"), std::string::npos);
     bad = ServerConfig();
     bad.model_path = "m.pt";
     bad.verification.verify_k = -1;

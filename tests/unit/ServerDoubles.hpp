@@ -27,6 +27,11 @@ class PoseOnlySource : public server::ObservationSource {
         return obs;
     }
 
+    void Reset() override {
+        last_ = 0;
+        pose_ = Eigen::Isometry3d::Identity();
+    }
+
   private:
     TimestampNs last_ = 0;
     Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();

@@ -82,6 +82,59 @@ TEST(Session, ARefusedFrameFailsTheRequestWithItsReason) {
     EXPECT_NE(c.status.message().find("image.step"), std::string::npos);
 }
 
+constexpr TimestampNs kSecond = 1000000000LL;
+
+// Issue 16 item 2: stamps going backwards and far-future stamps.
+TEST(Session, AStampNotAfterThePreviousIsRefusedNamingTheField) {
+    Session s("r1", "p1", std::make_unique<FakeSource>());
+    const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+    ASSERT_TRUE(s.AddScan(OnePoint(), I, 100 * kSecond, nullptr).ok());
+    for (TimestampNs back : {100 * kSecond, 99 * kSecond, 91 * kSecond}) {
+        const Status st = s.AddScan(OnePoint(), I, back, nullptr);
+        EXPECT_EQ(st.code(), StatusCode::kBadInput) << back;
+        EXPECT_NE(st.message().find("header.stamp of the scan goes backwards"), std::string::npos)
+            << st.message();
+    }
+    ASSERT_TRUE(s.SetCamera(cv::Mat(), CameraIntrinsics{}, I, 100 * kSecond).ok());
+    const Status cam = s.SetCamera(cv::Mat(), CameraIntrinsics{}, I, 95 * kSecond);
+    EXPECT_NE(cam.message().find("header.stamp of the camera frame goes backwards"),
+              std::string::npos)
+        << cam.message();
+    EXPECT_EQ(s.stats().scans_rejected, 3);
+    EXPECT_TRUE(s.AddScan(OnePoint(), I, 101 * kSecond, nullptr).ok());
+    EXPECT_EQ(s.Build()->stamp, 101 * kSecond);
+}
+
+TEST(Session, AJumpBackInTimeStartsTheSessionOver) {
+    Session s("r1", "p1", std::make_unique<FakeSource>());
+    const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+    ASSERT_TRUE(s.AddScan(OnePoint(), I, 500 * kSecond, nullptr).ok());
+    ASSERT_TRUE(s.SetCamera(cv::Mat(), CameraIntrinsics{}, I, 500 * kSecond).ok());
+    // 11 s back: the robot restarted its clock.
+    ASSERT_TRUE(s.AddScan(OnePoint(), I, 489 * kSecond, nullptr).ok());
+    EXPECT_EQ(s.stats().restarts, 1);
+    EXPECT_EQ(s.stats().last_scan_stamp, 489 * kSecond);
+    EXPECT_EQ(s.stats().last_camera_stamp, 0);  // the old timeline's frame is gone
+    EXPECT_EQ(s.Build()->stamp, 489 * kSecond);
+    EXPECT_TRUE(s.SetCamera(cv::Mat(), CameraIntrinsics{}, I, 489 * kSecond).ok());
+}
+
+TEST(Session, AFarFutureStampIsRefused) {
+    StampRules rules;
+    rules.max_future_s = 3600;
+    Session s("r1", "p1", std::make_unique<FakeSource>(), rules);
+    const TimestampNs now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                std::chrono::system_clock::now().time_since_epoch())
+                                .count();
+    const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+    const Status st = s.AddScan(OnePoint(), I, now + 7200 * kSecond, nullptr);
+    EXPECT_EQ(st.code(), StatusCode::kBadInput);
+    EXPECT_NE(st.message().find("header.stamp of the scan is 7200 s ahead"), std::string::npos)
+        << st.message();
+    EXPECT_NE(st.message().find("sessions.max_future_s"), std::string::npos);
+    EXPECT_TRUE(s.AddScan(OnePoint(), I, now + 60 * kSecond, nullptr).ok());  // within skew
+}
+
 TEST(SessionTable, LimitsRobotsAndExpiresIdleOnes) {
     SessionTable table(Limits(2, 10), Fakes());
     auto a = table.Admit("a", "p1");
