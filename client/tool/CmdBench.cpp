@@ -6,7 +6,9 @@
 #include <iostream>
 #include <thread>
 
+#include <cctype>
 #include "client/tool/RobotStream.hpp"
+
 #include "client/tool/ToolCommand.hpp"
 
 namespace coral::clienttool {
@@ -16,6 +18,7 @@ struct BenchOptions {
     DdsOptions dds;
     StreamOptions stream;
     std::string dataset, run, map, out;
+    std::string robot_prefix;  // robots are <prefix>-r0, -r1, ... ("" = bench<pid>)
     int robots = 1;
     double duration_s = 10.0;
     int max_frames = 200;  // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
@@ -39,7 +42,9 @@ int RunBench(BenchOptions& o) {
     }
     const int count = std::max(1, static_cast<int>(o.duration_s * o.stream.rate_hz));
     std::vector<std::unique_ptr<Client>> clients;
-    const std::string tag = "bench" + std::to_string(getpid());
+    // A fixed prefix lets a later run stream as the same robots (scripts/soak's phases).
+    const std::string tag =
+        o.robot_prefix.empty() ? "bench" + std::to_string(getpid()) : o.robot_prefix;
     for (int i = 0; i < o.robots; ++i) {
         clients.push_back(
             std::make_unique<Client>(MakeClientConfig(o.dds, tag + "-c" + std::to_string(i))));
@@ -125,6 +130,18 @@ Registration reg{
             ->check(CLI::Range(0.1, 3600.0))
             ->capture_default_str();
         sub->add_option("--json", o->out, "Write the results to this JSON file");
+        sub->add_option("--robot-prefix", o->robot_prefix,
+                        "Robot ids <prefix>-r0, -r1, ... (default bench<pid>): the same prefix "
+                        "in a later run streams as the same robots")
+            ->check(CLI::Validator(
+                [](const std::string& p) -> std::string {
+                    if (p.empty() || p.size() > 100) return "1 to 100 characters";
+                    for (unsigned char c : p)
+                        if (!std::isalnum(c) && std::string("_.:/-").find(c) == std::string::npos)
+                            return "only [A-Za-z0-9_.:/-] (robot id characters)";
+                    return "";
+                },
+                "ROBOT-ID-PREFIX"));
         sub->add_option("--max-frames", o->max_frames, "Frames preloaded from the run")
             ->check(CLI::Range(1, 100000))
             ->capture_default_str();
