@@ -88,14 +88,7 @@ class RawPeer {
                    (map_request_->MatchedReaders() == 0 || map_reply_->MatchedWriters() == 0))
                 std::this_thread::sleep_for(10ms);
         }
-        r.client_id("raw-peer");
-        r.request_id(++next_id_);
-        const uint64_t id = next_id_;
-        map_request_->Write(r);
-        std::unique_lock<std::mutex> lock(mutex_);
-        if (!cv_.wait_for(lock, timeout, [&] { return map_replies_.count(id) > 0; }))
-            return std::nullopt;
-        return map_replies_[id];
+        return Send(*map_request_, std::move(r), map_replies_, timeout);
     }
     void Write(const msg::ScanWithPose& m) { ASSERT_TRUE(scan_->Write(m)); }
     void Write(const msg::CameraFrame& m) { ASSERT_TRUE(camera_->Write(m)); }
@@ -111,17 +104,25 @@ class RawPeer {
     }
     // A request as given (client id and request id set here) and its reply.
     std::optional<msg::RecognizeReply> Ask(msg::RecognizeRequest r, std::chrono::seconds timeout) {
-        r.client_id("raw-peer");
-        r.request_id(++next_id_);
-        const uint64_t id = next_id_;
-        request_->Write(r);
-        std::unique_lock<std::mutex> lock(mutex_);
-        if (!cv_.wait_for(lock, timeout, [&] { return replies_.count(id) > 0; }))
-            return std::nullopt;
-        return replies_[id];
+        return Send(*request_, std::move(r), replies_, timeout);
     }
 
   private:
+    // Stamps the peer's client id and the next request id, writes, and waits for the reply the
+    // reader callback files under that id.
+    template <typename Writer, typename Request, typename Reply>
+    std::optional<Reply> Send(Writer& writer, Request r, std::map<uint64_t, Reply>& replies,
+                              std::chrono::seconds timeout) {
+        r.client_id("raw-peer");
+        r.request_id(++next_id_);
+        const uint64_t id = next_id_;
+        writer.Write(r);
+        std::unique_lock<std::mutex> lock(mutex_);
+        if (!cv_.wait_for(lock, timeout, [&] { return replies.count(id) > 0; }))
+            return std::nullopt;
+        return replies[id];
+    }
+
     dds::Participant participant_;
     dds::Topics topics_;
     std::unique_ptr<dds::Writer<msg::ScanWithPosePubSubType>> scan_;
