@@ -131,9 +131,32 @@ TEST_F(TrainStepsTest, TrainingLowersTheLossAndIsReproducible) {
     ASSERT_TRUE(net::SaveModelFile(model, t.net(), info).ok());
     Trainer fresh(c, s.value(), SampleSet{}, false);
     EXPECT_GT(std::abs(loss(fresh) - after), 1e-3);
-    ASSERT_TRUE(LoadInitialWeights(model, fresh).ok());
+    Result<InitialWeights> taken = LoadInitialWeights(model, fresh);
+    ASSERT_TRUE(taken.ok());
+    EXPECT_EQ(taken->copied, taken->total);
     EXPECT_NEAR(loss(fresh), after, 1e-4);
-    Status init_refused = LoadInitialWeights(model, wrong);
+    // Another variant takes the streams it shares (vis-only: the visual stream, not NetVLAD's
+    // clusters over the fused channels nor the structural stream it lacks).
+    TrainConfig vis = c;
+    vis.model.variant = FusionVariant::kVisOnly;
+    Trainer vis_only(vis, s.value(), SampleSet{}, false);
+    Result<InitialWeights> shared = LoadInitialWeights(model, vis_only);
+    ASSERT_TRUE(shared.ok()) << shared.status().message();
+    EXPECT_GT(shared->copied, 0u);
+    auto fused_params = t.net()->named_parameters(true);
+    for (const auto& p : vis_only.net()->named_parameters(true)) {
+        if (p.key().rfind("visual.", 0) != 0) continue;
+        EXPECT_TRUE(torch::equal(p.value(), fused_params[p.key()])) << p.key();
+    }
+    // ele-only: the fused structural stream's wider (concatenated) convolutions are left out.
+    TrainConfig ele = c;
+    ele.model.variant = FusionVariant::kEleOnly;
+    Trainer ele_only(ele, s.value(), SampleSet{}, false);
+    Result<InitialWeights> part = LoadInitialWeights(model, ele_only);
+    ASSERT_TRUE(part.ok()) << part.status().message();
+    EXPECT_GT(part->copied, 0u);
+    EXPECT_LT(part->copied, part->total);
+    Status init_refused = LoadInitialWeights(model, wrong).status();
     ASSERT_FALSE(init_refused.ok());
     EXPECT_NE(init_refused.message().find("different model config"), std::string::npos);
     EXPECT_FALSE(LoadInitialWeights((*dir_ / "missing.coral").string(), fresh).ok());

@@ -98,37 +98,59 @@ Status SaveCheckpoint(const std::string& path, Trainer& trainer, const TrainStat
 }
 
 namespace {
-// The same weights, that is: structural_turns adds none, so a model may start from one with
-// another count (the rotation-pooled default starts from the plain same-direction model).
 bool SameModelConfig(const net::LoadedModel& loaded, Trainer& trainer) {
     return NetConfigToYamlText(loaded.net->config) == NetConfigToYamlText(trainer.net()->config);
 }
 
-bool SameWeightsConfig(const net::LoadedModel& loaded, Trainer& trainer) {
+// The same weights up to structural_turns (it adds none, so a model may start from one with
+// another count: the rotation-pooled default starts from the plain same-direction model), and
+// with `same_variant` false also up to the fusion variant.
+bool SameWeightsConfig(const net::LoadedModel& loaded, Trainer& trainer, bool same_variant) {
     NetConfig a = loaded.net->config, b = trainer.net()->config;
     a.structural_turns = b.structural_turns = 1;
+    if (!same_variant) a.variant = b.variant;
     return NetConfigToYamlText(a) == NetConfigToYamlText(b);
 }
 
-void CopyWeights(const net::LoadedModel& loaded, Trainer& trainer) {
+// Copies every parameter and buffer of the trainer's network that the loaded one has under the
+// same name and shape; returns {copied, total} over the trainer's tensors.
+std::pair<size_t, size_t> CopyMatchingWeights(const net::LoadedModel& loaded, Trainer& trainer) {
     torch::NoGradGuard no_grad;
-    auto src = loaded.net->named_parameters(true);
-    for (auto& p : trainer.net()->named_parameters(true)) p.value().copy_(src[p.key()]);
-    auto src_b = loaded.net->named_buffers(true);
-    for (auto& b : trainer.net()->named_buffers(true)) b.value().copy_(src_b[b.key()]);
+    size_t copied = 0, total = 0;
+    auto take = [&](const torch::OrderedDict<std::string, torch::Tensor>& src,
+                    const torch::OrderedDict<std::string, torch::Tensor>& dst) {
+        for (const auto& d : dst) {
+            ++total;
+            const torch::Tensor* s = src.find(d.key());
+            if (s == nullptr || !s->sizes().equals(d.value().sizes())) continue;
+            d.value().copy_(*s);
+            ++copied;
+        }
+    };
+    take(loaded.net->named_parameters(true), trainer.net()->named_parameters(true));
+    take(loaded.net->named_buffers(true), trainer.net()->named_buffers(true));
+    return {copied, total};
 }
 }  // namespace
 
-Status LoadInitialWeights(const std::string& model_path, Trainer& trainer) {
+Result<InitialWeights> LoadInitialWeights(const std::string& model_path, Trainer& trainer) {
     Result<net::LoadedModel> loaded = net::LoadModelFile(model_path);
     if (!loaded.ok()) return loaded.status();
-    if (!SameWeightsConfig(*loaded, trainer))
+    const bool same_variant = loaded->net->config.variant == trainer.net()->config.variant;
+    if (!SameWeightsConfig(*loaded, trainer, same_variant))
         return Status::BadInput("--init: " + model_path +
                                 " has a different model config (model: and the elevation window "
-                                "must match the training config; only structural_turns may "
-                                "differ)");
-    CopyWeights(*loaded, trainer);
-    return Status::Ok();
+                                "must match the training config; only structural_turns and the "
+                                "variant may differ)");
+    // Another variant (e.g. the vis-only baseline from the fused model): the streams it shares.
+    const auto [copied, total] = CopyMatchingWeights(*loaded, trainer);
+    if (same_variant && copied != total)
+        return Status::BadInput("--init: " + model_path + " lacks weights of its own config");
+    if (copied == 0)
+        return Status::BadInput("--init: " + model_path + " (variant " +
+                                std::string(ToString(loaded->net->config.variant)) +
+                                ") shares no weights with this variant");
+    return InitialWeights{copied, total};
 }
 
 Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& state) {
@@ -153,7 +175,7 @@ Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& sta
         return Status::BadInput(
             path +
             " was made with a different model config; start without --resume or use its config");
-    CopyWeights(*loaded, trainer);
+    CopyMatchingWeights(*loaded, trainer);  // the same config: every tensor
     try {
         std::istringstream in(opt);
         torch::serialize::InputArchive archive;

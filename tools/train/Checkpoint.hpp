@@ -31,7 +31,13 @@ Status SaveCheckpoint(const std::string& path, Trainer& trainer, const TrainStat
 // The checkpoint's model config must equal the trainer's.
 Status LoadCheckpoint(const std::string& path, Trainer& trainer, TrainState& state);
 // `coral train --init MODEL`: starts from the weights of a model file (same model config, e.g.
-// the same-direction model fine-tuned for any heading); optimiser and schedule start afresh.
-Status LoadInitialWeights(const std::string& model_path, Trainer& trainer);
+// the same-direction model fine-tuned for any heading; or another fusion variant, of which the
+// tensors with the same name and shape are taken, e.g. the visual stream of the fused model for
+// the vis-only baseline); optimiser and schedule start afresh.
+struct InitialWeights {
+    size_t copied = 0;  // weight and buffer tensors taken from the file
+    size_t total = 0;   // of the trainer's network
+};
+Result<InitialWeights> LoadInitialWeights(const std::string& model_path, Trainer& trainer);
 
 }  // namespace coral::train

@@ -105,8 +105,10 @@ Result<TrainSummary> RunTraining(const TrainConfig& config, const TrainOptions& 
                      st.epochs_done);
     }
     if (!o.init_from.empty()) {
-        if (Status s = LoadInitialWeights(o.init_from, trainer); !s.ok()) return s;
-        std::fprintf(stderr, "coral train: starting from the weights of %s\n", o.init_from.c_str());
+        Result<InitialWeights> init = LoadInitialWeights(o.init_from, trainer);
+        if (!init.ok()) return init.status();
+        std::fprintf(stderr, "coral train: starting from the weights of %s (%zu of %zu tensors)\n",
+                     o.init_from.c_str(), init->copied, init->total);
     }
     RecallResult recall = trainer.Refresh(st.epochs_done);
     const bool has_val = recall.pairs > 0;
