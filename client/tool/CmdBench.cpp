@@ -2,6 +2,7 @@
 // and querying at a fixed rate; writes sent/answered/lost and end-to-end latency as JSON.
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <thread>
@@ -10,6 +11,7 @@
 #include "client/tool/RobotStream.hpp"
 
 #include "client/tool/ToolCommand.hpp"
+#include "common/eval/LatencyCdf.hpp"
 
 namespace coral::clienttool {
 namespace {
@@ -17,12 +19,34 @@ namespace {
 struct BenchOptions {
     DdsOptions dds;
     StreamOptions stream;
-    std::string dataset, run, map, out;
+    std::string dataset, run, map, out, plot;
     std::string robot_prefix;  // robots are <prefix>-r0, -r1, ... ("" = bench<pid>)
     int robots = 1;
     double duration_s = 10.0;
     int max_frames = 200;  // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
 };
+
+// Latency CDF of the queries answered OK: all robots, and each robot when there are at most 8.
+Status WritePlot(const BenchOptions& o, const std::vector<std::vector<QueryRecord>>& per_robot,
+                 const std::string& tag) {
+    auto samples = [](const std::string& label, const std::vector<QueryRecord>& records) {
+        LatencySamples s{label, {}, records.size()};
+        for (const QueryRecord& r : records)
+            if (r.result.replied && r.result.status.ok())
+                s.latency_ms.push_back(r.result.latency_ms);
+        return s;
+    };
+    std::vector<QueryRecord> all;
+    for (const auto& records : per_robot) all.insert(all.end(), records.begin(), records.end());
+    std::vector<LatencySamples> series{samples("all robots", all)};
+    if (per_robot.size() > 1 && per_robot.size() <= 8)
+        for (size_t i = 0; i < per_robot.size(); ++i)
+            series.push_back(samples(tag + "-r" + std::to_string(i), per_robot[i]));
+    char title[160];
+    std::snprintf(title, sizeof title, "coral-client bench: %d robots at %.3g Hz, query every %d",
+                  o.robots, o.stream.rate_hz, o.stream.query_every);
+    return WriteLatencyCdf(series, title, o.plot);
+}
 
 int RunBench(BenchOptions& o) {
     std::cerr << "bench: preloading up to " << o.max_frames << " frames of run " << o.run << "\n";
@@ -98,6 +122,14 @@ int RunBench(BenchOptions& o) {
         }
         file << j.dump(2) << "\n";
     }
+    Status plotted = Status::Ok();
+    if (!o.plot.empty()) {
+        plotted = WritePlot(o, per_robot, tag);
+        if (!plotted.ok())
+            std::cerr << "coral-client: --plot: " << plotted.ToString() << "\n";
+        else
+            std::cerr << "bench: latency CDF in " << o.plot << "\n";
+    }
     std::printf(
         "bench: %d robots, sent %d, answered %d, lost %d, timeouts %d, errors %d, latency p50 %.1f "
         "p90 %.1f "
@@ -107,6 +139,7 @@ int RunBench(BenchOptions& o) {
         j["latency_ms"]["p90"].get<double>(), j["latency_ms"]["p99"].get<double>(),
         j["latency_ms"]["max"].get<double>(), j["transport_ms"]["p50"].get<double>(),
         j["server_compute_share"].get<double>(), j["recall_at_1"].get<double>());
+    if (!plotted.ok()) return 1;
     return j["lost"].get<int>() == 0 ? 0 : 4;
 }
 
@@ -130,6 +163,18 @@ Registration reg{
             ->check(CLI::Range(0.1, 3600.0))
             ->capture_default_str();
         sub->add_option("--json", o->out, "Write the results to this JSON file");
+        sub->add_option("--plot", o->plot,
+                        "Write the latency CDF (all robots and each of up to 8) to this PNG")
+            ->check(CLI::Validator(
+                [](const std::string& p) -> std::string {
+                    const std::filesystem::path path(p);
+                    if (path.extension() != ".png") return "must name a .png file";
+                    const std::filesystem::path dir = path.parent_path();
+                    if (!dir.empty() && !std::filesystem::is_directory(dir))
+                        return "folder " + dir.string() + " does not exist";
+                    return "";
+                },
+                "PNG"));
         sub->add_option("--robot-prefix", o->robot_prefix,
                         "Robot ids <prefix>-r0, -r1, ... (default bench<pid>): the same prefix "
                         "in a later run streams as the same robots")

@@ -5,6 +5,7 @@
 #include <map>
 #include <thread>
 
+#include "common/eval/LatencyCdf.hpp"
 #include "common/map/PlaceMap.hpp"
 
 namespace coral::clienttool {
@@ -13,12 +14,7 @@ namespace {
 
 using SteadyClock = std::chrono::steady_clock;
 
-double Percentile(std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const size_t rank = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
-    return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
-}
+double Percentile(const std::vector<double>& v, double q) { return NearestRankPercentile(v, q); }
 
 double Mean(const std::vector<double>& v) {
     double sum = 0;

@@ -86,8 +86,10 @@ Status WriteLinePlot(const std::vector<double>& x, const std::vector<LineSeries>
         cv::line(img, {plot.x, py}, {plot.x + plot.width, py}, {225, 225, 225}, 1);
         draw::Text(img, Number(v), {plot.x - (c.log10_y ? 10 : 45), py + 5}, 0.42);
     }
-    for (double xv : x) {
+    for (double xv : c.x_ticks.empty() ? x : c.x_ticks) {
+        if (c.log2_x && xv <= 0) continue;
         const int pxv = col(xv);
+        if (pxv < plot.x || pxv > plot.x + plot.width) continue;
         cv::line(img, {pxv, plot.y}, {pxv, plot.y + plot.height}, {225, 225, 225}, 1);
         draw::Text(img, Number(xv), {pxv, plot.y + plot.height + 20}, 0.42, true);
     }
@@ -106,7 +108,7 @@ Status WriteLinePlot(const std::vector<double>& x, const std::vector<LineSeries>
             }
             const cv::Point p = px(x[i], series[s].y[i]);
             if (have) cv::line(img, last, p, colour, 2, cv::LINE_AA);
-            cv::circle(img, p, 4, colour, cv::FILLED, cv::LINE_AA);
+            if (c.markers) cv::circle(img, p, 4, colour, cv::FILLED, cv::LINE_AA);
             last = p, have = true;
         }
         const cv::Point at(plot.x + 15, plot.y + 22 + 22 * static_cast<int>(s));

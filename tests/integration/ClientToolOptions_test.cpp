@@ -35,4 +35,14 @@ TEST(ClientToolOptions, BenchRobotPrefixMustMakeValidRobotIds) {
     }
 }
 
+TEST(ClientToolOptions, BenchPlotMustBeAWritablePng) {
+    for (const std::string& bad :
+         {std::string("/tmp/cdf.jpg"), std::string("/no/such/dir/c.png")}) {
+        SCOPED_TRACE(bad);
+        Output out = RunClientTool("bench --dataset /tmp --run 01 --plot " + bad);
+        EXPECT_NE(out.rc, 0);
+        EXPECT_NE(out.text.find("--plot"), std::string::npos) << out.text;
+    }
+}
+
 }  // namespace
