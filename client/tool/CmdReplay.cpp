@@ -61,11 +61,16 @@ int RunReplay(ReplayOptions& o) {
                             {"latency_ms", r.result.latency_ms},
                             {"map_version", r.result.map_version},
                             {"hit", r.hit},
-                            {"has_positive", r.has_positive}};
+                            {"has_positive", r.has_positive},
+                            {"position", {r.truth.x(), r.truth.y(), r.truth.z()}}};
         if (!r.result.matches.empty()) {
-            q["top1"] = {{"source_run", r.result.matches[0].source_run},
-                         {"source_frame", r.result.matches[0].source_frame},
-                         {"distance", r.result.matches[0].distance}};
+            const auto& top = r.result.matches[0];
+            const Eigen::Vector3d p = top.T_world_place.translation();
+            q["top1"] = {{"source_run", top.source_run},
+                         {"source_frame", top.source_frame},
+                         {"distance", top.distance},
+                         {"verified", top.verified},
+                         {"position", {p.x(), p.y(), p.z()}}};
         }
         j["queries"].push_back(q);
     }

@@ -141,6 +141,7 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
         QueryRecord r;
         r.robot = robot;
         r.frame = w.frame;
+        r.truth = w.truth;
         r.result = w.future.get();
         r.has_positive = true;
         if (places) {

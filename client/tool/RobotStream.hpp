@@ -52,6 +52,7 @@ struct QueryRecord {
     RecognizeResult result;
     bool has_positive = false;  // a map place lies within positive_m (true when unknown)
     bool hit = false;           // top-1 within positive_m of the true position
+    Eigen::Vector3d truth = Eigen::Vector3d::Zero();  // the frame's ground-truth position
 };
 
 // Positions of the map's places, read from the map file (optional) to skip queries that have

@@ -94,6 +94,27 @@ TEST_F(MapEvalCommands, BuildMapWritesALoadableMap) {
                   4.0 - 1e-9);
     EXPECT_NE(out.text.find("index: linear"), std::string::npos) << out.text;
 
+    // coral map-view draws it, with a replay's queries; a replay file without queries, or with
+    // a query lacking its position, is refused naming the file (and the query).
+    const std::string replay = File("replay.json"), png = File("map-view.png");
+    {
+        std::ofstream(replay)
+            << R"({"queries": [{"position": [0, 0, 0], "status": "OK", "hit": true,
+            "top1": {"position": [1, 0, 0]}}, {"position": [5, 0, 0], "status": "TIMEOUT"}]})";
+    }
+    Output view = RunCoral("map-view --map " + map + " --replay " + replay + " --out " + png);
+    ASSERT_EQ(view.rc, 0) << view.text;
+    EXPECT_NE(view.text.find("2 queries"), std::string::npos) << view.text;
+    EXPECT_TRUE(fs::exists(png));
+    { std::ofstream(replay) << R"({"queries": [{"status": "OK"}]})"; }
+    view = RunCoral("map-view --map " + map + " --replay " + replay + " --out " + png);
+    EXPECT_NE(view.rc, 0);
+    EXPECT_NE(view.text.find("replay.json: query 0"), std::string::npos) << view.text;
+    { std::ofstream(replay) << R"({"sent": 3})"; }
+    view = RunCoral("map-view --map " + map + " --replay " + replay + " --out " + png);
+    EXPECT_NE(view.rc, 0);
+    EXPECT_NE(view.text.find("no \"queries\" array"), std::string::npos) << view.text;
+
     const Output bad = RunCoral("build-map --model " + Model() + " --dataset " + Dataset() +
                                 " --runs 07 --out " + map);
     EXPECT_NE(bad.rc, 0);
