@@ -33,6 +33,7 @@ queue:
   max_deadline_ms: 60000
   sync_wait_ms: 500              # longest wait for a robot's just-published scan (read-your-writes)
   map_op_capacity: 16
+  admission: true                # OVERLOADED at once when the expected wait exceeds the deadline
 sessions:
   max_robots: 16
   max_per_participant: 8         # robot ids one DDS participant may publish for
@@ -59,5 +60,20 @@ security:                        # DDS Security (docs/security.md); needed on an
   # files instead of (or relative to) the enclave
   admin_subjects: []             # RFC 2253 subjects that may LOAD/SAVE/ADD_CURRENT, e.g.
                                  # ["CN=coral-admin,O=CORAL"]; only with enabled: true
+ros2:                            # ROS 2 input mode (docs/ros2.md): robots on rmw_fastrtps, no bridge
+  enabled: false
+  robots: []                     # ROS 2 namespaces, e.g. [/robot1]; robot id = "robot1"
+  topics:                        # relative to each namespace: rt/<ns>/<topic> on the wire
+    cloud: points                # sensor_msgs/PointCloud2 in the LiDAR frame
+    pose: odom                   # nav_msgs/Odometry (pose_type odometry) or geometry_msgs/PoseStamped
+    image: image                 # sensor_msgs/Image
+    camera_info: camera_info     # sensor_msgs/CameraInfo of that image
+  pose_type: odometry            # odometry | pose_stamped
+  sync_tolerance_s: 0.05         # a cloud pairs with the pose and image nearest its stamp within this
+  query_period_s: 1.0            # each robot's place is recognised this often (0 = never)
+  k: 5                           # matches per query
+  T_lidar_camera: {translation_m: [0, 0, 0], rotation_xyzw: [0, 0, 0, 1]}  # camera in the LiDAR frame
+  T_base_lidar: {translation_m: [0, 0, 0], rotation_xyzw: [0, 0, 0, 1]}    # LiDAR in the pose's frame
+  map_frame: map                 # frame_id of the published rt/<ns>/coral/match_pose
 status_period_s: 1.0
 log_level: info

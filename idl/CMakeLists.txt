@@ -8,11 +8,23 @@ foreach(idl ${CORAL_IDL_FILES})
   list(APPEND GEN_SOURCES ${GEN_DIR}/${stem}.cxx ${GEN_DIR}/${stem}PubSubTypes.cxx)
   set(GEN_OUT ${GEN_DIR}/${stem}.h ${GEN_DIR}/${stem}.cxx ${GEN_DIR}/${stem}PubSubTypes.h
               ${GEN_DIR}/${stem}PubSubTypes.cxx)
+  # ROS 2's layouts get ROS 2's DDS type names (sensor_msgs::msg::dds_::Image_, FACTS.md
+  # section 6) so ROS 2 robots match them (server/ros2/); coral's own types keep theirs.
+  set(TYPE_NAMES "")
+  if(stem STREQUAL "ros2")
+    set(TYPE_NAMES "-typeros2")
+  endif()
   # fastddsgen needs -cs (case-sensitive IDL) and an existing output folder (FACTS.md section 5).
+  # It also writes code for the files an IDL includes (coral.idl's run rewrites ros2.*, without
+  # -typeros2), so each IDL is generated in a folder of its own and only its own files copied.
+  set(OWN_DIR ${GEN_DIR}/${stem}.d)
+  set(OWN_FILES ${stem}.h ${stem}.cxx ${stem}PubSubTypes.h ${stem}PubSubTypes.cxx)
+  list(TRANSFORM OWN_FILES PREPEND ${OWN_DIR}/)
   add_custom_command(
     OUTPUT ${GEN_OUT}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${GEN_DIR}
-    COMMAND sh -c "'${FASTDDSGEN}' -cs -replace -d '${GEN_DIR}' -I '${CMAKE_CURRENT_SOURCE_DIR}' '${idl}' > '${GEN_DIR}/${stem}.log' 2>&1 || { cat '${GEN_DIR}/${stem}.log'; exit 1; }"
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${OWN_DIR}
+    COMMAND sh -c "'${FASTDDSGEN}' -cs ${TYPE_NAMES} -replace -d '${OWN_DIR}' -I '${CMAKE_CURRENT_SOURCE_DIR}' '${idl}' > '${GEN_DIR}/${stem}.log' 2>&1 || { cat '${GEN_DIR}/${stem}.log'; exit 1; }"
+    COMMAND ${CMAKE_COMMAND} -E copy ${OWN_FILES} ${GEN_DIR}
     DEPENDS ${CORAL_IDL_FILES}
     COMMENT "fastddsgen ${stem}.idl"
     VERBATIM)

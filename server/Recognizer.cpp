@@ -12,7 +12,7 @@ namespace coral::server {
 
 namespace {
 
-float MsSince(SteadyClock::time_point start, SteadyClock::time_point end = SteadyClock::now()) {
+float MsSince(SteadyClock::time_point start, SteadyClock::time_point end) {
     return std::chrono::duration<float, std::milli>(end - start).count();
 }
 
@@ -26,12 +26,13 @@ std::pair<float, bool> Calibrate(const ModelInfo& info, float distance) {
 }
 
 Recognizer::Recognizer(const RecognizerConfig& config, std::shared_ptr<const DescriptorModel> model,
-                       SessionTable& sessions, MapManager& maps, ReplyFn reply)
+                       SessionTable& sessions, MapManager& maps, ReplyFn reply, Clock clock)
     : config_(config),
       model_(std::move(model)),
       sessions_(sessions),
       maps_(maps),
       reply_(std::move(reply)),
+      now_(clock ? std::move(clock) : Clock([] { return SteadyClock::now(); })),
       queue_(static_cast<size_t>(std::max(1, config.capacity))) {
     for (int i = 0; i < std::max(1, config.worker_threads); ++i)
         workers_.emplace_back([this] { Work(); });
@@ -41,6 +42,19 @@ Recognizer::Recognizer(const RecognizerConfig& config, std::shared_ptr<const Des
 Recognizer::~Recognizer() { Stop(); }
 
 void Recognizer::Submit(RecognizeJob job) {
+    if (config_.admission && !stopped_) {
+        QueueState state;
+        state.ahead = queue_.size();
+        state.idle_workers = idle_workers_.load();
+        state.workers = std::max(1, config_.worker_threads);
+        state.max_batch = std::max(1, config_.max_batch);
+        Status admitted =
+            AdmitRequest(state, service_time_.batch_ms(), MsSince(now_(), job.deadline));
+        if (!admitted.ok()) {
+            Answer(job, {std::move(admitted), {}, 0, {}});
+            return;
+        }
+    }
     if (queue_.TryPush(job)) return;
     RecognizeOutcome outcome;
     outcome.status =
@@ -104,9 +118,9 @@ void Recognizer::Park(RecognizeJob& job) {
 void Recognizer::ParkLoop() {
     std::unique_lock<std::mutex> lock(park_mutex_);
     while (!park_stop_) {
-        auto next = SteadyClock::now() + std::chrono::seconds(1);
+        auto next = now_() + std::chrono::seconds(1);
         for (const auto& job : parked_) next = std::min(next, job.sync_until);
-        park_cv_.wait_until(lock, next, [&] { return park_stop_ || woken_; });
+        park_cv_.wait_for(lock, next - now_(), [&] { return park_stop_ || woken_; });
         if (park_stop_) break;
         woken_ = false;
         // Back to the queue: what is no longer pending and what waited long enough (the
@@ -115,7 +129,7 @@ void Recognizer::ParkLoop() {
         jobs.swap(parked_);
         lock.unlock();
         std::vector<RecognizeJob> keep;
-        const auto now = SteadyClock::now();
+        const auto now = now_();
         for (auto& job : jobs) {
             std::shared_ptr<Session> session;
             const bool pending = RunGuardedResult(
@@ -143,14 +157,16 @@ SyncCheck Recognizer::CheckSync(const RecognizeJob& job, std::shared_ptr<Session
 }
 
 void Recognizer::Answer(const RecognizeJob& job, RecognizeOutcome outcome) {
-    outcome.timing.total_ms = MsSince(job.received);
+    outcome.timing.total_ms = MsSince(job.received, now_());
     reply_(job, outcome);
 }
 
 void Recognizer::Work() {
     for (;;) {
+        ++idle_workers_;
         std::vector<RecognizeJob> batch =
             queue_.PopBatch(static_cast<size_t>(std::max(1, config_.max_batch)));
+        --idle_workers_;
         if (batch.empty()) return;  // closed
         // The last guard, so that no request goes unanswered and the worker lives on.
         if (RunGuarded("recognition batch", [&] { Serve(batch); })) continue;
@@ -168,7 +184,9 @@ void Recognizer::Work() {
 }
 
 void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
-    const auto popped = SteadyClock::now();
+    const auto popped = now_();
+    const double batch_ms = service_time_.batch_ms();
+    int refused = 0;  // on the service-time estimate
     struct Pending {
         RecognizeJob* job;
         PlaceObservation observation;
@@ -184,7 +202,7 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             Answer(job, {std::move(status), {}, map ? map->version : 0, timing});
             job.answered = true;
         };
-        if (SteadyClock::now() > job.deadline) {
+        if (now_() > job.deadline) {
             fail(Status::Timeout("deadline passed after " + std::to_string(int(timing.queue_ms)) +
                                  " ms in the queue, before work started"));
             continue;
@@ -193,13 +211,13 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
         // still be on the way; such a request is parked (no worker waits) for at most
         // sync_wait_ms. A robot without a session whose data was refused is told why at once.
         if (job.sync_until == SteadyClock::time_point{}) {
-            job.sync_until = std::min(
-                job.deadline, SteadyClock::now() + std::chrono::milliseconds(config_.sync_wait_ms));
+            job.sync_until =
+                std::min(job.deadline, now_() + std::chrono::milliseconds(config_.sync_wait_ms));
         }
         std::shared_ptr<Session> session;
         const SyncCheck sync = CheckSync(job, session);
         if (!sync.done) {
-            if (SteadyClock::now() < job.sync_until) {
+            if (now_() < job.sync_until) {
                 Park(job);
                 job.answered = true;  // the parked copy is answered later
                 continue;
@@ -226,22 +244,35 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                 Status::NoMap(map ? "the loaded map has no places" : "no reference map is loaded"));
             continue;
         }
-        const auto build_start = SteadyClock::now();
+        // Less time left than a batch takes: the reply would come after the client gave up.
+        if (config_.admission) {
+            Status in_time =
+                AdmitAtWorker(batch_ms, MsSince(now_(), job.deadline), timing.queue_ms);
+            if (!in_time.ok()) {
+                fail(std::move(in_time));
+                ++refused;
+                continue;
+            }
+        }
+        const auto build_start = now_();
         Result<PlaceObservation> observation = session->Build();
-        timing.elevation_ms = MsSince(build_start);
+        timing.elevation_ms = MsSince(build_start, now_());
         if (!observation.ok()) {
             fail(observation.status());
             continue;
         }
         ready.push_back({&job, std::move(observation).value(), timing, session});
     }
-    if (ready.empty()) return;
+    if (ready.empty()) {
+        if (refused > 0) service_time_.Relax();
+        return;
+    }
 
     std::vector<const PlaceObservation*> inputs;
     for (const auto& p : ready) inputs.push_back(&p.observation);
-    const auto net_start = SteadyClock::now();
+    const auto net_start = now_();
     Result<std::vector<Descriptor>> descriptors = model_->Embed(inputs);
-    const float network_ms = MsSince(net_start);
+    const float network_ms = MsSince(net_start, now_());
     if (descriptors.ok() && descriptors->size() != ready.size()) {
         descriptors =
             Status::Internal("model returned " + std::to_string(descriptors->size()) +
@@ -258,9 +289,9 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             outcome.status = Status::Internal("descriptor computation failed: " +
                                               descriptors.status().message());
         } else {
-            const auto search_start = SteadyClock::now();
+            const auto search_start = now_();
             const std::vector<Match> found = map->index.Query((*descriptors)[i], job.k);
-            outcome.timing.search_ms = MsSince(search_start);
+            outcome.timing.search_ms = MsSince(search_start, now_());
             for (const Match& m : found) {
                 if (m.place < 0 || m.place >= static_cast<int>(map->map.places.size())) continue;
                 const Place& place = map->map.places[m.place];
@@ -281,6 +312,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
         job.answered = true;
         if (served) ready[i].session->MarkQueried();
     }
+    // The whole batch, from the pop to the last reply: what admission expects of the next one.
+    service_time_.Record(MsSince(popped, now_()));
 }
 
 }  // namespace coral::server

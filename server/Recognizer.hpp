@@ -7,6 +7,10 @@
 // worker: it is parked (at most `capacity` of them) and put back in the queue when the ingest
 // side reports progress (Wake) or its sync_wait_ms ends. Requests for robots whose data was
 // refused are answered at once with the reason.
+//
+// Admission control (server/Admission.hpp): with `admission` on, a request whose deadline the
+// queue ahead of it cannot meet is answered OVERLOADED at submission, and a worker answers
+// OVERLOADED instead of computing a request with less time left than one batch takes.
 #include <atomic>
 #include <condition_variable>
 #include <functional>
@@ -16,6 +20,7 @@
 #include <vector>
 
 #include "common/net/DescriptorModel.hpp"
+#include "server/Admission.hpp"
 #include "server/BoundedQueue.hpp"
 #include "server/Jobs.hpp"
 #include "server/MapManager.hpp"
@@ -29,18 +34,22 @@ struct RecognizerConfig {
     int max_batch = 4;
     int capacity = 32;
     int sync_wait_ms = 500;
+    bool admission = true;  // refuse at once what cannot be answered before its deadline
     VerifyConfig verify;
 };
 
 class Recognizer {
   public:
     using ReplyFn = std::function<void(const RecognizeJob&, const RecognizeOutcome&)>;
+    // The clock deadlines and service times are measured with (tests pass a manual one).
+    using Clock = std::function<SteadyClock::time_point()>;
 
     Recognizer(const RecognizerConfig& config, std::shared_ptr<const DescriptorModel> model,
-               SessionTable& sessions, MapManager& maps, ReplyFn reply);
+               SessionTable& sessions, MapManager& maps, ReplyFn reply, Clock clock = {});
     ~Recognizer();
 
-    // Queues the job, or answers it at once with OVERLOADED when the queue is full.
+    // Queues the job, or answers it at once with OVERLOADED when the queue is full or (with
+    // admission on) its deadline cannot be met.
     void Submit(RecognizeJob job);
     // Stops the workers; queued jobs are answered with INTERNAL ("server is shutting down").
     void Stop();
@@ -48,6 +57,9 @@ class Recognizer {
     void Wake();
     size_t depth() const { return queue_.size(); }
     size_t capacity() const { return queue_.capacity(); }
+    int idle_workers() const { return idle_workers_.load(); }
+    // The running mean of a batch's service time that admission uses (tests may seed it).
+    ServiceTimeEstimate& service_time() { return service_time_; }
 
   private:
     void Work();
@@ -63,6 +75,9 @@ class Recognizer {
     SessionTable& sessions_;
     MapManager& maps_;
     ReplyFn reply_;
+    Clock now_;
+    ServiceTimeEstimate service_time_;
+    std::atomic<int> idle_workers_{0};
     BoundedQueue<RecognizeJob> queue_;
     std::vector<std::thread> workers_;
     std::atomic<bool> stopped_{false};

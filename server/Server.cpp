@@ -14,6 +14,7 @@
 #include "server/Recognizer.hpp"
 #include "server/RequestValidator.hpp"
 #include "server/dds/Convert.hpp"
+#include "server/ros2/Ros2Bridge.hpp"
 
 namespace coral::server {
 
@@ -66,6 +67,7 @@ struct Server::Impl {
     std::unique_ptr<dds::Reader<msg::CameraFramePubSubType>> camera_reader;
     std::unique_ptr<dds::Reader<msg::RecognizeRequestPubSubType>> recognize_reader;
     std::unique_ptr<dds::Reader<msg::MapRequestPubSubType>> map_reader;
+    std::unique_ptr<ros2::Ros2Bridge> ros2;  // ROS 2 input mode (docs/ros2.md)
 
     std::thread status_thread;
     std::mutex stop_mutex;
@@ -93,7 +95,8 @@ struct Server::Impl {
         }
         // Latency figures are of served requests; rejections have their own counter.
         if (code == StatusCode::kOk) latency.Add(outcome.timing.total_ms);
-        if (!recognize_reply->WriteReply(reply, job.identity)) {
+        if (!(ros2 && ros2->Publish(job, outcome, reply)) &&
+            !recognize_reply->WriteReply(reply, job.identity)) {
             spdlog::error("cannot write the reply to {} request {}", job.client_id, job.request_id);
         }
         spdlog::debug("recognise {}#{} robot {}: {} ({:.1f} ms, batch {})", job.client_id,
@@ -161,11 +164,11 @@ struct Server::Impl {
     }
 
     // On the DDS receive thread: cheap checks and admission, then the robot's ingest queue.
+    // `owner`: the publishing participant (its GUID prefix), or a ROS 2 namespace (Ros2Input).
     template <typename Msg>
-    void Ingest(Msg&& m, const dds::SampleInfo& info) {
+    void Ingest(Msg&& m, const std::string& owner) {
         constexpr bool is_scan = std::is_same_v<std::decay_t<Msg>, msg::ScanWithPose>;
         const TimestampNs stamp = msgconv::TimeFromMsg(m.header().stamp());
-        const std::string owner = dds::ParticipantOf(info.sample_identity.writer_guid());
         Status valid;
         if constexpr (is_scan)
             valid = CheckScanMsg(m);
@@ -326,6 +329,7 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     rc.max_batch = config.queue.max_batch;
     rc.capacity = config.queue.capacity;
     rc.sync_wait_ms = config.queue.sync_wait_ms;
+    rc.admission = config.queue.admission;
     rc.verify.verify_k = config.verification.verify_k;
     rc.verify.verification = config.verification.thresholds;
     // The least registration score: the config's, else the model's calibration (docs/eval.md).
@@ -357,11 +361,15 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     };
     s.scan_reader = s.participant->CreateReader<msg::ScanWithPosePubSubType>(
         topics.scan, dds::ReliableReaderQos(16),
-        [&s](msg::ScanWithPose&& m, const dds::SampleInfo& info) { s.Ingest(std::move(m), info); },
+        [&s](msg::ScanWithPose&& m, const dds::SampleInfo& info) {
+            s.Ingest(std::move(m), dds::ParticipantOf(info.sample_identity.writer_guid()));
+        },
         released);
     s.camera_reader = s.participant->CreateReader<msg::CameraFramePubSubType>(
         topics.camera, dds::ReliableReaderQos(16),
-        [&s](msg::CameraFrame&& m, const dds::SampleInfo& info) { s.Ingest(std::move(m), info); },
+        [&s](msg::CameraFrame&& m, const dds::SampleInfo& info) {
+            s.Ingest(std::move(m), dds::ParticipantOf(info.sample_identity.writer_guid()));
+        },
         released);
     s.recognize_reader = s.participant->CreateReader<msg::RecognizeRequestPubSubType>(
         topics.recognize_request, dds::ReliableReaderQos(256),
@@ -371,6 +379,16 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     s.map_reader = s.participant->CreateReader<msg::MapRequestPubSubType>(
         topics.map_request, dds::ReliableReaderQos(64),
         [&s](msg::MapRequest&& m, const dds::SampleInfo& info) { s.OnMapRequest(m, info); });
+    if (config.ros2.enabled) {
+        auto ingest = [&s](auto&& m, const std::string& owner) { s.Ingest(std::move(m), owner); };
+        auto submit = [&s](RecognizeJob job) {
+            ++s.requests_total;
+            s.recognizer->Submit(std::move(job));
+        };
+        s.ros2 = std::make_unique<ros2::Ros2Bridge>(config.ros2, *s.participant,
+                                                    config.queue.default_deadline_ms,
+                                                    ros2::Ros2Hooks{{ingest, ingest}, submit});
+    }
 
     s.status_thread = std::thread([&s] { s.StatusLoop(); });
     spdlog::info(
@@ -394,6 +412,7 @@ void Server::Stop() {
     s.recognize_reader.reset();
     s.camera_reader.reset();
     s.scan_reader.reset();
+    if (s.ros2) s.ros2->StopInput();
     if (s.status_thread.joinable()) s.status_thread.join();
     if (s.ingest) s.ingest->Stop();
     if (s.recognizer) s.recognizer->Stop();
@@ -403,6 +422,7 @@ void Server::Stop() {
     const eprosima::fastrtps::Duration_t ack_wait(1, 0);
     s.recognize_reply->raw()->wait_for_acknowledgments(ack_wait);
     s.map_reply->raw()->wait_for_acknowledgments(ack_wait);
+    s.ros2.reset();
     s.status_writer.reset();
     s.map_reply.reset();
     s.recognize_reply.reset();

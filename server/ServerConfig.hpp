@@ -9,6 +9,7 @@
 #include "common/map/PlaceMap.hpp"
 #include "common/registration/Verification.hpp"
 #include "idl/dds/DdsConfig.hpp"
+#include "server/ros2/Ros2Config.hpp"
 
 namespace coral::server {
 
@@ -20,6 +21,9 @@ struct QueueConfig {
     int max_deadline_ms = 60000;
     int sync_wait_ms = 500;    // longest wait for a scan/camera named by min_*_stamp
     int map_op_capacity = 16;  // queued map requests; beyond: OVERLOADED
+    // Answer OVERLOADED at once when the expected wait (queue ahead, workers, max_batch, the
+    // measured time of a batch) exceeds a request's deadline (docs/reliability.md).
+    bool admission = true;
 };
 
 struct SessionConfig {
@@ -72,6 +76,7 @@ struct ServerConfig {
     QueueConfig queue;
     SessionConfig sessions;
     VerificationSection verification;
+    ros2::Ros2Config ros2;  // ROS 2 input mode (docs/ros2.md), off by default
     double status_period_s = 1.0;
     std::string log_level = "info";  // trace, debug, info, warn, error
 };

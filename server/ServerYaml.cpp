@@ -6,6 +6,7 @@
 #include "common/elevation/ElevationYaml.hpp"
 #include "server/MapAuthorizer.hpp"
 #include "server/ServerConfig.hpp"
+#include "server/ros2/Ros2Yaml.hpp"
 
 namespace coral::server {
 
@@ -98,7 +99,7 @@ void ReadIndex(const YAML::Node& n, IndexConfig& c) {
 void ReadQueue(const YAML::Node& n, QueueConfig& c) {
     CheckKeys(n, "queue",
               {"worker_threads", "max_batch", "capacity", "default_deadline_ms", "max_deadline_ms",
-               "sync_wait_ms", "map_op_capacity"});
+               "sync_wait_ms", "map_op_capacity", "admission"});
     Read(n, "worker_threads", "queue", c.worker_threads);
     Read(n, "max_batch", "queue", c.max_batch);
     Read(n, "capacity", "queue", c.capacity);
@@ -106,6 +107,7 @@ void ReadQueue(const YAML::Node& n, QueueConfig& c) {
     Read(n, "max_deadline_ms", "queue", c.max_deadline_ms);
     Read(n, "sync_wait_ms", "queue", c.sync_wait_ms);
     Read(n, "map_op_capacity", "queue", c.map_op_capacity);
+    Read(n, "admission", "queue", c.admission);
 }
 
 void ReadSessions(const YAML::Node& n, SessionConfig& c) {
@@ -184,6 +186,7 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (!levels.count(c.log_level))
         return bad("log_level must be one of trace, debug, info, warn, error");
     if (c.model_path.empty()) return bad("no model given (model: or --model)");
+    if (Status s = ros2::ValidateRos2Config(c.ros2); !s.ok()) return bad(s.message());
     if (c.model_threads < 0 || c.model_threads > 256)
         return bad("model_threads must lie in 0..256");
     if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
@@ -211,7 +214,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         CheckKeys(root, "",
                   {"server_id", "dds", "model", "model_threads", "map", "map_max_bytes",
                    "allowed_map_dirs", "map_operations", "index", "elevation", "queue", "sessions",
-                   "verification", "status_period_s", "log_level", "security"});
+                   "verification", "status_period_s", "log_level", "security", "ros2"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
@@ -231,6 +234,11 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
         ReadQueue(root["queue"], c.queue);
         ReadSessions(root["sessions"], c.sessions);
         ReadVerification(root["verification"], c.verification);
+        if (root["ros2"]) {
+            auto ros2 = ros2::Ros2ConfigFromYaml(root["ros2"]);
+            if (!ros2.ok()) return Status::BadInput(path + ": " + ros2.status().message());
+            c.ros2 = std::move(ros2).value();
+        }
         Read(root, "status_period_s", "", c.status_period_s);
         Read(root, "log_level", "", c.log_level);
     } catch (const YAML::BadFile&) {

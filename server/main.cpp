@@ -1,4 +1,5 @@
 // coral-server: the place-recognition service (docs/service.md).
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -8,6 +9,7 @@
 #include "common/core/Blas.hpp"
 #include "common/core/Version.hpp"
 #include "common/net/DescriptorModel.hpp"
+#include "server/ConfigReport.hpp"
 #include "server/ElevationSource.hpp"
 #include "server/Server.hpp"
 
@@ -17,6 +19,7 @@ int main(int argc, char** argv) {
     std::string config_path = "configs/server.yaml", model, map, log_level;
     int domain = -1;
     std::vector<std::string> allow_dirs;
+    bool check_config = false;
     app.add_option("--config", config_path, "Server YAML config")
         ->check(CLI::ExistingFile)
         ->capture_default_str();
@@ -29,6 +32,9 @@ int main(int argc, char** argv) {
     app.add_option("--allow-map-dir", allow_dirs, "Add a folder remote LOAD/SAVE may use (repeat)");
     app.add_option("--log-level", log_level,
                    "trace, debug, info, warn or error (overrides the config)");
+    app.add_flag("--check-config", check_config,
+                 "Validate the config, load its model and map, print every key resolved as YAML "
+                 "and exit (0 valid, 1 with the error); starts no DDS");
     CLI11_PARSE(app, argc, argv);
 
     // SIGINT/SIGTERM are taken by sigwait below; block them before any thread exists so that
@@ -49,6 +55,13 @@ int main(int argc, char** argv) {
         if (!log_level.empty()) config.log_level = log_level;
         config.allowed_map_dirs.insert(config.allowed_map_dirs.end(), allow_dirs.begin(),
                                        allow_dirs.end());
+        if (check_config) {
+            // stdout holds only the YAML; log lines (a map load) go to stderr.
+            spdlog::set_default_logger(spdlog::stderr_color_mt("coral-server"));
+            spdlog::set_level(spdlog::level::warn);
+            std::cout << coral::ValueOrThrow(coral::server::CheckServerConfig(config));
+            return 0;
+        }
         coral::ThrowIfError(coral::server::ValidateServerConfig(config));
         spdlog::set_level(spdlog::level::from_str(config.log_level));
 

@@ -135,6 +135,21 @@ void ModelSeed(const fs::path& out) {
             net::SerializeWeights(net));
 }
 
+// A `ros2:` section with every key set (docs/ros2.md), so mutations reach server/ros2/Ros2Yaml.
+constexpr const char* kRos2Seed = R"(model: models/coral-lite.coral
+ros2:
+  enabled: true
+  robots: [/robot1, /fleet/robot_2]
+  topics: {cloud: points, pose: odom, image: camera/image_raw, camera_info: camera/camera_info}
+  pose_type: pose_stamped
+  sync_tolerance_s: 0.05
+  query_period_s: 0.5
+  k: 5
+  T_lidar_camera: {translation_m: [0.1, 0, -0.2], rotation_xyzw: [-0.5, 0.5, -0.5, 0.5]}
+  T_base_lidar: {translation_m: [0.5, 0, 1.2], rotation_xyzw: [0, 0, 0, 1]}
+  map_frame: map
+)";
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -150,6 +165,7 @@ int main(int argc, char** argv) {
         MapSeed(out / "PlaceMap");
         ModelSeed(out / "ModelFile");
         Put(out / "ServerYaml", "server.yaml", ReadText(configs / "server.yaml"));
+        Put(out / "ServerYaml", "ros2.yaml", kRos2Seed);
         Put(out / "ElevationYaml", "server.yaml", ReadText(configs / "server.yaml"));
         for (const char* name : {"lite.yaml", "paper.yaml"}) {
             Put(out / "TrainYaml", name, ReadText(configs / "train" / name));

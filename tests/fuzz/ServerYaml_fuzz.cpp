@@ -1,4 +1,5 @@
-// coral-server's YAML config through LoadServerConfig and ValidateServerConfig.
+// coral-server's YAML config (every section, `ros2:` included) through LoadServerConfig and
+// ValidateServerConfig.
 #include "server/ServerConfig.hpp"
 #include "tests/fuzz/FuzzSupport.hpp"
 

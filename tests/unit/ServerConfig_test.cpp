@@ -1,21 +1,14 @@
 // coral-server's YAML config: defaults, every section, unknown keys and bad values named.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-
 #include "server/ServerConfig.hpp"
+#include "tests/unit/TempYaml.hpp"
 
 namespace coral::server {
 namespace {
 
 std::string Write(const std::string& text) {
-    static int n = 0;
-    const auto path =
-        std::filesystem::temp_directory_path() /
-        ("coral_server_cfg_" + std::to_string(::getpid()) + "_" + std::to_string(n++) + ".yaml");
-    std::ofstream(path) << text;
-    return path.string();
+    return testing::WriteTempYaml("coral_server_cfg", text);
 }
 
 TEST(ServerConfig, ReadsEverySection) {
@@ -28,7 +21,7 @@ allowed_map_dirs: [maps, /tmp]
 map_operations: [info]
 index: {kind: linear}
 elevation: {image: {rows: 64, cols: 64}}
-queue: {worker_threads: 2, max_batch: 8, capacity: 5}
+queue: {worker_threads: 2, max_batch: 8, capacity: 5, admission: false}
 sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3, max_future_s: 60, restart_back_s: 2}
 map_max_bytes: 1048576
 verification: {verify_k: 5, min_overlap: 0.4, max_coarse_turn_deg: 3}
@@ -49,6 +42,8 @@ log_level: debug
     EXPECT_EQ(c->queue.worker_threads, 2);
     EXPECT_EQ(c->queue.max_batch, 8);
     EXPECT_EQ(c->queue.capacity, 5);
+    EXPECT_FALSE(c->queue.admission);
+    EXPECT_TRUE(ServerConfig().queue.admission);  // on by default
     EXPECT_EQ(c->sessions.max_robots, 3);
     EXPECT_DOUBLE_EQ(c->sessions.timeout_s, 2.5);
     EXPECT_EQ(c->sessions.max_per_participant, 2);
@@ -87,6 +82,12 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     c = LoadServerConfig(Write("queue: {capacity: lots}\n"));
     ASSERT_FALSE(c.ok());
     EXPECT_NE(c.status().message().find("queue.capacity"), std::string::npos);
+    for (const char* bad : {"queue: {admission: sometimes}\n", "queue: {admission: [true]}\n"}) {
+        c = LoadServerConfig(Write(bad));
+        ASSERT_FALSE(c.ok()) << bad;
+        EXPECT_NE(c.status().message().find("queue.admission"), std::string::npos)
+            << c.status().message();
+    }
     EXPECT_EQ(LoadServerConfig("/nonexistent/server.yaml").status().code(), StatusCode::kNotFound);
 
     ServerConfig bad;
