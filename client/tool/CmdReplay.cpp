@@ -3,6 +3,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "client/tool/LiveView.hpp"
 #include "client/tool/RobotStream.hpp"
 #include "client/tool/ToolCommand.hpp"
 
@@ -16,6 +17,7 @@ struct ReplayOptions {
     int first = 0;
     int frames = 0;  // 0 = the whole run
     bool ground_truth_poses = false;
+    LiveViewOptions view;  // view.dir empty: no views
 };
 
 int RunReplay(ReplayOptions& o) {
@@ -83,6 +85,17 @@ int RunReplay(ReplayOptions& o) {
                   j["lost"].get<int>(), j["recall_at_1"].get<double>(),
                   j["latency_ms"]["p50"].get<double>(), j["latency_ms"]["p99"].get<double>());
     text << line;
+    if (!o.view.dir.empty()) {
+        o.view.odometry = o.stream.odometry;
+        auto views = WriteLiveViews(o.dataset, o.run, o.map, records, o.view);
+        if (!views.ok()) {
+            j["view_error"] = views.status().message();
+            return Report(o.dds, j, text.str() + "--view: " + views.status().ToString() + "\n",
+                          views.status());
+        }
+        j["views"] = *views;
+        text << *views << " views in " << o.view.dir << "\n";
+    }
     const coral::Status status = j["lost"].get<int>() > 0
                                      ? coral::Status::Timeout("some requests got no reply")
                                      : coral::Status::Ok();
@@ -113,10 +126,19 @@ Registration reg{
             ->capture_default_str();
         sub->add_flag("--ground-truth-poses", o->ground_truth_poses,
                       "Send ground-truth poses instead of the run's odometry estimate");
-        sub->add_option(
-               "--map", o->map,
-               "Map file the server uses, to skip queries with no true place in it for recall")
-            ->check(CLI::ExistingFile);
+        auto* map =
+            sub->add_option("--map", o->map,
+                            "Map file the server uses, to skip queries with no true place in it "
+                            "for recall")
+                ->check(CLI::ExistingFile);
+        sub->add_option("--view", o->view.dir,
+                        "After the run, write one PNG per viewed query to this folder: the query's "
+                        "elevation "
+                        "image, the top-1 place's from the map, the camera overlay (needs --map)")
+            ->needs(map);
+        sub->add_option("--view-every", o->view.every, "View every n-th query")
+            ->check(CLI::Range(1, 1000000))
+            ->capture_default_str();
         AddStreamOptions(sub, o->stream);
         AddDdsOptions(sub, o->dds);
         sub->callback([o, &exit_code] { exit_code = RunReplay(*o); });

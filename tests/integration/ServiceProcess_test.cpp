@@ -2,6 +2,8 @@
 // matches equal the offline path's (ObservationBuilder + Embed + PlaceIndex) for the same frame
 // and model; two robots at once get correct, separate answers; bad fields get BAD_INPUT and the
 // server keeps serving; SIGINT stops it cleanly.
+#include <opencv2/imgcodecs.hpp>
+
 #include "tests/integration/ServiceFixture.hpp"
 
 namespace coral::testing {
@@ -47,6 +49,32 @@ std::unique_ptr<ServiceData> ServiceProcess::data_;
 
 TEST_F(ServiceProcess, MatchesEqualTheOfflinePath) {
     ExpectSameAsOffline(*client_, "eq-robot", data_->RunAt(1), data_->frames - 1);
+}
+
+// coral-client replay --view: one PNG per viewed query (query elevation image, the top-1 place's
+// from the map, the camera overlay side by side); --view without --map is refused.
+TEST_F(ServiceProcess, ReplayWritesLiveViews) {
+    const fs::path views = data_->dir / "views";
+    const std::string replay = BinDir() + "/coral-client replay --domain " +
+                               std::to_string(kDomain) + " --prefix " + TestPrefix() +
+                               " --interface 127.0.0.1 --dataset " + data_->dataset.string() +
+                               " --run " + data_->RunAt(1).name + " --robot viewer --rate 0 " +
+                               "--query-every 4 --view " + views.string() + " --view-every 2";
+    ASSERT_EQ(Shell(replay + " --map " + data_->map_a.string() + " > " +
+                    (data_->dir / "view.log").string() + " 2>&1"),
+              0)
+        << "see " << (data_->dir / "view.log");
+    std::vector<fs::path> pngs;
+    for (const auto& e : fs::directory_iterator(views)) pngs.push_back(e.path());
+    ASSERT_EQ(pngs.size(), 2u);  // 4 queries of 16 frames, every second one viewed
+    const cv::Mat img = cv::imread(pngs.front().string());
+    ASSERT_FALSE(img.empty());
+    // Three panels: two elevation images of the map's window (4 px per cell) and the overlay.
+    auto map = LoadPlaceMap(data_->map_a.string());
+    ASSERT_TRUE(map.ok());
+    EXPECT_GT(img.cols, 2 * 4 * map->geometry_window.cols + 100);
+    EXPECT_GE(img.rows, 4 * map->geometry_window.rows);
+    EXPECT_NE(Shell(replay + " > /dev/null 2>&1"), 0);  // --view needs --map
 }
 
 TEST_F(ServiceProcess, TwoRobotsAtOnceGetCorrectSeparateAnswers) {
