@@ -73,6 +73,23 @@ Result<RunData> LoadRun(const fs::path& root, RunInfo info) {
     return run;
 }
 
+// Every tool fuses scans into a world whose z axis is up (height = z: elevation map, place
+// spacing in x-y, positives by x-y distance). Real KITTI's world is cam0 at frame 0 (x right,
+// y down, z forward): such a world is turned, not moved, so that the first run's first LiDAR
+// frame has the world's axes. One rotation for the whole dataset, so runs sharing a world still
+// share it (and KITTI's sequences, each in its own cam0 world, all get the same turn).
+void LevelWorld(std::vector<RunData>& runs) {
+    if (runs.empty() || runs.front().T_world_lidar.empty()) return;
+    const Eigen::Matrix3d R_world_first = runs.front().T_world_lidar.front().linear();
+    if (R_world_first(2, 2) > 0.9) return;  // z up already (simulated datasets)
+    Eigen::Isometry3d T_level_world = Eigen::Isometry3d::Identity();
+    T_level_world.linear() = R_world_first.transpose();
+    for (RunData& run : runs) {
+        for (auto& T : run.T_world_lidar) T = T_level_world * T;
+        for (auto& T : run.T_world_lidar_odom) T = T_level_world * T;
+    }
+}
+
 class KittiLayoutDataset final : public Dataset {
   public:
     KittiLayoutDataset(std::string root, bool simulated, std::vector<RunData> runs)
@@ -233,6 +250,7 @@ Result<std::shared_ptr<Dataset>> Dataset::Open(const std::string& dir) {
         if (!run.ok()) return run.status();
         runs.push_back(std::move(run).value());
     }
+    LevelWorld(runs);
     return std::shared_ptr<Dataset>(
         std::make_shared<KittiLayoutDataset>(root.string(), simulated, std::move(runs)));
 }

@@ -46,7 +46,9 @@ class Dataset {
     virtual const std::string& root() const = 0;
     virtual const std::vector<RunInfo>& runs() const = 0;
     virtual Result<RunInfo> Run(const std::string& name) const = 0;
-    // Ground-truth LiDAR poses of every frame of a run, in the dataset's world frame.
+    // Ground-truth LiDAR poses of every frame of a run, in the dataset's world frame, levelled:
+    // a world whose z axis is not up (real KITTI's cam0 world, y down) is turned so that the
+    // first run's first LiDAR frame has its axes (the odometry poses likewise).
     virtual const std::vector<Eigen::Isometry3d>& PosesWorldLidar(const std::string& run) const = 0;
     // Drifting odometry estimate of every frame (empty when the run has no <run>_odom.txt).
     virtual const std::vector<Eigen::Isometry3d>& PosesWorldLidarOdom(

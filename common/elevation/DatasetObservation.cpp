@@ -14,12 +14,6 @@ Result<Eigen::Isometry3d> PoseOf(const Frame& f, bool use_odometry, const std::s
 
 }  // namespace
 
-Eigen::Isometry3d GravityAlignedFromDatasetWorld(const Dataset& dataset, const std::string& run) {
-    const std::vector<Eigen::Isometry3d>& poses = dataset.PosesWorldLidar(run);
-    if (poses.empty() || poses.front().linear()(2, 2) > 0.9) return Eigen::Isometry3d::Identity();
-    return poses.front().inverse();
-}
-
 Status AccumulateDatasetScans(const Dataset& dataset, const std::string& run, int first, int frame,
                               bool use_odometry, ObservationBuilder& builder,
                               const ScanProgress& progress) {
@@ -32,13 +26,12 @@ Status AccumulateDatasetScans(const Dataset& dataset, const std::string& run, in
         return Status::BadInput("first frame " + std::to_string(first) + " is not in [0, " +
                                 std::to_string(frame) + "]");
     builder.Reset();
-    const Eigen::Isometry3d T_up_world = GravityAlignedFromDatasetWorld(dataset, run);
     for (int i = first; i <= frame; ++i) {
         Result<Frame> f = dataset.Load(run, i, kFrameCloud);
         if (!f.ok()) return f.status();
         Result<Eigen::Isometry3d> pose = PoseOf(*f, use_odometry, run);
         if (!pose.ok()) return pose.status();
-        Status st = builder.AddScan(f->cloud, T_up_world * *pose, f->stamp);
+        Status st = builder.AddScan(f->cloud, *pose, f->stamp);
         if (!st.ok())
             return Status(st.code(),
                           "run " + run + " frame " + std::to_string(i) + ": " + st.message());
@@ -71,15 +64,7 @@ Result<PlaceObservation> ObservationFromDataset(const Dataset& dataset, const st
                                              st.message());
         }
     }
-    Result<PlaceObservation> obs = builder.Build();
-    if (!obs.ok()) return obs;
-    // Report the pose in the dataset's own world frame (the image does not depend on it).
-    Result<Frame> f = dataset.Load(run, frame, kFramePoses);
-    if (!f.ok()) return f.status();
-    Result<Eigen::Isometry3d> pose = PoseOf(*f, options.use_odometry, run);
-    if (!pose.ok()) return pose.status();
-    obs->T_world_lidar = *pose;
-    return obs;
+    return builder.Build();  // its T_world_lidar: the pose of `frame`, the last scan fused
 }
 
 Result<PlaceObservation> ObservationFromDataset(const Dataset& dataset, const std::string& run,

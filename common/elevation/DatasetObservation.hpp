@@ -32,11 +32,6 @@ Result<PlaceObservation> ObservationFromDataset(const Dataset& dataset, const st
                                                 int frame, int accumulate_scans,
                                                 const ObservationConfig& config);
 
-// The map needs a z-up world. Simulated datasets have one; real KITTI's world is cam0 of frame 0
-// (y down): then the LiDAR frame of the run's first frame is used as the world (as level as
-// the vehicle was there). Identity when the first LiDAR pose is already z-up.
-Eigen::Isometry3d GravityAlignedFromDatasetWorld(const Dataset& dataset, const std::string& run);
-
 // Feeds frames [first, frame] of a run to a builder (reset first); used by the above and by
 // callers that keep one builder across consecutive frames.
 Status AccumulateDatasetScans(const Dataset& dataset, const std::string& run, int first, int frame,

@@ -98,7 +98,10 @@ TEST_F(KittiFixture, ReadsRunsPosesCalibrationAndFrames) {
     Eigen::Isometry3d T_world_cam0 = Eigen::Isometry3d::Identity();
     T_world_cam0.linear() << 0, 0, 1, 0, 1, 0, -1, 0, 0;
     T_world_cam0.translation() << 0.5, 0, 2;
-    EXPECT_TRUE(f2->T_world_lidar.isApprox(T_world_cam0 * Tr, 1e-9));
+    // KITTI's cam0 world (y down) is levelled: turned by the first LiDAR pose's rotation.
+    Eigen::Isometry3d T_level_world = Eigen::Isometry3d::Identity();
+    T_level_world.linear() = Tr.linear().transpose();
+    EXPECT_TRUE(f2->T_world_lidar.isApprox(T_level_world * T_world_cam0 * Tr, 1e-9));
     EXPECT_TRUE(f2->T_lidar_camera.isApprox((calib->T_cam2_cam0() * Tr).inverse(), 1e-9));
     EXPECT_EQ(f2->stamp, 207342400);
     ASSERT_EQ(f2->cloud.size(), 7u);
@@ -119,7 +122,15 @@ TEST_F(KittiFixture, ReadsRunsPosesCalibrationAndFrames) {
     EXPECT_EQ(f0->intrinsics.width, 124);  // from the PNG header
     EXPECT_EQ((*ds)->PosesWorldLidar("00").size(), 3u);
     EXPECT_TRUE((*ds)->PosesWorldLidar("00")[1].isApprox(
-        f2->T_world_lidar.Identity() * (Eigen::Translation3d(0, 0, 1) * Tr), 1e-9));
+        T_level_world * (Eigen::Translation3d(0, 0, 1) * Tr), 1e-9));
+    // Level: the first LiDAR frame has the world's axes, and driving 1 m along cam0's z (KITTI's
+    // forward) is 1 m along the LiDAR's forward x, at the same height.
+    EXPECT_TRUE(
+        (*ds)->PosesWorldLidar("00")[0].linear().isApprox(Eigen::Matrix3d::Identity(), 1e-9));
+    const Eigen::Vector3d step = (*ds)->PosesWorldLidar("00")[1].translation() -
+                                 (*ds)->PosesWorldLidar("00")[0].translation();
+    EXPECT_NEAR(step.head<2>().norm(), 1.0, 1e-2);
+    EXPECT_NEAR(step.z(), 0.0, 1e-2);
     EXPECT_TRUE((*ds)->PosesWorldLidarOdom("00").empty());
     EXPECT_FALSE((*ds)->Load("00", 3).ok());
     EXPECT_FALSE((*ds)->Load("01", 0).ok());
