@@ -6,12 +6,15 @@ namespace coral {
 
 namespace {
 
-// Pixel of a normalised image point with the plumb_bob distortion (k1 k2 p1 p2 k3).
-Eigen::Vector2d Distort(double x, double y, const std::vector<double>& d) {
+// Normalised image point distorted: plumb_bob (k1 k2 p1 p2 k3) or, with `rational`, ROS's
+// rational_polynomial (k1 k2 p1 p2 k3 k4 k5 k6; OpenCV's 8-coefficient model): the radial
+// factor (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 + k6 r^6).
+Eigen::Vector2d Distort(double x, double y, const std::vector<double>& d, bool rational) {
     auto at = [&d](size_t i) { return i < d.size() ? d[i] : 0.0; };
     const double k1 = at(0), k2 = at(1), p1 = at(2), p2 = at(3), k3 = at(4);
     const double r2 = x * x + y * y;
-    const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    if (rational) radial /= 1.0 + r2 * (at(5) + r2 * (at(6) + r2 * at(7)));
     return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
             y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
 }
@@ -39,7 +42,8 @@ bool ProjectToPixel(const Eigen::Vector3d& p_camera, const CameraIntrinsics& K,
     const double mv = 0.5 * K.height;
     if (uv.x() < -mu || uv.x() > K.width + mu || uv.y() < -mv || uv.y() > K.height + mv)
         return true;
-    const Eigen::Vector2d xd = Distort(x, y, K.distortion);
+    const Eigen::Vector2d xd =
+        Distort(x, y, K.distortion, K.distortion_model == "rational_polynomial");
     uv = {M(0, 0) * xd.x() + M(0, 1) * xd.y() + M(0, 2), M(1, 1) * xd.y() + M(1, 2)};
     return true;
 }

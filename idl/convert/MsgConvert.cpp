@@ -334,8 +334,22 @@ Result<CameraIntrinsics> IntrinsicsFromMsg(const sensor_msgs::msg::CameraInfo& m
     for (double d : msg.d()) {
         if (!std::isfinite(d)) return Status::BadInput("distortion has a non-finite coefficient");
     }
+    // The models the projection applies (common/elevation/Projection.cpp); any other (fisheye
+    // "equidistant", ...) would be projected wrongly without a word, so it is refused.
+    const std::string& model = msg.distortion_model();
+    const size_t max_d = model == "rational_polynomial" ? 8 : 5;
+    if (!model.empty() && model != "plumb_bob" && model != "rational_polynomial")
+        return Status::BadInput("camera_info.distortion_model '" + model.substr(0, 40) +
+                                "' is not supported (plumb_bob, rational_polynomial; or "
+                                "rectify the image and send its camera_info with d empty)");
+    for (size_t i = max_d; i < msg.d().size(); ++i)
+        if (msg.d()[i] != 0.0)
+            return Status::BadInput("camera_info.d has " + std::to_string(msg.d().size()) +
+                                    " coefficients; " +
+                                    (model.empty() ? std::string("plumb_bob") : model) +
+                                    " takes at most " + std::to_string(max_d));
     out.distortion.assign(msg.d().begin(), msg.d().end());
-    out.distortion_model = msg.distortion_model();
+    out.distortion_model = model.empty() ? "plumb_bob" : model;
     return out;
 }
 

@@ -337,6 +337,30 @@ TEST(IntrinsicsConvert, RejectsNonFiniteAndBadMatrices) {
     ExpectBadInput(msgconv::IntrinsicsFromMsg(bad).status(), "camera_info.d");
 }
 
+TEST(IntrinsicsConvert, OnlyDistortionModelsTheProjectionAppliesAreTaken) {
+    sensor_msgs::msg::CameraInfo msg;
+    msgconv::IntrinsicsToMsg(MakeIntrinsics(), msg);
+    auto fisheye = msg;
+    fisheye.distortion_model("equidistant");
+    ExpectBadInput(msgconv::IntrinsicsFromMsg(fisheye).status(),
+                   "camera_info.distortion_model 'equidistant'");
+    auto rational = msg;
+    rational.distortion_model("rational_polynomial");
+    rational.d({-0.1, 0.01, 0.001, -0.002, 0.0, 0.05, 0.0, 0.0});
+    auto r = msgconv::IntrinsicsFromMsg(rational);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    EXPECT_EQ(r->distortion_model, "rational_polynomial");
+    EXPECT_EQ(r->distortion.size(), 8u);
+    auto long_plumb = msg;  // plumb_bob with a sixth coefficient that would be ignored
+    long_plumb.d({-0.1, 0.01, 0.001, -0.002, 0.0, 0.05});
+    ExpectBadInput(msgconv::IntrinsicsFromMsg(long_plumb).status(), "at most 5");
+    auto unnamed = msg;  // no model named, five coefficients: plumb_bob
+    unnamed.distortion_model("");
+    auto u = msgconv::IntrinsicsFromMsg(unnamed);
+    ASSERT_TRUE(u.ok());
+    EXPECT_EQ(u->distortion_model, "plumb_bob");
+}
+
 TEST(CloudConvert, CheckRefusesAHugeDeclaredPointCountWithoutReading) {
     sensor_msgs::msg::PointCloud2 msg;
     msgconv::CloudToMsg(MakeCloud(3), msg);

@@ -153,6 +153,12 @@ TEST(Projection, PixelCentresAndDistortion) {
     EXPECT_NEAR(uv.y(), 368.40625, 1e-9);
     EXPECT_FALSE(ProjectToPixel({1.0, 0.5, 0.0}, D, uv));
     EXPECT_FALSE(ProjectToPixel({1.0, 0.5, -2.0}, D, uv));
+    // rational_polynomial: k4 = 0.2 divides the radial factor by 1 + 0.2 r^2 = 1.0625.
+    D.distortion_model = "rational_polynomial";
+    D.distortion = {0.1, 0.0, 0.0, 0.0, 0.0, 0.2, 0.0, 0.0};
+    ASSERT_TRUE(ProjectToPixel({1.0, 0.5, 2.0}, D, uv));
+    EXPECT_NEAR(uv.x(), 319.5 + 500.0 * 0.5 * 1.03125 / 1.0625, 1e-9);
+    EXPECT_NEAR(uv.y(), 239.5 + 500.0 * 0.25 * 1.03125 / 1.0625, 1e-9);
 }
 
 }  // namespace
