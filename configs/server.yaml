@@ -57,7 +57,8 @@ security:                        # DDS Security (docs/security.md); needed on an
   enabled: false
   enclave: ""                    # scripts/make-keystore's DIR/enclaves/coral-server
   # identity_ca, certificate, private_key, permissions_ca, governance, permissions: explicit
-  # files instead of (or relative to) the enclave
+  # files instead of (or relative to) the enclave; identity_crl: the CA's revocation list
+  # (default: the enclave's crl.pem if there is one, made by scripts/make-keystore --revoke)
   admin_subjects: []             # RFC 2253 subjects that may LOAD/SAVE/ADD_CURRENT, e.g.
                                  # ["CN=coral-admin,O=CORAL"]; only with enabled: true
 ros2:                            # ROS 2 input mode (docs/ros2.md): robots on rmw_fastrtps, no bridge

@@ -65,6 +65,7 @@ void Security(YAML::Emitter& out, const SecuritySection& c) {
     Key(out, "governance", d.governance);
     Key(out, "permissions", d.permissions);
     List(out, "admin_subjects", c.admin_subjects);
+    Key(out, "identity_crl", d.identity_crl);
     out << YAML::EndMap;
 }
 

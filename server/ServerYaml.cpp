@@ -73,7 +73,7 @@ void ReadDds(const YAML::Node& n, ServerConfig& c) {
 void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
     CheckKeys(n, "security",
               {"enabled", "enclave", "identity_ca", "certificate", "private_key", "permissions_ca",
-               "governance", "permissions", "admin_subjects"});
+               "governance", "permissions", "identity_crl", "admin_subjects"});
     dds::SecurityConfig& d = c.dds;
     Read(n, "enabled", "security", d.enabled);
     Read(n, "enclave", "security", d.enclave);
@@ -84,6 +84,7 @@ void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
     Read(n, "governance", "security", d.governance);
     Read(n, "permissions", "security", d.permissions);
     Read(n, "admin_subjects", "security", c.admin_subjects);
+    Read(n, "identity_crl", "security", d.identity_crl);
 }
 
 void ReadIndex(const YAML::Node& n, IndexConfig& c) {

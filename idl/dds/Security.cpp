@@ -36,11 +36,25 @@ Result<SecurityConfig> ResolveSecurityFiles(const SecurityConfig& config,
         if (!fs::is_regular_file(path, ec))
             missing += (missing.empty() ? "" : ", ") + std::string(f.key) + " " + path;
     }
+    // The revocation list is optional: named, it must exist; else the enclave's, if any.
+    std::error_code ec;
+    if (r.identity_crl.empty()) {
+        const fs::path crl = fs::path(r.enclave) / "crl.pem";
+        if (!r.enclave.empty() && fs::is_regular_file(crl, ec)) r.identity_crl = crl.string();
+    } else {
+        if (!r.enclave.empty() && fs::path(r.identity_crl).is_relative())
+            r.identity_crl = (fs::path(r.enclave) / r.identity_crl).string();
+        if (!fs::is_regular_file(r.identity_crl, ec))
+            missing +=
+                (missing.empty() ? "" : ", ") + std::string("identity_crl ") + r.identity_crl;
+    }
     if (!missing.empty())
         return Status::BadInput(where + ": missing file(s): " + missing +
                                 " (make them with scripts/make-keystore)");
     // Fast DDS takes absolute file:// URIs only.
     for (const File& f : files) *f.path = fs::absolute(*f.path).lexically_normal().string();
+    if (!r.identity_crl.empty())
+        r.identity_crl = fs::absolute(r.identity_crl).lexically_normal().string();
     return r;
 }
 
@@ -55,6 +69,8 @@ void ApplySecurity(const SecurityConfig& s, eprosima::fastdds::dds::DomainPartic
     add("dds.sec.auth.builtin.PKI-DH.identity_ca", uri(s.identity_ca));
     add("dds.sec.auth.builtin.PKI-DH.identity_certificate", uri(s.certificate));
     add("dds.sec.auth.builtin.PKI-DH.private_key", uri(s.private_key));
+    if (!s.identity_crl.empty())
+        add("dds.sec.auth.builtin.PKI-DH.identity_crl", uri(s.identity_crl));
     add("dds.sec.access.plugin", "builtin.Access-Permissions");
     add("dds.sec.access.builtin.Access-Permissions.permissions_ca", uri(s.permissions_ca));
     add("dds.sec.access.builtin.Access-Permissions.governance", uri(s.governance));

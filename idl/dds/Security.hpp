@@ -21,10 +21,15 @@ struct SecurityConfig {
     std::string permissions_ca;
     std::string governance;
     std::string permissions;
+    // Optional: the identity CA's certificate revocation list (PEM; `scripts/make-keystore
+    // --revoke` writes it into every enclave as crl.pem, which is used when this is empty). A
+    // participant whose certificate it lists fails authentication.
+    std::string identity_crl;
 };
 
-// The six paths filled in (from the enclave where not given) and checked: BadInput naming each
-// missing file, or the key that names nothing. A disabled config is returned unchanged.
+// The six paths filled in (from the enclave where not given) and checked, and identity_crl
+// (the enclave's crl.pem when there is one): BadInput naming each missing file, or the key that
+// names nothing. A disabled config is returned unchanged.
 Result<SecurityConfig> ResolveSecurityFiles(const SecurityConfig& config,
                                             const std::string& where = "security");
 

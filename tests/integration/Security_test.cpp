@@ -28,14 +28,16 @@ fs::path KeystoreScript() {
 
 bool HaveOpenssl() { return Shell("command -v openssl > /dev/null 2>&1") == 0; }
 
-// robot-1 has the robot permissions; rogue-robot was wrongly granted map requests (the second
-// run reuses the CA, so both sets belong to one keystore).
+// robot-1 has the robot permissions; rogue-robot was wrongly granted map requests; lost-robot's
+// certificate is revoked, so every enclave (the server's too) holds a CRL listing it (the later
+// runs reuse the CA, so all belong to one keystore).
 bool MakeKeystore(const fs::path& dir) {
     const std::string script = KeystoreScript().string();
-    const std::string log = " > " + (dir.string() + ".log") + " 2>&1";
-    return Shell(script + " --dir " + dir.string() + " robot-1" + log) == 0 &&
-           Shell(script + " --dir " + dir.string() + " --grant-map-requests-to-robots rogue-robot" +
-                 log) == 0;
+    const std::string log = " >> " + (dir.string() + ".log") + " 2>&1";
+    const std::string ks = script + " --dir " + dir.string();
+    return Shell(ks + " robot-1" + log) == 0 &&
+           Shell(ks + " --grant-map-requests-to-robots rogue-robot" + log) == 0 &&
+           Shell(ks + " lost-robot" + log) == 0 && Shell(ks + " --revoke lost-robot" + log) == 0;
 }
 
 dds::SecurityConfig Identity(const fs::path& keystore, const std::string& name) {
@@ -136,6 +138,26 @@ TEST_F(Security, ParticipantWithoutCertificateSeesAndGetsNothing) {
     EXPECT_EQ(refused.status.code(), StatusCode::kTimeout);
     EXPECT_EQ(replies.load(), 0);
     // The server is still fine for the certified robot.
+    EXPECT_TRUE(robot_->Recognize("robot-1", 1, 20s).get().status.ok());
+}
+
+// A stolen identity whose certificate was revoked (used without the CRL, as a thief would):
+// the server's CRL (its enclave's crl.pem) fails its authentication, so it finds no server and
+// gets no answer; the certified robot is served on.
+TEST_F(Security, ARevokedIdentityIsShutOut) {
+    const fs::path stolen = data_->dir / "stolen-enclave";
+    fs::remove_all(stolen);
+    fs::copy(keystore_ / "enclaves" / "lost-robot", stolen);
+    ASSERT_TRUE(fs::exists(stolen / "crl.pem")) << "make-keystore --revoke wrote no crl.pem";
+    fs::remove(stolen / "crl.pem");
+    ClientConfig c = LoopbackClient(kDomain);
+    c.security.enabled = true;
+    c.security.enclave = stolen.string();
+    Client thief(c);
+    EXPECT_FALSE(thief.WaitForServer(4s)) << "a revoked certificate found the server";
+    RecognizeResult refused = thief.Recognize("lost-robot", 3, 3s).get();
+    EXPECT_FALSE(refused.replied) << refused.status.ToString();
+    ASSERT_TRUE(PublishFrames(*robot_, *data_->data, "robot-1", data_->RunAt(1).name, 3).ok());
     EXPECT_TRUE(robot_->Recognize("robot-1", 1, 20s).get().status.ok());
 }
 

@@ -86,6 +86,30 @@ TEST(SecurityConfig, MissingFilesAreNamed) {
     EXPECT_NE(none.status().message().find("security.identity_ca"), std::string::npos);
 }
 
+TEST(SecurityConfig, TheRevocationListIsOptionalButMustExistWhenNamed) {
+    TempDir tmp;
+    dds::SecurityConfig c;
+    c.enabled = true;
+    c.enclave = MakeEnclave(tmp.path / "robot").string();
+    auto none = dds::ResolveSecurityFiles(c);
+    ASSERT_TRUE(none.ok()) << none.status().ToString();
+    EXPECT_TRUE(none->identity_crl.empty());
+    std::ofstream(tmp.path / "robot" / "crl.pem") << "x";  // make-keystore --revoke's file
+    auto found = dds::ResolveSecurityFiles(c);
+    ASSERT_TRUE(found.ok());
+    EXPECT_EQ(fs::path(found->identity_crl), tmp.path / "robot" / "crl.pem");
+    eprosima::fastdds::dds::DomainParticipantQos qos;
+    dds::ApplySecurity(*found, qos);
+    std::map<std::string, std::string> props;
+    for (const auto& p : qos.properties().properties()) props[p.name()] = p.value();
+    EXPECT_EQ(props["dds.sec.auth.builtin.PKI-DH.identity_crl"], "file://" + found->identity_crl);
+    c.identity_crl = "revoked.pem";
+    auto missing = dds::ResolveSecurityFiles(c);
+    ASSERT_FALSE(missing.ok());
+    EXPECT_NE(missing.status().message().find("identity_crl"), std::string::npos)
+        << missing.status().message();
+}
+
 TEST(SecurityConfig, AppliesTheBuiltinPlugins) {
     TempDir tmp;
     auto r = ResolvedEnclave(tmp, "robot");
