@@ -1,7 +1,8 @@
 # libcoral_client: what a robot links to talk to coral-server.
 file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 coral_add_library(coral_client SOURCES ${CLIENT_SOURCES}
-                  PUBLIC_DEPS coral_idl coral_core ${PCL_LIBRARIES} ${OpenCV_LIBS} Threads::Threads)
+                  PUBLIC_DEPS coral_idl coral_core ${PCL_LIBRARIES} ${OpenCV_LIBS} Threads::Threads
+                  PRIVATE_DEPS yaml-cpp)
 target_include_directories(coral_client PUBLIC ${PCL_INCLUDE_DIRS})
 
 file(GLOB CLIENT_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tool/*.cpp)

@@ -6,6 +6,7 @@
 #include <condition_variable>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "client/Pack.hpp"
@@ -74,6 +75,12 @@ struct Client::Impl {
         SteadyClock::time_point sent;
         SteadyClock::time_point deadline;
         SampleIdentity identity = SampleIdentity::unknown();
+        // A request sent to several servers (docs/fleet.md): how many replies to wait for,
+        // those in so far (one per replying writer) and the k they are merged to.
+        size_t expected = 1;
+        int k = 0;
+        std::vector<Result> replies;
+        std::set<std::string> from;
     };
     struct Published {
         TimestampNs scan = 0;
@@ -98,6 +105,12 @@ struct Client::Impl {
     std::map<uint64_t, Pending<MapResult>> map_pending;
     std::map<std::string, Published> published;
     std::optional<ServerStatusInfo> latest_status;
+    std::map<std::string, ServerStatusInfo> servers;           // by server id
+    std::map<std::string, std::string> server_of_participant;  // GUID prefix -> server id
+    // Partitions: the endpoint group of every coral endpoint and where its publisher is now.
+    dds::Participant::Group group = 0;
+    std::vector<std::string> current_partitions;
+    std::mutex partition_mutex;  // one switch at a time
     bool stopping = false;
     std::thread reaper;
 
@@ -118,14 +131,28 @@ struct Client::Impl {
         r.replied = true;
         r.request_id = m.request_id();
         r.status = coral::Status(msgconv::StatusCodeFromMsg(m.status()), m.message());
-        for (const auto& match : m.matches()) r.matches.push_back(MatchFromMsg(match));
+        const std::string writer = dds::ParticipantOf(info.sample_identity.writer_guid());
+        const auto known = server_of_participant.find(writer);
+        const std::string server = known == server_of_participant.end() ? writer : known->second;
+        r.servers = {server};
+        for (const auto& match : m.matches()) {
+            r.matches.push_back(MatchFromMsg(match));
+            r.matches.back().server_id = server;
+        }
         r.map_version = m.map_version();
         const auto& t = m.timing();
         r.server = {t.queue_ms(),  t.elevation_ms(), t.network_ms(),
                     t.search_ms(), t.total_ms(),     static_cast<int>(t.batch_size()),
                     t.verify_ms()};
         r.latency_ms = MsBetween(it->second.sent, now);
-        auto promise = std::move(it->second.promise);
+        auto& pending = it->second;
+        if (pending.expected > 1) {
+            if (!pending.from.insert(writer).second) return;  // a duplicate from that server
+            pending.replies.push_back(std::move(r));
+            if (pending.replies.size() < pending.expected) return;
+            r = MergeReplies(std::move(pending.replies), pending.k);
+        }
+        auto promise = std::move(pending.promise);
         recognize_pending.erase(it);
         lock.unlock();
         promise.set_value(std::move(r));
@@ -150,7 +177,7 @@ struct Client::Impl {
         promise.set_value(std::move(r));
     }
 
-    void OnStatus(const msg::ServerStatus& m) {
+    void OnStatus(const msg::ServerStatus& m, const dds::SampleInfo& info) {
         ServerStatusInfo s;
         s.server_id = m.server_id();
         s.uptime_s = m.uptime_s();
@@ -171,6 +198,9 @@ struct Client::Impl {
         s.received = SteadyClock::now();
         {
             std::lock_guard<std::mutex> lock(mutex);
+            server_of_participant[dds::ParticipantOf(info.sample_identity.writer_guid())] =
+                s.server_id;
+            servers[s.server_id] = s;
             latest_status = std::move(s);
         }
         changed.notify_all();
@@ -187,6 +217,13 @@ struct Client::Impl {
             for (auto it = recognize_pending.begin(); it != recognize_pending.end();) {
                 if (it->second.deadline <= now) {
                     RecognizeResult r;
+                    if (!it->second.replies.empty()) {
+                        // Some of the addressed servers answered: merge what came.
+                        r = MergeReplies(std::move(it->second.replies), it->second.k);
+                        lost_r.emplace_back(std::move(it->second.promise), std::move(r));
+                        it = recognize_pending.erase(it);
+                        continue;
+                    }
                     r.request_id = it->first;
                     r.status =
                         coral::Status::Timeout("no reply from coral-server within the timeout");
@@ -245,8 +282,8 @@ struct Client::Impl {
         {
             std::lock_guard<std::mutex> lock(mutex);
             id = next_request_id++;
-            prepare(request);
             auto& pending = pending_map[id];
+            prepare(request, pending);
             pending.sent = SteadyClock::now();
             pending.deadline = SaturatingAdd(pending.sent, timeout);
             future = pending.promise.get_future();
@@ -280,7 +317,16 @@ struct Client::Impl {
         request.k(k);
         request.deadline_ms(deadline_ms);
         return Send(recognize_pending, recognize_writer, request, timeout,
-                    [&](msg::RecognizeRequest& r) {
+                    [&](msg::RecognizeRequest& r, Pending<RecognizeResult>& pending) {
+                        pending.k = static_cast<int>(k);
+                        // One reply per addressed partition (a server each), unless fewer
+                        // servers are matched: those that are may answer.
+                        if (current_partitions.size() > 1) {
+                            const int matched = recognize_writer->MatchedReaders();
+                            pending.expected =
+                                std::min<size_t>(current_partitions.size(),
+                                                 static_cast<size_t>(std::max(1, matched)));
+                        }
                         auto pub = published.find(robot);
                         if (pub == published.end()) return;
                         r.min_scan_stamp(msgconv::TimeToMsg(pub->second.scan));
@@ -295,7 +341,36 @@ struct Client::Impl {
         request.op(op);
         request.path(path);
         request.robot_id(robot);
-        return Send(map_pending, map_writer, request, timeout, [](msg::MapRequest&) {});
+        return Send(map_pending, map_writer, request, timeout,
+                    [](msg::MapRequest&, Pending<MapResult>&) {});
+    }
+
+    // Addresses the partitions the pose of a scan selects (docs/fleet.md); after a switch waits
+    // (bounded) until the writers have matched a reader per partition, so the sample about to be
+    // written reaches the servers that will answer.
+    coral::Status FollowPose(const Eigen::Isometry3d& T_world_lidar) {
+        if (config.regions.regions.empty()) return coral::Status::Ok();
+        const Eigen::Vector2d xy = T_world_lidar.translation().head<2>();
+        auto wanted = SelectPartitions(config.regions, config.partitions, xy);
+        std::lock_guard<std::mutex> switching(partition_mutex);
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            if (wanted == current_partitions) return coral::Status::Ok();
+        }
+        if (!participant->SetPublishPartitions(group, wanted))
+            return coral::Status::Internal("Fast DDS refused to change the publisher's partitions");
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            current_partitions = wanted;
+        }
+        const auto until =
+            SteadyClock::now() + std::chrono::milliseconds(config.partition_match_wait_ms);
+        const int want = static_cast<int>(wanted.size());
+        auto matched = [want](const auto& w) { return !w || w->MatchedReaders() >= want; };
+        while (SteadyClock::now() < until &&
+               !(matched(scan_writer) && matched(camera_writer) && matched(recognize_writer)))
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        return coral::Status::Ok();
     }
 };
 
@@ -303,9 +378,17 @@ Client::Client(const ClientConfig& config) : impl_(std::make_unique<Impl>()) {
     Impl& s = *impl_;
     s.config = config;
     s.client_id = config.client_id.empty() ? DefaultClientId() : config.client_id;
+    if (coral::Status v = ValidateRegionTable(config.regions); !v.ok())
+        throw std::runtime_error("ClientConfig.regions: " + v.message());
     s.participant = std::make_unique<dds::Participant>(config.domain, "coral-client " + s.client_id,
                                                        config.transport, config.security);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
+    // Every coral endpoint in one group: its subscriber in every partition the client may
+    // address (replies and statuses of all its servers), its publisher where the pose says.
+    s.current_partitions = AllPartitions(config.regions, config.partitions);
+    if (!s.current_partitions.empty())
+        s.group = s.participant->AddGroup(s.current_partitions, s.current_partitions);
+    const dds::Participant::Group g = s.group;
     // With security, the permissions decide which endpoints this identity may have (a robot
     // sends no map requests, an admin no scans): a denied one stays null.
     auto optional = [&](auto create) -> decltype(create()) {
@@ -317,39 +400,42 @@ Client::Client(const ClientConfig& config) : impl_(std::make_unique<Impl>()) {
         }
     };
     s.scan_writer = optional([&] {
-        return s.participant->CreateWriter<msg::ScanWithPosePubSubType>(topics.scan,
-                                                                        dds::ReliableWriterQos(8));
+        return s.participant->CreateWriter<msg::ScanWithPosePubSubType>(
+            topics.scan, dds::ReliableWriterQos(8), g);
     });
     s.camera_writer = optional([&] {
-        return s.participant->CreateWriter<msg::CameraFramePubSubType>(topics.camera,
-                                                                       dds::ReliableWriterQos(8));
+        return s.participant->CreateWriter<msg::CameraFramePubSubType>(
+            topics.camera, dds::ReliableWriterQos(8), g);
     });
     s.recognize_writer = optional([&] {
         return s.participant->CreateWriter<msg::RecognizeRequestPubSubType>(
-            topics.recognize_request, dds::ReliableWriterQos(256));
+            topics.recognize_request, dds::ReliableWriterQos(256), g);
     });
     s.map_writer = optional([&] {
-        return s.participant->CreateWriter<msg::MapRequestPubSubType>(topics.map_request,
-                                                                      dds::ReliableWriterQos(64));
+        return s.participant->CreateWriter<msg::MapRequestPubSubType>(
+            topics.map_request, dds::ReliableWriterQos(64), g);
     });
     s.recognize_reader = optional([&] {
         return s.participant->CreateReader<msg::RecognizeReplyPubSubType>(
             topics.recognize_reply, dds::ReliableReaderQos(256),
             [&s](msg::RecognizeReply&& m, const dds::SampleInfo& info) {
                 s.OnRecognizeReply(m, info);
-            });
+            },
+            nullptr, g);
     });
     s.map_reader = optional([&] {
         return s.participant->CreateReader<msg::MapReplyPubSubType>(
             topics.map_reply, dds::ReliableReaderQos(64),
-            [&s](msg::MapReply&& m, const dds::SampleInfo& info) { s.OnMapReply(m, info); });
+            [&s](msg::MapReply&& m, const dds::SampleInfo& info) { s.OnMapReply(m, info); },
+            nullptr, g);
     });
     auto status_qos = dds::ReliableReaderQos(1);
     status_qos.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
     s.status_reader = optional([&] {
         return s.participant->CreateReader<msg::ServerStatusPubSubType>(
             topics.status, status_qos,
-            [&s](msg::ServerStatus&& m, const dds::SampleInfo&) { s.OnStatus(m); });
+            [&s](msg::ServerStatus&& m, const dds::SampleInfo& info) { s.OnStatus(m, info); },
+            nullptr, g);
     });
     s.reaper = std::thread([&s] { s.Reap(); });
 }
@@ -385,6 +471,18 @@ Client::~Client() {
 }
 
 const std::string& Client::client_id() const { return impl_->client_id; }
+
+std::vector<std::string> Client::partitions() const {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    return impl_->current_partitions;
+}
+
+std::vector<ServerStatusInfo> Client::Servers() const {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    std::vector<ServerStatusInfo> all;
+    for (const auto& [id, status] : impl_->servers) all.push_back(status);
+    return all;
+}
 
 bool Client::WaitForServer(std::chrono::milliseconds timeout) {
     Impl& s = *impl_;
@@ -445,6 +543,7 @@ coral::Status Client::PublishScan(const std::string& robot,
                                   const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
                                   const PoseCovariance* covariance) {
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
+    if (coral::Status s = impl_->FollowPose(T_world_lidar); !s.ok()) return s;
     msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
     client::PackCloud(cloud, m.cloud());
     return WriteScan(*impl_, robot, m, stamp);
@@ -454,6 +553,7 @@ coral::Status Client::PublishScan(const std::string& robot, const LidarCloud& cl
                                   const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
                                   const PoseCovariance* covariance) {
     if (robot.empty()) return coral::Status::BadInput("robot id is empty");
+    if (coral::Status s = impl_->FollowPose(T_world_lidar); !s.ok()) return s;
     msg::ScanWithPose m = ScanMessage(robot, T_world_lidar, stamp, covariance);
     msgconv::CloudToMsg(cloud, m.cloud());
     return WriteScan(*impl_, robot, m, stamp);

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "client/Regions.hpp"
 #include "common/core/Status.hpp"
 #include "common/core/Types.hpp"
 #include "idl/dds/DdsConfig.hpp"
@@ -28,6 +29,16 @@ struct ClientConfig {
     // identity's permissions deny is left out: calls that need it return DENIED.
     dds::SecurityConfig security;
     std::string client_id;  // empty = "<host>-<pid>-<n>"
+    // Fleets (docs/fleet.md): DDS partitions this client always addresses (empty and no regions:
+    // the default partition, one server), and a region table by which the pose of the latest
+    // published scan adds partitions. Until the first scan, and off the table, every partition
+    // is addressed. A recognise request sent to several servers waits for one reply per
+    // addressed (and matched) server, up to its timeout, and merges them (MergeReplies).
+    std::vector<std::string> partitions;
+    RegionTable regions;
+    // After switching partitions, the longest wait for the new servers' readers to match before
+    // a sample is written (a sample written earlier would miss them) [ms].
+    int partition_match_wait_ms = 2000;
 };
 
 struct PlaceMatchResult {
@@ -42,6 +53,9 @@ struct PlaceMatchResult {
     // place was not registered), and whether the overlap was verified geometrically.
     Eigen::Isometry3d T_place_query = Eigen::Isometry3d::Identity();
     bool verified = false;
+    // The server that answered: its server_id (from its ServerStatus), or its participant's
+    // GUID prefix before its first status arrived.
+    std::string server_id;
     // Where the query is in the map frame: T_world_place * T_place_query.
     Eigen::Isometry3d T_world_query() const { return T_world_place * T_place_query; }
 };
@@ -60,7 +74,8 @@ struct RecognizeResult {
     std::vector<PlaceMatchResult> matches;
     uint64_t map_version = 0;
     ServerTiming server;
-    double latency_ms = 0.0;  // request written to reply received, end to end
+    double latency_ms = 0.0;           // request written to reply received, end to end
+    std::vector<std::string> servers;  // who answered (server ids), several after a merge
 };
 
 struct MapResult {
@@ -96,6 +111,10 @@ class Client {
     Client& operator=(const Client&) = delete;
 
     const std::string& client_id() const;
+    // The DDS partitions requests and sensor data go to now (empty = the default partition).
+    std::vector<std::string> partitions() const;
+    // The newest ServerStatus of every server heard from, one per server id.
+    std::vector<ServerStatusInfo> Servers() const;
     // True once a server's request readers and reply writers are matched and its first
     // ServerStatus has arrived (or false at timeout). Endpoints this identity may not have
     // (security permissions) are not waited for.

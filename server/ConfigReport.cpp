@@ -50,6 +50,7 @@ void Dds(YAML::Emitter& out, const ServerConfig& c) {
     List(out, "initial_peers", c.transport.initial_peers);
     Key(out, "profiles_xml", c.transport.profiles_xml);
     Key(out, "participant_profile", c.transport.participant_profile);
+    List(out, "partitions", c.partitions);
     out << YAML::EndMap;
 }
 
@@ -64,8 +65,8 @@ void Security(YAML::Emitter& out, const SecuritySection& c) {
     Key(out, "permissions_ca", d.permissions_ca);
     Key(out, "governance", d.governance);
     Key(out, "permissions", d.permissions);
-    List(out, "admin_subjects", c.admin_subjects);
     Key(out, "identity_crl", d.identity_crl);
+    List(out, "admin_subjects", c.admin_subjects);
     out << YAML::EndMap;
 }
 

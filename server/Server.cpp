@@ -312,14 +312,19 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     s.participant = std::make_unique<dds::Participant>(config.domain, config.server_id,
                                                        config.transport, config.security.dds);
     const auto topics = dds::Topics::WithPrefix(config.topic_prefix);
+    // The coral endpoints in dds.partitions (docs/fleet.md); the ROS 2 ones stay in the default
+    // partition, where ROS 2 robots publish.
+    const dds::Participant::Group coral =
+        config.partitions.empty() ? 0
+                                  : s.participant->AddGroup(config.partitions, config.partitions);
     s.recognize_reply = s.participant->CreateWriter<msg::RecognizeReplyPubSubType>(
-        topics.recognize_reply, dds::ReliableWriterQos(256));
-    s.map_reply = s.participant->CreateWriter<msg::MapReplyPubSubType>(topics.map_reply,
-                                                                       dds::ReliableWriterQos(64));
+        topics.recognize_reply, dds::ReliableWriterQos(256), coral);
+    s.map_reply = s.participant->CreateWriter<msg::MapReplyPubSubType>(
+        topics.map_reply, dds::ReliableWriterQos(64), coral);
     auto status_qos = dds::ReliableWriterQos(1);
     status_qos.durability().kind = eprosima::fastdds::dds::TRANSIENT_LOCAL_DURABILITY_QOS;
     s.status_writer =
-        s.participant->CreateWriter<msg::ServerStatusPubSubType>(topics.status, status_qos);
+        s.participant->CreateWriter<msg::ServerStatusPubSubType>(topics.status, status_qos, coral);
 
     s.ingest = std::make_unique<IngestPool>(config.sessions.ingest_threads,
                                             config.sessions.ingest_queue_per_robot,
@@ -364,21 +369,23 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
         [&s](msg::ScanWithPose&& m, const dds::SampleInfo& info) {
             s.Ingest(std::move(m), dds::ParticipantOf(info.sample_identity.writer_guid()));
         },
-        released);
+        released, coral);
     s.camera_reader = s.participant->CreateReader<msg::CameraFramePubSubType>(
         topics.camera, dds::ReliableReaderQos(16),
         [&s](msg::CameraFrame&& m, const dds::SampleInfo& info) {
             s.Ingest(std::move(m), dds::ParticipantOf(info.sample_identity.writer_guid()));
         },
-        released);
+        released, coral);
     s.recognize_reader = s.participant->CreateReader<msg::RecognizeRequestPubSubType>(
         topics.recognize_request, dds::ReliableReaderQos(256),
         [&s](msg::RecognizeRequest&& m, const dds::SampleInfo& info) {
             s.OnRecognizeRequest(m, info);
-        });
+        },
+        nullptr, coral);
     s.map_reader = s.participant->CreateReader<msg::MapRequestPubSubType>(
         topics.map_request, dds::ReliableReaderQos(64),
-        [&s](msg::MapRequest&& m, const dds::SampleInfo& info) { s.OnMapRequest(m, info); });
+        [&s](msg::MapRequest&& m, const dds::SampleInfo& info) { s.OnMapRequest(m, info); },
+        nullptr, coral);
     if (config.ros2.enabled) {
         auto ingest = [&s](auto&& m, const std::string& owner) { s.Ingest(std::move(m), owner); };
         auto submit = [&s](RecognizeJob job) {
@@ -392,9 +399,15 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
 
     s.status_thread = std::thread([&s] { s.StatusLoop(); });
     spdlog::info(
-        "coral-server '{}' on DDS domain {}, topics {}/*, model {}, map version {}, security {}",
-        config.server_id, config.domain, config.topic_prefix, s.model->info().fingerprint,
-        s.maps.version(), config.security.dds.enabled ? "on" : "off");
+        "coral-server '{}' on DDS domain {}, topics {}/*, partitions [{}], model {}, map version "
+        "{}, security {}",
+        config.server_id, config.domain, config.topic_prefix,
+        [&] {
+            std::string names;
+            for (const auto& p : config.partitions) names += (names.empty() ? "" : ", ") + p;
+            return names;
+        }(),
+        s.model->info().fingerprint, s.maps.version(), config.security.dds.enabled ? "on" : "off");
 }
 
 Server::~Server() { Stop(); }

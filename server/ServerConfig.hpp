@@ -63,7 +63,10 @@ struct ServerConfig {
     int domain = 0;
     std::string topic_prefix = "coral";
     dds::TransportConfig transport;  // also names the optional XML profile
-    SecuritySection security;        // off by default
+    // DDS partitions of every coral reader and writer (dds.partitions; docs/fleet.md): a server
+    // owning a region of a fleet's map. Empty = the default partition.
+    std::vector<std::string> partitions;
+    SecuritySection security;  // off by default
     std::string model_path;
     int model_threads = 0;  // libtorch intra-op threads (0 = libtorch's default)
     std::string map_path;   // loaded at start-up (not subject to allowed_map_dirs)

@@ -44,7 +44,7 @@ void ReadDds(const YAML::Node& n, ServerConfig& c) {
     CheckKeys(n, "dds",
               {"domain", "topic_prefix", "transport", "shm_segment_mb", "shm_max_message_mb",
                "udp_buffer_mb", "udp_interfaces", "initial_peers", "profiles_xml",
-               "participant_profile"});
+               "participant_profile", "partitions"});
     Read(n, "domain", "dds", c.domain);
     Read(n, "topic_prefix", "dds", c.topic_prefix);
     std::string transport;
@@ -68,6 +68,7 @@ void ReadDds(const YAML::Node& n, ServerConfig& c) {
     Read(n, "initial_peers", "dds", c.transport.initial_peers);
     Read(n, "profiles_xml", "dds", c.transport.profiles_xml);
     Read(n, "participant_profile", "dds", c.transport.participant_profile);
+    Read(n, "partitions", "dds", c.partitions);
 }
 
 void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
@@ -83,8 +84,8 @@ void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
     Read(n, "permissions_ca", "security", d.permissions_ca);
     Read(n, "governance", "security", d.governance);
     Read(n, "permissions", "security", d.permissions);
-    Read(n, "admin_subjects", "security", c.admin_subjects);
     Read(n, "identity_crl", "security", d.identity_crl);
+    Read(n, "admin_subjects", "security", c.admin_subjects);
 }
 
 void ReadIndex(const YAML::Node& n, IndexConfig& c) {
@@ -149,6 +150,12 @@ void ReadVerification(const YAML::Node& n, VerificationSection& c) {
 Status ValidateServerConfig(const ServerConfig& c) {
     auto bad = [](const std::string& m) { return Status::BadInput("config: " + m); };
     if (c.domain < 0 || c.domain > 232) return bad("dds.domain must lie in 0..232");
+    for (const auto& partition : c.partitions) {
+        // Fast DDS takes '*', '?' and '[' as wildcards; a name with them matches many partitions.
+        if (partition.empty() || partition.find_first_of("*?[]") != std::string::npos)
+            return bad("dds.partitions: '" + partition +
+                       "' is not a partition name (empty or with a wildcard *?[])");
+    }
     if (c.queue.worker_threads < 1 || c.queue.worker_threads > 64)
         return bad("queue.worker_threads must lie in 1..64");
     if (c.queue.max_batch < 1 || c.queue.max_batch > 256)

@@ -27,6 +27,13 @@ void AddDdsOptions(CLI::App* sub, DdsOptions& o, bool json_flag) {
                     "DDS Security: this client's enclave folder made by scripts/make-keystore "
                     "(cert, key, CA, governance, permissions); turns security on")
         ->check(CLI::ExistingDirectory);
+    sub->add_option("--partition", o.partitions,
+                    "DDS partition of the server(s) to address (repeat; default: the default "
+                    "partition)");
+    sub->add_option("--regions", o.regions_file,
+                    "Region table YAML (margin_m, regions: [{partition, min_xy, max_xy}]): the "
+                    "pose of each published scan picks the servers (docs/fleet.md)")
+        ->check(CLI::ExistingFile);
     sub->add_option("--discovery-ms", o.discovery_ms,
                     "How long to wait for the server to be discovered [ms]")
         ->check(CLI::Range(0, 600000))
@@ -48,6 +55,18 @@ ClientConfig MakeClientConfig(const DdsOptions& o, const std::string& client_id)
     c.transport.participant_profile = o.profile;
     if (!o.profiles_xml.empty() && o.profile.empty()) {
         throw CLI::ValidationError("--dds-profile", "is needed with --dds-xml");
+    }
+    for (const auto& partition : o.partitions) {
+        if (partition.empty() || partition.find_first_of("*?[]") != std::string::npos)
+            throw CLI::ValidationError("--partition", "'" + partition +
+                                                          "' is not a partition name (empty or "
+                                                          "with a wildcard *?[])");
+    }
+    c.partitions = o.partitions;
+    if (!o.regions_file.empty()) {
+        auto table = LoadRegionTable(o.regions_file);
+        if (!table.ok()) throw CLI::ValidationError("--regions", table.status().message());
+        c.regions = *table;
     }
     if (!o.enclave.empty()) {
         c.security.enabled = true;
@@ -97,6 +116,7 @@ nlohmann::json ToJson(const RecognizeResult& r) {
     j["request_id"] = r.request_id;
     j["map_version"] = r.map_version;
     j["latency_ms"] = r.latency_ms;
+    j["servers"] = r.servers;
     j["server"] = {{"queue_ms", r.server.queue_ms},     {"elevation_ms", r.server.elevation_ms},
                    {"network_ms", r.server.network_ms}, {"search_ms", r.server.search_ms},
                    {"total_ms", r.server.total_ms},     {"batch_size", r.server.batch_size},
@@ -113,6 +133,7 @@ nlohmann::json ToJson(const RecognizeResult& r) {
              {"source_frame", m.source_frame},
              {"position", {t.x(), t.y(), t.z()}},
              {"verified", m.verified},
+             {"server_id", m.server_id},
              {"T_place_query", PoseJson(m.T_place_query)},
              {"query_position",
               {m.T_world_query().translation().x(), m.T_world_query().translation().y(),

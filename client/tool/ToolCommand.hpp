@@ -25,13 +25,17 @@ struct DdsOptions {
     std::vector<std::string> peers;
     std::string profiles_xml;
     std::string profile;
-    std::string enclave;      // DDS Security enclave folder (scripts/make-keystore); empty = off
+    std::string enclave;  // DDS Security enclave folder (scripts/make-keystore); empty = off
+    // Fleets (docs/fleet.md): partitions always addressed, and a region table file by which
+    // the pose of each published scan adds the partitions of the regions it is in or near.
+    std::vector<std::string> partitions;
+    std::string regions_file;
     int discovery_ms = 5000;  // how long to wait for the server to be discovered
     bool json = false;
 };
 // json_flag: add --json as a flag (bench takes --json OUT instead).
 void AddDdsOptions(CLI::App* sub, DdsOptions& options, bool json_flag = true);
-// Throws CLI::ValidationError for a bad transport.
+// Throws CLI::ValidationError for a bad transport, partition or region table.
 ClientConfig MakeClientConfig(const DdsOptions& options, const std::string& client_id = "");
 
 // Prints `j` (with --json) or `text`; returns the exit code for a status.

@@ -14,10 +14,38 @@ Participant::Participant(int domain, const std::string& name, const TransportCon
             (security.enabled ? " with DDS Security (a certificate, key, governance or "
                                 "permissions file was refused; the Fast DDS log above says which)"
                               : ""));
-    publisher_ = participant_->create_publisher(PUBLISHER_QOS_DEFAULT);
-    subscriber_ = participant_->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
-    if (!publisher_ || !subscriber_)
-        throw std::runtime_error("cannot create DDS publisher/subscriber");
+    AddGroup({}, {});
+}
+
+namespace {
+
+PartitionQosPolicy PartitionPolicy(const Partitions& partitions) {
+    PartitionQosPolicy policy;
+    for (const auto& name : partitions) policy.push_back(name.c_str());
+    return policy;
+}
+
+}  // namespace
+
+Participant::Group Participant::AddGroup(const Partitions& publish, const Partitions& subscribe) {
+    PublisherQos pub_qos = PUBLISHER_QOS_DEFAULT;
+    pub_qos.partition(PartitionPolicy(publish));
+    SubscriberQos sub_qos = SUBSCRIBER_QOS_DEFAULT;
+    sub_qos.partition(PartitionPolicy(subscribe));
+    auto* pub = participant_->create_publisher(pub_qos);
+    auto* sub = participant_->create_subscriber(sub_qos);
+    if (!pub || !sub) throw std::runtime_error("cannot create DDS publisher/subscriber");
+    publishers_.push_back(pub);
+    subscribers_.push_back(sub);
+    return static_cast<Group>(publishers_.size() - 1);
+}
+
+bool Participant::SetPublishPartitions(Group group, const Partitions& partitions) {
+    auto* pub = publishers_.at(static_cast<size_t>(group));
+    PublisherQos qos;
+    pub->get_qos(qos);
+    qos.partition(PartitionPolicy(partitions));
+    return pub->set_qos(qos) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
 }
 
 Participant::~Participant() {

@@ -22,6 +22,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "idl/dds/DdsConfig.hpp"
 #include "idl/dds/SafeType.hpp"
@@ -154,8 +155,16 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
     std::atomic<int> matched_{0};
 };
 
+// DDS partitions (PartitionQosPolicy) of a Publisher/Subscriber pair. Empty = the default
+// partition: such endpoints match only other default-partition endpoints.
+using Partitions = std::vector<std::string>;
+
 class Participant {
   public:
+    // Endpoint groups: group 0 is a Publisher and Subscriber in the default partition; AddGroup
+    // adds a pair in the given partitions (a writer reaches the readers sharing any of its
+    // publisher's partitions). Readers and writers are created in a group.
+    using Group = int;
     // Throws std::runtime_error if the participant cannot be created (start-up path). With
     // security enabled, denied writers and readers (permissions) throw from CreateWriter/Reader.
     Participant(int domain, const std::string& name, const TransportConfig& transport,
@@ -164,25 +173,35 @@ class Participant {
     Participant(const Participant&) = delete;
     Participant& operator=(const Participant&) = delete;
 
+    // Throws std::runtime_error if Fast DDS refuses the publisher or subscriber.
+    Group AddGroup(const Partitions& publish, const Partitions& subscribe);
+    // Moves the group's publisher (and with it every writer in it) to other partitions at run
+    // time (Publisher::set_qos; Partition is a mutable policy). Remote readers re-match after
+    // discovery has exchanged the writers' new QoS. False when Fast DDS refuses.
+    bool SetPublishPartitions(Group group, const Partitions& partitions);
+
     template <typename PubSub>
     std::unique_ptr<Writer<PubSub>> CreateWriter(const std::string& topic,
-                                                 const eprosima::fastdds::dds::DataWriterQos& qos) {
+                                                 const eprosima::fastdds::dds::DataWriterQos& qos,
+                                                 Group group = 0) {
         auto* t = GetTopic<PubSub>(topic);
-        auto* w = publisher_->create_datawriter(t, qos);
+        auto* pub = publishers_.at(static_cast<size_t>(group));
+        auto* w = pub->create_datawriter(t, qos);
         if (!w) throw std::runtime_error("cannot create DDS writer on topic " + topic);
-        return std::make_unique<Writer<PubSub>>(publisher_, w);
+        return std::make_unique<Writer<PubSub>>(pub, w);
     }
 
     template <typename PubSub>
     std::unique_ptr<Reader<PubSub>> CreateReader(
         const std::string& topic, const eprosima::fastdds::dds::DataReaderQos& qos,
         typename Reader<PubSub>::Callback callback,
-        typename Reader<PubSub>::UnmatchedCallback unmatched = nullptr) {
+        typename Reader<PubSub>::UnmatchedCallback unmatched = nullptr, Group group = 0) {
         auto* t = GetTopic<PubSub>(topic);
+        auto* sub = subscribers_.at(static_cast<size_t>(group));
         auto reader = std::make_unique<Reader<PubSub>>(std::move(callback), std::move(unmatched));
-        auto* r = subscriber_->create_datareader(t, qos, reader.get());
+        auto* r = sub->create_datareader(t, qos, reader.get());
         if (!r) throw std::runtime_error("cannot create DDS reader on topic " + topic);
-        reader->Attach(subscriber_, r);
+        reader->Attach(sub, r);
         return reader;
     }
 
@@ -204,8 +223,8 @@ class Participant {
     }
 
     eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
-    eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
-    eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+    std::vector<eprosima::fastdds::dds::Publisher*> publishers_;    // by group
+    std::vector<eprosima::fastdds::dds::Subscriber*> subscribers_;  // by group
     std::mutex mutex_;
     std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
 };
