@@ -55,6 +55,46 @@ class HookedSource : public testing::PoseOnlySource {
     }
 };
 
+// A topic type whose writer puts raw bytes on the wire (the CDR encapsulation header
+// included): what a broken or hostile peer can send under a coral type's name. `data` is a
+// std::vector<uint8_t>.
+template <typename PubSub>
+class RawBytesType : public PubSub {
+  public:
+    bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+        const auto& bytes = *static_cast<const std::vector<uint8_t>*>(data);
+        if (payload->max_size < bytes.size()) return false;
+        std::memcpy(payload->data, bytes.data(), bytes.size());
+        payload->length = static_cast<uint32_t>(bytes.size());
+        payload->encapsulation = CDR_LE;
+        return true;
+    }
+    std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+        const size_t n = static_cast<const std::vector<uint8_t>*>(data)->size();
+        return [n] { return static_cast<uint32_t>(n); };
+    }
+};
+
+// Malformed serializations of a valid message m: cut in half, an unknown encapsulation, its
+// first string's length made 4 GB, and a valid header followed by noise.
+template <typename PubSub>
+std::vector<std::vector<uint8_t>> MalformedSamples(const typename PubSub::type& m) {
+    PubSub type;
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(
+        type.getSerializedSizeProvider(const_cast<typename PubSub::type*>(&m))());
+    EXPECT_TRUE(type.serialize(const_cast<typename PubSub::type*>(&m), &payload));
+    const std::vector<uint8_t> good(payload.data, payload.data + payload.length);
+    std::vector<std::vector<uint8_t>> bad;
+    bad.emplace_back(good.begin(), good.begin() + good.size() / 2);
+    bad.push_back(good);
+    bad.back()[0] = bad.back()[1] = 0x7f;
+    bad.push_back(good);
+    std::memset(bad.back().data() + 4, 0xff, 4);
+    bad.emplace_back(good.begin(), good.begin() + 4);
+    for (int i = 0; i < 64; ++i) bad.back().push_back(static_cast<uint8_t>(37 * i + 11));
+    return bad;
+}
+
 class ServiceDefects : public ::testing::Test {
   protected:
     void SetUp() override {
@@ -352,6 +392,43 @@ TEST_F(ServiceDefects, ANaNDescriptorMapFileIsRefused) {
     EXPECT_NE(load.status.message().find("non-finite"), std::string::npos) << load.status.message();
     ExpectServes("r1", 6, 1000);
     EXPECT_TRUE(client_->SaveMap((dir_ / "maps" / "still.map").string(), 10s).get().status.ok());
+}
+
+// Issue 16: malformed serialized samples on the scan, camera and request topics (a peer that
+// writes raw bytes under coral's type names) are dropped by the readers (SafeType) and the
+// server serves the real robot next.
+TEST_F(ServiceDefects, MalformedSerializedSamplesAreDroppedAndTheServerServes) {
+    Start();
+    dds::Participant garbage(kDomain, "garbage-peer", Loopback());
+    const dds::Topics topics = dds::Topics::WithPrefix(config_.topic_prefix);
+    auto scans = garbage.CreateWriter<RawBytesType<msg::ScanWithPosePubSubType>>(
+        topics.scan, dds::ReliableWriterQos(64));
+    auto frames = garbage.CreateWriter<RawBytesType<msg::CameraFramePubSubType>>(
+        topics.camera, dds::ReliableWriterQos(64));
+    auto requests = garbage.CreateWriter<RawBytesType<msg::RecognizeRequestPubSubType>>(
+        topics.recognize_request, dds::ReliableWriterQos(64));
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while ((scans->MatchedReaders() == 0 || frames->MatchedReaders() == 0 ||
+            requests->MatchedReaders() == 0) &&
+           std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(10ms);
+    ASSERT_GT(requests->MatchedReaders(), 0);
+    msg::CameraFrame frame;
+    frame.robot_id("garbage-robot");
+    msg::RecognizeRequest request;
+    request.client_id("garbage");
+    request.robot_id("garbage-robot");
+    request.k(1);
+    auto write = [](auto& writer, std::vector<std::vector<uint8_t>> samples) {
+        for (int round = 0; round < 10; ++round)
+            for (auto& bytes : samples) EXPECT_TRUE(writer->raw()->write(&bytes));
+    };
+    write(scans,
+          MalformedSamples<msg::ScanWithPosePubSubType>(ScanMsg("garbage-robot", 1000, At(20, 0))));
+    write(frames, MalformedSamples<msg::CameraFramePubSubType>(frame));
+    write(requests, MalformedSamples<msg::RecognizeRequestPubSubType>(request));
+    ExpectServes("r1", 4, 1000);
+    ExpectServes("r1", 6, 2000);
 }
 
 // Item 7: the client overflowed sent + timeout for milliseconds::max() (an instant TIMEOUT) and
