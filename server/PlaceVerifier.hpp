@@ -15,7 +15,7 @@
 namespace coral::server {
 
 struct VerifyConfig {
-    int verify_k = 3;  // 0 = no verification (T_place_query identity, verified false)
+    int verify_k = 5;  // 0 = no verification (T_place_query identity, verified false)
     RegistrationOptions registration;
     VerificationConfig verification;
     double verified_confidence = 0.95;  // a verified match's confidence is at least this
