@@ -46,6 +46,7 @@ Status WriteLatencyCdf(const std::vector<LatencySamples>& series, const std::str
     c.y_label = "share of queries answered OK";
     c.log2_x = true;
     c.markers = false;
+    c.legend_bottom_right = true;
     for (double decade = std::pow(10.0, std::floor(std::log10(lo))); decade <= hi; decade *= 10)
         for (double m : {1.0, 2.0, 5.0})
             if (m * decade >= lo && m * decade <= hi) c.x_ticks.push_back(m * decade);

@@ -111,7 +111,11 @@ Status WriteLinePlot(const std::vector<double>& x, const std::vector<LineSeries>
             if (c.markers) cv::circle(img, p, 4, colour, cv::FILLED, cv::LINE_AA);
             last = p, have = true;
         }
-        const cv::Point at(plot.x + 15, plot.y + 22 + 22 * static_cast<int>(s));
+        const int n = static_cast<int>(series.size()), i = static_cast<int>(s);
+        const cv::Point at =
+            c.legend_bottom_right
+                ? cv::Point(plot.x + plot.width - 440, plot.y + plot.height - 12 - 22 * (n - 1 - i))
+                : cv::Point(plot.x + 15, plot.y + 22 + 22 * i);
         cv::line(img, at + cv::Point(0, -4), at + cv::Point(30, -4), colour, 2, cv::LINE_AA);
         draw::Text(img, series[s].label, at + cv::Point(36, 0), 0.45);
     }

@@ -15,10 +15,11 @@ struct LineSeries {
 
 struct LinePlotConfig {
     std::string title, x_label, y_label;
-    bool log2_x = false;          // x values > 0 spaced by their log2 (1, 2, 4, 8, 16 evenly)
-    bool log10_y = false;         // values <= 0 are then left out (gaps)
-    bool markers = true;          // a dot at every point (off for dense curves such as a CDF)
-    std::vector<double> x_ticks;  // labelled x grid lines; empty = one at every x value
+    bool log2_x = false;               // x values > 0 spaced by their log2 (1, 2, 4, 8, 16 evenly)
+    bool log10_y = false;              // values <= 0 are then left out (gaps)
+    bool markers = true;               // a dot at every point (off for dense curves such as a CDF)
+    bool legend_bottom_right = false;  // where rising curves (a CDF) leave room; else top left
+    std::vector<double> x_ticks;       // labelled x grid lines; empty = one at every x value
     int width = 900, height = 560;
 };
 
