@@ -113,14 +113,16 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
         const Eigen::Isometry3d T_world_lidar = (o.odometry && frame->T_world_lidar_odom)
                                                     ? *frame->T_world_lidar_odom
                                                     : frame->T_world_lidar;
+        // The scan first: its pose picks the partitions in a fleet (docs/fleet.md), so the camera
+        // frame after it reaches the server(s) that pose selects.
+        coral::Status s = client.PublishScan(robot, frame->cloud, T_world_lidar, stamp);
+        if (!s.ok()) std::cerr << "coral-client: " << robot << ": scan: " << s.ToString() << "\n";
         if (!frame->image.empty()) {
-            coral::Status s = client.PublishCamera(robot, frame->image, frame->intrinsics,
-                                                   frame->T_lidar_camera, stamp);
+            s = client.PublishCamera(robot, frame->image, frame->intrinsics, frame->T_lidar_camera,
+                                     stamp);
             if (!s.ok())
                 std::cerr << "coral-client: " << robot << ": camera: " << s.ToString() << "\n";
         }
-        coral::Status s = client.PublishScan(robot, frame->cloud, T_world_lidar, stamp);
-        if (!s.ok()) std::cerr << "coral-client: " << robot << ": scan: " << s.ToString() << "\n";
         if ((step + 1) % std::max(1, o.query_every) == 0) {
             waiting.push_back(
                 {index, frame->T_world_lidar.translation(),
