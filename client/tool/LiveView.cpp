@@ -70,12 +70,7 @@ Result<int> WriteLiveViews(const std::string& dataset_dir, const std::string& ru
     if (ec) return Status::BadInput("--view " + o.dir + ": " + ec.message());
     // The map's window and sampling, so the two elevation images compare cell for cell.
     ObservationConfig config;
-    config.image.rows = window.rows;
-    config.image.cols = window.cols;
-    config.image.cell_size_m = window.cell_size_m;
-    config.image.forward = window.forward;
-    config.image.min_height_m = window.min_height_m;
-    config.image.max_height_m = window.max_height_m;
+    config.image = ConfigOf(window);
     config.GrowMapToWindow();
     DatasetObservationOptions options;
     options.accumulate_scans = o.accumulate_scans;
