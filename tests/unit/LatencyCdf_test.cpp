@@ -8,6 +8,7 @@
 
 #include "common/eval/LatencyCdf.hpp"
 #include "common/eval/PlotDraw.hpp"
+#include "tests/unit/PixelCount.hpp"
 
 namespace coral {
 namespace {
@@ -33,16 +34,8 @@ TEST(LatencyCdf, DrawsOneCurvePerSeries) {
     ASSERT_TRUE(WriteLatencyCdf({{"all", fast, 200}, {"r1", slow, 250}}, "test", png).ok());
     const cv::Mat img = cv::imread(png);
     ASSERT_FALSE(img.empty());
-    for (size_t i = 0; i < 2; ++i) {
-        int n = 0;
-        const cv::Scalar c = draw::Colour(i);
-        for (int r = 0; r < img.rows; ++r)
-            for (int col = 0; col < img.cols; ++col) {
-                const cv::Vec3b p = img.at<cv::Vec3b>(r, col);
-                n += p[0] == c[0] && p[1] == c[1] && p[2] == c[2];
-            }
-        EXPECT_GT(n, 300) << "series " << i;
-    }
+    for (size_t i = 0; i < 2; ++i)
+        EXPECT_GT(testing::PixelsOfColour(img, draw::Colour(i)), 300) << "series " << i;
     std::filesystem::remove(png);
 }
 

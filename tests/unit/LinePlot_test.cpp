@@ -8,19 +8,12 @@
 
 #include "common/eval/LinePlot.hpp"
 #include "common/eval/PlotDraw.hpp"
+#include "tests/unit/PixelCount.hpp"
 
 namespace coral {
 namespace {
 
-int PixelsOfColour(const cv::Mat& img, const cv::Scalar& bgr) {
-    int n = 0;
-    for (int r = 0; r < img.rows; ++r)
-        for (int c = 0; c < img.cols; ++c) {
-            const cv::Vec3b p = img.at<cv::Vec3b>(r, c);
-            if (p[0] == bgr[0] && p[1] == bgr[1] && p[2] == bgr[2]) ++n;
-        }
-    return n;
-}
+using testing::PixelsOfColour;
 
 TEST(LinePlot, DrawsEachSeriesInItsColour) {
     const std::string png =

@@ -8,19 +8,12 @@
 
 #include "common/eval/MapOverview.hpp"
 #include "common/eval/PlotDraw.hpp"
+#include "tests/unit/PixelCount.hpp"
 
 namespace coral {
 namespace {
 
-int Pixels(const cv::Mat& img, const cv::Scalar& bgr) {
-    int n = 0;
-    for (int r = 0; r < img.rows; ++r)
-        for (int c = 0; c < img.cols; ++c) {
-            const cv::Vec3b p = img.at<cv::Vec3b>(r, c);
-            n += p[0] == bgr[0] && p[1] == bgr[1] && p[2] == bgr[2];
-        }
-    return n;
-}
+using testing::PixelsOfColour;
 
 PlaceMap TwoRuns() {
     PlaceMap map;
@@ -48,10 +41,10 @@ TEST(MapOverview, DrawsPlacesByRunAndQueriesByOutcome) {
     ASSERT_TRUE(WriteMapOverview(TwoRuns(), q, {"test", 600}, png).ok());
     const cv::Mat img = cv::imread(png);
     ASSERT_FALSE(img.empty());
-    EXPECT_GT(Pixels(img, draw::Colour(0)), 200);  // run 00's dots
-    EXPECT_GT(Pixels(img, draw::Colour(1)), 200);  // run 01's dots
-    EXPECT_GT(Pixels(img, {40, 40, 220}), 300);    // three misses, each a line across 58 m
-    EXPECT_GT(Pixels(img, {60, 170, 40}), 20);     // six short hit lines
+    EXPECT_GT(PixelsOfColour(img, draw::Colour(0)), 200);  // run 00's dots
+    EXPECT_GT(PixelsOfColour(img, draw::Colour(1)), 200);  // run 01's dots
+    EXPECT_GT(PixelsOfColour(img, {40, 40, 220}), 300);    // three misses, each a line across 58 m
+    EXPECT_GT(PixelsOfColour(img, {60, 170, 40}), 20);     // six short hit lines
     // Run 01 (y = 60 m) is drawn above run 00 (north up): its colour's mean row is smaller.
     auto mean_row = [&](const cv::Scalar& bgr) {
         double sum = 0, n = 0;
