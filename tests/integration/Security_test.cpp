@@ -222,6 +222,35 @@ class SecurityLargeSample : public ::testing::TestWithParam<dds::TransportKind> 
 fs::path SecurityLargeSample::dir_;
 bool SecurityLargeSample::keystore_ok_ = false;
 
+// make-keystore --revoke refuses a folder without a CA, no names and an unknown enclave, naming
+// what is wrong, and writes nothing.
+TEST(MakeKeystore, RevokeRefusesWhatItCannotRevoke) {
+    if (!HaveOpenssl()) GTEST_SKIP() << "openssl not found: scripts/make-keystore needs it";
+    const fs::path ks = fs::temp_directory_path() / ("coral_revoke_" + std::to_string(::getpid()));
+    fs::remove_all(ks);
+    const std::string script = KeystoreScript().string() + " --dir " + ks.string();
+    const std::string log = (ks.string() + ".log");
+    auto run = [&](const std::string& args) {
+        return Shell(script + args + " > " + log + " 2>&1");
+    };
+    auto said = [&] {
+        std::ifstream in(log);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    EXPECT_NE(run(" --revoke robot-1"), 0);
+    EXPECT_NE(said().find("no CA"), std::string::npos) << said();
+    ASSERT_EQ(run(" robot-1"), 0) << said();
+    EXPECT_NE(run(" --revoke"), 0);
+    EXPECT_NE(said().find("needs enclave names"), std::string::npos) << said();
+    EXPECT_NE(run(" --revoke nobody"), 0);
+    EXPECT_NE(said().find("no enclave"), std::string::npos) << said();
+    EXPECT_FALSE(fs::exists(ks / "public" / "crl.pem"));
+    EXPECT_EQ(run(" --revoke robot-1"), 0) << said();
+    EXPECT_TRUE(fs::exists(ks / "enclaves" / "robot-1" / "crl.pem"));
+    fs::remove_all(ks);
+    fs::remove(log);
+}
+
 TEST_P(SecurityLargeSample, SizesAround64KBAndOneMBArriveEncrypted) {
     if (!HaveOpenssl()) {
         GTEST_SKIP() << "openssl not found: scripts/make-keystore needs it";
