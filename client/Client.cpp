@@ -10,15 +10,14 @@
 #include <thread>
 
 #include "client/Pack.hpp"
+#include "client/ReplyConvert.hpp"
 #include "coralPubSubTypes.h"
 #include "idl/convert/MsgConvert.hpp"
-#include "idl/convert/StatusConvert.hpp"
 #include "idl/dds/Participant.hpp"
 #include "idl/dds/Topics.hpp"
 
 namespace coral {
 
-namespace msg = coral::msg;
 using SteadyClock = std::chrono::steady_clock;
 using eprosima::fastrtps::rtps::SampleIdentity;
 
@@ -48,22 +47,6 @@ SteadyClock::time_point SaturatingAdd(SteadyClock::time_point t, std::chrono::mi
 
 double MsBetween(SteadyClock::time_point a, SteadyClock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-PlaceMatchResult MatchFromMsg(const msg::PlaceMatch& m) {
-    PlaceMatchResult r;
-    r.place_id = static_cast<int>(m.place_id());
-    r.distance = m.distance();
-    r.confidence = m.confidence();
-    r.accepted = m.accepted();
-    auto pose = msgconv::PoseFromMsg(m.T_world_place());
-    if (pose.ok()) r.T_world_place = *pose;
-    r.source_run = m.source_run();
-    r.source_frame = static_cast<int>(m.source_frame());
-    auto relative = msgconv::PoseFromMsg(m.T_place_query());
-    if (relative.ok()) r.T_place_query = *relative;
-    r.verified = m.verified();
-    return r;
 }
 
 }  // namespace
@@ -127,23 +110,10 @@ struct Client::Impl {
         auto it = recognize_pending.find(m.request_id());
         if (it == recognize_pending.end()) return;  // already timed out, or a duplicate
         if (!IdentityMatches(it->second.identity, info.related_sample_identity)) return;
-        RecognizeResult r;
-        r.replied = true;
-        r.request_id = m.request_id();
-        r.status = coral::Status(msgconv::StatusCodeFromMsg(m.status()), m.message());
         const std::string writer = dds::ParticipantOf(info.sample_identity.writer_guid());
         const auto known = server_of_participant.find(writer);
         const std::string server = known == server_of_participant.end() ? writer : known->second;
-        r.servers = {server};
-        for (const auto& match : m.matches()) {
-            r.matches.push_back(MatchFromMsg(match));
-            r.matches.back().server_id = server;
-        }
-        r.map_version = m.map_version();
-        const auto& t = m.timing();
-        r.server = {t.queue_ms(),  t.elevation_ms(), t.network_ms(),
-                    t.search_ms(), t.total_ms(),     static_cast<int>(t.batch_size()),
-                    t.verify_ms()};
+        RecognizeResult r = client::RecognizeResultFromMsg(m, it->second.k, server);
         r.latency_ms = MsBetween(it->second.sent, now);
         auto& pending = it->second;
         if (pending.expected > 1) {
@@ -164,13 +134,7 @@ struct Client::Impl {
         auto it = map_pending.find(m.request_id());
         if (it == map_pending.end()) return;
         if (!IdentityMatches(it->second.identity, info.related_sample_identity)) return;
-        MapResult r;
-        r.replied = true;
-        r.status = coral::Status(msgconv::StatusCodeFromMsg(m.status()), m.message());
-        r.map_version = m.map_version();
-        r.num_places = m.num_places();
-        r.model_fingerprint = m.model_fingerprint();
-        r.map_path = m.map_path();
+        MapResult r = client::MapResultFromMsg(m);
         auto promise = std::move(it->second.promise);
         map_pending.erase(it);
         lock.unlock();
@@ -178,23 +142,10 @@ struct Client::Impl {
     }
 
     void OnStatus(const msg::ServerStatus& m, const dds::SampleInfo& info) {
-        ServerStatusInfo s;
-        s.server_id = m.server_id();
-        s.uptime_s = m.uptime_s();
-        s.map_version = m.map_version();
-        s.num_places = m.num_places();
-        s.model_fingerprint = m.model_fingerprint();
-        s.robots = m.robots();
-        s.queue_depth = m.queue_depth();
-        s.queue_capacity = m.queue_capacity();
-        s.p50_ms = m.latency().p50_ms();
-        s.p90_ms = m.latency().p90_ms();
-        s.p99_ms = m.latency().p99_ms();
-        s.max_ms = m.latency().max_ms();
-        s.latency_count = m.latency().count();
-        s.requests_total = m.requests_total();
-        s.rejected_total = m.rejected_total();
-        s.max_deadline_ms = m.max_deadline_ms();
+        // A status the client cannot use is ignored: the server's next one may be better.
+        Result<ServerStatusInfo> converted = client::ServerStatusFromMsg(m);
+        if (!converted.ok()) return;
+        ServerStatusInfo s = std::move(converted).value();
         s.received = SteadyClock::now();
         {
             std::lock_guard<std::mutex> lock(mutex);

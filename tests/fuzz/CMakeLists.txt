@@ -18,6 +18,10 @@ coral_set_warnings(coral_fuzz_messages)
 foreach(name IN ITEMS ScanWithPose CameraFrame RecognizeRequest MapRequest)
   set(DEPS_${name} coral_fuzz_messages)
 endforeach()
+# What the client receives: its reply conversion (client/ReplyConvert.cpp) and MergeReplies.
+foreach(name IN ITEMS RecognizeReply MapReply ServerStatus)
+  set(DEPS_${name} coral_client)
+endforeach()
 set(DEPS_PlaceMap coral_map)
 set(DEPS_ElevationYaml coral_elevation)
 

@@ -92,6 +92,93 @@ void RequestSeeds(const fs::path& recognize, const fs::path& map) {
     }
 }
 
+// What the client receives: a served reply with a verified match (relative pose) and a plain
+// one, a refusal, map replies and a status, as a server writes them, and replies with a status
+// code this client does not know.
+void ReplySeeds(const fs::path& recognize, const fs::path& map, const fs::path& status) {
+    msg::RecognizeReply r;
+    r.client_id("client-1");
+    r.request_id(5);  // the harness asks for k = request_id % 128
+    r.robot_id("robot-1");
+    r.status(msg::STATUS_OK);
+    r.map_version(3);
+    for (int i = 0; i < 2; ++i) {
+        msg::PlaceMatch p;
+        p.place_id(static_cast<uint32_t>(10 + i));
+        p.distance(0.25f + 0.5f * i);
+        p.confidence(i ? 0.2f : 0.97f);
+        p.accepted(i == 0);
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.translate(Eigen::Vector3d(10.0 * i, 2, 0))
+            .rotate(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
+        p.T_world_place(msgconv::PoseToMsg(T));
+        p.source_run("run-a");
+        p.source_frame(static_cast<uint32_t>(40 + i));
+        Eigen::Isometry3d T_place_query = Eigen::Isometry3d::Identity();
+        if (i == 0) {
+            T_place_query.translate(Eigen::Vector3d(0.5, -0.2, 0))
+                .rotate(Eigen::AngleAxisd(-0.1, Eigen::Vector3d::UnitZ()));
+            p.verified(true);
+        }
+        p.T_place_query(msgconv::PoseToMsg(T_place_query));
+        r.matches().push_back(p);
+    }
+    msg::Timing t;
+    t.queue_ms(0.5f);
+    t.elevation_ms(3.0f);
+    t.network_ms(12.0f);
+    t.search_ms(0.2f);
+    t.verify_ms(4.0f);
+    t.total_ms(20.0f);
+    t.batch_size(2);
+    r.timing(t);
+    Put(recognize, "served", fuzz::SerializeCdr<msg::RecognizeReplyPubSubType>(r));
+    r.matches({});
+    r.status(msg::STATUS_NOT_READY);
+    r.message("robot robot-1 has no scans yet");
+    Put(recognize, "not-ready", fuzz::SerializeCdr<msg::RecognizeReplyPubSubType>(r));
+    r.status(static_cast<msg::StatusCode>(1000));  // a newer server's code
+    r.message("from a newer server");
+    Put(recognize, "unknown-status", fuzz::SerializeCdr<msg::RecognizeReplyPubSubType>(r));
+
+    msg::MapReply m;
+    m.client_id("admin");
+    m.request_id(3);
+    m.status(msg::STATUS_OK);
+    m.map_version(4);
+    m.num_places(120);
+    m.model_fingerprint("0123456789abcdef");
+    m.map_path("/tmp/coral-fuzz-maps/a.map");
+    Put(map, "loaded", fuzz::SerializeCdr<msg::MapReplyPubSubType>(m));
+    m.status(msg::STATUS_DENIED);
+    m.message("path /etc/a.map is outside the allowed folders");
+    Put(map, "denied", fuzz::SerializeCdr<msg::MapReplyPubSubType>(m));
+    m.status(static_cast<msg::StatusCode>(1000));
+    Put(map, "unknown-status", fuzz::SerializeCdr<msg::MapReplyPubSubType>(m));
+
+    msg::ServerStatus s;
+    s.server_id("coral-server");
+    s.stamp(msgconv::TimeToMsg(1700000000123456789));
+    s.uptime_s(12.5);
+    s.map_version(4);
+    s.num_places(120);
+    s.model_fingerprint("0123456789abcdef");
+    s.robots({"robot-1", "/fleet/robot_2"});
+    s.queue_depth(1);
+    s.queue_capacity(64);
+    msg::LatencyStats l;
+    l.p50_ms(20.f);
+    l.p90_ms(30.f);
+    l.p99_ms(45.f);
+    l.max_ms(50.f);
+    l.count(300);
+    s.latency(l);
+    s.requests_total(310);
+    s.rejected_total(10);
+    s.max_deadline_ms(60000);
+    Put(status, "status", fuzz::SerializeCdr<msg::ServerStatusPubSubType>(s));
+}
+
 void MapSeed(const fs::path& out) {
     PlaceMap map;
     map.descriptor_dim = 4;
@@ -162,6 +249,7 @@ int main(int argc, char** argv) {
         ScanSeeds(out / "ScanWithPose");
         CameraSeeds(out / "CameraFrame");
         RequestSeeds(out / "RecognizeRequest", out / "MapRequest");
+        ReplySeeds(out / "RecognizeReply", out / "MapReply", out / "ServerStatus");
         MapSeed(out / "PlaceMap");
         ModelSeed(out / "ModelFile");
         Put(out / "ServerYaml", "server.yaml", ReadText(configs / "server.yaml"));
