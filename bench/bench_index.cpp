@@ -1,7 +1,9 @@
 // Place index benchmark: build time, query time and top-1 agreement with exact search for
-// linear / kd-forest / k-means indexes on route-like synthetic descriptor maps (1 thread).
+// linear / inverted-file / kd-forest / k-means indexes on route-like synthetic descriptor maps
+// (1 thread).
 // Times are thread CPU seconds (robust on a shared machine; wall time is higher under load).
 //   bench_index [--sizes 10000,100000] [--queries 1000] [--sweep] [--step 0.02] [--noise 0.01]
+//               [--ivf lists:probes,...]   (only these inverted files)
 // --sweep also tries other k-means branchings / iterations and check counts.
 #include <unistd.h>
 #include <cstdio>
@@ -34,6 +36,24 @@ struct Variant {
     coral::IndexConfig config;
 };
 
+// --ivf lists:probes,...: only these inverted files (lists 0 = sqrt(places)).
+std::vector<Variant> IvfVariants(const std::string& list) {
+    std::vector<Variant> v;
+    std::stringstream items(list);
+    for (std::string item; std::getline(items, item, ',');) {
+        int lists = 0, probes = 0;
+        if (std::sscanf(item.c_str(), "%d:%d", &lists, &probes) != 2) continue;
+        coral::IndexConfig c;
+        c.kind = "ivf";
+        c.ivf_lists = lists;
+        c.ivf_probes = probes;
+        v.push_back({"ivf " + (lists > 0 ? std::to_string(lists) : std::string("sqrt(n)")) +
+                         " cells, " + std::to_string(probes) + " probes",
+                     c});
+    }
+    return v;
+}
+
 std::vector<Variant> Variants(bool sweep, const std::string& kmeans_list) {
     std::vector<Variant> v;
     auto add = [&v](std::string label, std::string kind, int branching, int iterations, int trees,
@@ -46,6 +66,12 @@ std::vector<Variant> Variants(bool sweep, const std::string& kmeans_list) {
         c.checks = checks;
         v.push_back({label, c});
     };
+    for (int probes : {4, 8, 16}) {
+        coral::IndexConfig c;
+        c.kind = "ivf";
+        c.ivf_probes = probes;
+        v.push_back({"ivf sqrt(n) cells, " + std::to_string(probes) + " probes", c});
+    }
     add("kdtree t8 c1024", "kdtree", 32, 11, 8, 1024);
     add("kdtree t8 c4096", "kdtree", 32, 11, 8, 4096);
     add("kmeans b32 i11 c1024 (FACTS 9)", "kmeans", 32, 11, 8, 1024);
@@ -82,7 +108,7 @@ int main(int argc, char** argv) {
     std::vector<size_t> sizes = {10000, 100000};
     size_t num_queries = 1000;
     bool sweep = false;
-    std::string kmeans_list;
+    std::string kmeans_list, ivf_list;
     coral::SyntheticRouteConfig route;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -100,12 +126,14 @@ int main(int argc, char** argv) {
             route.query_noise_per_dim = std::atof(argv[++i]);
         } else if (a == "--kmeans" && has_value) {
             kmeans_list = argv[++i];
+        } else if (a == "--ivf" && has_value) {
+            ivf_list = argv[++i];
         } else if (a == "--sweep") {
             sweep = true;
         } else {
             std::fprintf(stderr,
                          "usage: %s [--sizes N,N,...] [--queries Q] [--sweep] [--kmeans b:i:c,...] "
-                         "[--step S] [--noise S]\n",
+                         "[--ivf lists:probes,...] [--step S] [--noise S]\n",
                          argv[0]);
             return 2;
         }
@@ -131,7 +159,8 @@ int main(int argc, char** argv) {
         std::printf("%-9zu %-32s %10.2f %12.3f %10.4f %10s %10s\n", n, "linear (exact)", lin_build,
                     lin_query, 1.0, "-", "-");
         std::fflush(stdout);
-        for (const Variant& v : Variants(sweep, kmeans_list)) {
+        for (const Variant& v :
+             ivf_list.empty() ? Variants(sweep, kmeans_list) : IvfVariants(ivf_list)) {
             coral::PlaceIndex index(v.config);
             t0 = Clock::now();
             const coral::Status s = index.Build(places, route.dim);

@@ -20,9 +20,11 @@ map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused
 allowed_map_dirs: [maps]
 map_operations: [load, save, add_current, info]
 index:
-  kind: auto                     # auto | linear | kmeans | kdtree
-  auto_flann_min_places: 20000
-  checks: 1024
+  kind: auto                     # auto (linear, the inverted file from auto_flann_min_places on) |
+  auto_flann_min_places: 20000   # linear | ivf | kmeans | kdtree (docs/map.md)
+  ivf_lists: 0                   # inverted-file cells; 0 = 2 sqrt(places)
+  ivf_probes: 8                  # cells scanned per query
+  checks: 1024                   # FLANN kmeans / kdtree only
 elevation:                       # common/elevation (docs/elevation.md); the image window (rows, cols,
   image: {}                      # cell_size_m, forward) always comes from the model file
 queue:

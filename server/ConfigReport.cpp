@@ -78,6 +78,8 @@ void Index(YAML::Emitter& out, const IndexConfig& c) {
     Key(out, "kmeans_iterations", c.kmeans_iterations);
     Key(out, "checks", c.checks);
     out << YAML::EndMap;
+    Key(out, "ivf_lists", c.ivf_lists);
+    Key(out, "ivf_probes", c.ivf_probes);
 }
 
 void Elevation(YAML::Emitter& out, const ObservationConfig& c) {

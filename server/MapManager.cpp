@@ -170,6 +170,21 @@ Result<int> MapManager::AddPlace(Place place, const GeometryWindow& window) {
     }
     map.places.push_back(std::move(place));
     const int id = static_cast<int>(map.places.size()) - 1;
+    if (old && old->index.size() > 0 && old->index.size() + 1 == map.places.size()) {
+        // The old index copied and the place added to it: an inverted file files it into its
+        // nearest cell instead of training again over a map of a million places.
+        Result<PlaceIndex> index = old->index.Copy();
+        if (!index.ok())
+            return Status::Internal("cannot index the map: " + index.status().message());
+        if (Status s = index->Add({map.places.back().descriptor}); !s.ok())
+            return Status::Internal("cannot index the map: " + s.message());
+        auto next = std::make_shared<ServedMap>(index_config_);
+        next->index = std::move(index).value();
+        next->map = std::move(map);
+        next->path = old->path;
+        Swap(std::move(next));
+        return id;
+    }
     auto prepared = Prepare(std::move(map), "");  // index built in memory
     if (!prepared.ok()) return prepared.status();
     (*prepared)->path = old ? old->path : std::string();

@@ -90,12 +90,15 @@ void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
 
 void ReadIndex(const YAML::Node& n, IndexConfig& c) {
     CheckKeys(n, "index",
-              {"kind", "auto_flann_min_places", "kmeans_branching", "kmeans_iterations", "checks"});
+              {"kind", "auto_flann_min_places", "kmeans_branching", "kmeans_iterations", "checks",
+               "ivf_lists", "ivf_probes"});
     Read(n, "kind", "index", c.kind);
     Read(n, "auto_flann_min_places", "index", c.auto_flann_min_places);
     Read(n, "kmeans_branching", "index", c.kmeans_branching);
     Read(n, "kmeans_iterations", "index", c.kmeans_iterations);
     Read(n, "checks", "index", c.checks);
+    Read(n, "ivf_lists", "index", c.ivf_lists);
+    Read(n, "ivf_probes", "index", c.ivf_probes);
 }
 
 void ReadQueue(const YAML::Node& n, QueueConfig& c) {
@@ -180,6 +183,7 @@ Status ValidateServerConfig(const ServerConfig& c) {
         return bad("sessions.max_per_participant must be at least 1");
     if (!(c.sessions.probation_s >= 0)) return bad("sessions.probation_s must be >= 0");
     if (c.map_max_bytes < 1024) return bad("map_max_bytes must be at least 1024");
+    if (Status s = c.index.Validate(); !s.ok()) return bad(s.message());
     if (!(c.status_period_s > 0)) return bad("status_period_s must be positive");
     if (c.verification.verify_k < 0 || c.verification.verify_k > 64)
         return bad("verification.verify_k must lie in 0..64");

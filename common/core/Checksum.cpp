@@ -28,11 +28,42 @@ const Tables& T() {
     return tables;
 }
 
+#if defined(__x86_64__)
+// The SSE4.2 crc32 instruction computes the same CRC-32C (same reflected polynomial, no
+// inversions of its own) at 8 bytes per instruction: about 4x the tables' rate, which is what a
+// multi-gigabyte map file needs to load in seconds.
+__attribute__((target("sse4.2"))) uint32_t Crc32cHardware(const unsigned char* p, size_t size,
+                                                          uint32_t crc) {
+    uint64_t c = crc;
+    for (; size >= 8; p += 8, size -= 8) {
+        uint64_t v;
+        std::memcpy(&v, p, 8);
+        c = __builtin_ia32_crc32di(c, v);
+    }
+    auto c32 = static_cast<uint32_t>(c);
+    while (size--) c32 = __builtin_ia32_crc32qi(c32, *p++);
+    return c32;
+}
+
+bool HasCrcInstruction() {
+    static const bool has = __builtin_cpu_supports("sse4.2");
+    return has;
+}
+#endif
+
 }  // namespace
 
 uint32_t Crc32c(const void* data, size_t size, uint32_t crc) {
-    const Tables& t = T();
+#if defined(__x86_64__)
+    if (HasCrcInstruction())
+        return ~Crc32cHardware(static_cast<const unsigned char*>(data), size, ~crc);
+#endif
+    return Crc32cTables(data, size, crc);
+}
+
+uint32_t Crc32cTables(const void* data, size_t size, uint32_t crc) {
     const auto* p = static_cast<const unsigned char*>(data);
+    const Tables& t = T();
     crc = ~crc;
     while (size >= 8) {
         uint32_t lo, hi;

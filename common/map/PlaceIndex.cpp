@@ -13,6 +13,7 @@
 #include "common/core/InputFile.hpp"
 #include "common/map/BinaryIo.hpp"
 #include "common/map/Flann.hpp"
+#include "common/map/InvertedFile.hpp"
 
 namespace coral {
 namespace {
@@ -26,18 +27,20 @@ constexpr uint32_t kIndexVersion = 1;
 struct IndexFileHeader {
     char magic[8];
     uint32_t version;
-    uint32_t kind;  // 1 = kmeans, 2 = kdtree
+    uint32_t kind;  // 1 = kmeans, 2 = kdtree, 3 = ivf
     uint32_t dim;
     uint32_t descriptors_crc;
     uint64_t count;
-    uint64_t blob_size;  // FLANN's serialised index, then a CRC-32C over the whole file
+    uint64_t blob_size;  // the serialised index, then a CRC-32C over the whole file
 };
 static_assert(sizeof(IndexFileHeader) == 40);
 
 uint32_t KindCode(const std::string& kind) {
-    return kind == "kmeans" ? 1 : kind == "kdtree" ? 2 : 0;
+    return kind == "kmeans" ? 1 : kind == "kdtree" ? 2 : kind == "ivf" ? 3 : 0;
 }
-std::string KindName(uint32_t code) { return code == 1 ? "kmeans" : code == 2 ? "kdtree" : "?"; }
+std::string KindName(uint32_t code) {
+    return code == 1 ? "kmeans" : code == 2 ? "kdtree" : code == 3 ? "ivf" : "?";
+}
 
 // Top-k of squared distances, nearest first, as L2 distances.
 std::vector<Match> TopK(const float* dist2, size_t n, int k) {
@@ -54,37 +57,79 @@ std::vector<Match> TopK(const float* dist2, size_t n, int k) {
 
 }  // namespace
 
+Status IndexConfig::Validate() const {
+    if (kind != "auto" && kind != "linear" && kind != "ivf" && kind != "kmeans" && kind != "kdtree")
+        return Status::BadInput("index.kind '" + kind +
+                                "' (use auto, linear, ivf, kmeans, kdtree)");
+    if (auto_flann_min_places < 1)
+        return Status::BadInput("index.auto_flann_min_places must be >= 1");
+    if (kmeans_branching < 2) return Status::BadInput("index.kmeans_branching must be >= 2");
+    if (kmeans_iterations < -1)
+        return Status::BadInput("index.kmeans_iterations must be >= -1 (-1: until it converges)");
+    if (kdtree_trees < 1) return Status::BadInput("index.kdtree_trees must be >= 1");
+    if (checks < 1) return Status::BadInput("index.checks must be >= 1");
+    if (ivf_lists < 0)
+        return Status::BadInput("index.ivf_lists must be >= 0 (0: sqrt of the places)");
+    if (ivf_probes < 1) return Status::BadInput("index.ivf_probes must be >= 1");
+    return Status::Ok();
+}
+
 struct PlaceIndex::Impl {
     IndexConfig config;
     int dim = 0;
     size_t n = 0;
-    std::vector<float> data;   // n x dim, row-major; FLANN points into it
+    // n x dim, row-major, for exact search and FLANN (which points into it); an inverted file
+    // keeps the descriptors in its cells instead, and this stays empty.
+    std::vector<float> data;
     Eigen::VectorXf sq_norms;  // |d_i|^2 for the exact search
+    uint32_t crc = 0;          // CRC-32C of the n descriptors, in order (saved with the index)
     std::string kind = "linear";
     std::unique_ptr<FlannIndex> flann;
+    std::unique_ptr<InvertedFile> ivf;
 
-    Status Assign(size_t count, int d, const std::function<const Descriptor&(size_t)>& get) {
+    using Get = std::function<const Descriptor&(size_t)>;
+
+    // Every descriptor has length d; their CRC, without copying them.
+    static Status CheckAll(size_t count, int d, const Get& get, uint32_t& crc_out) {
         if (d <= 0) return Status::BadInput("descriptor dimension must be positive");
-        std::vector<float> buf(count * static_cast<size_t>(d));
+        uint32_t c = 0;
         for (size_t i = 0; i < count; ++i) {
             const Descriptor& desc = get(i);
             if (static_cast<int>(desc.size()) != d)
                 return Status::BadInput("descriptor " + std::to_string(i) + " has length " +
                                         std::to_string(desc.size()) + ", expected " +
                                         std::to_string(d));
-            std::copy(desc.begin(), desc.end(), buf.begin() + i * d);
+            c = Crc32c(desc.data(), desc.size() * sizeof(float), c);
         }
+        crc_out = c;
+        return Status::Ok();
+    }
+
+    Status Assign(size_t count, int d, const Get& get) {
+        uint32_t c = 0;
+        if (Status s = CheckAll(count, d, get, c); !s.ok()) return s;
+        std::vector<float> buf(count * static_cast<size_t>(d));
+        for (size_t i = 0; i < count; ++i)
+            std::copy(get(i).begin(), get(i).end(), buf.begin() + i * d);
         flann.reset();
+        ivf.reset();
         data = std::move(buf);
         dim = d;
         n = count;
+        crc = c;
         sq_norms = Eigen::Map<const RowMatrix>(data.data(), n, dim).rowwise().squaredNorm();
         return Status::Ok();
     }
 
+    // The inverted file holds the descriptors from here on.
+    void DropRows() {
+        std::vector<float>().swap(data);
+        sq_norms.resize(0);
+    }
+
     std::string WantedKind() const {
         if (config.kind != "auto") return config.kind;
-        return n >= static_cast<size_t>(std::max(config.auto_flann_min_places, 1)) ? "kmeans"
+        return n >= static_cast<size_t>(std::max(config.auto_flann_min_places, 1)) ? "ivf"
                                                                                    : "linear";
     }
 
@@ -98,15 +143,29 @@ struct PlaceIndex::Impl {
             m, flann::KDTreeIndexParams(config.kdtree_trees));
     }
 
+    InvertedFileConfig IvfConfig() const {
+        InvertedFileConfig c;
+        c.lists = config.ivf_lists;
+        c.probes = config.ivf_probes;
+        c.seed = config.seed;
+        return c;
+    }
+
     Status BuildIndex() {
         flann.reset();
+        ivf.reset();
         kind = WantedKind();
-        if (kind != "linear" && kind != "kmeans" && kind != "kdtree")
-            return Status::BadInput("index kind '" + config.kind +
-                                    "' (use auto, linear, kmeans, kdtree)");
+        if (Status s = config.Validate(); !s.ok()) return s;
         // A tree over fewer places than one k-means branch is pointless; search exactly.
         if (kind == "linear" || n < static_cast<size_t>(std::max(config.kmeans_branching, 2))) {
             kind = "linear";
+            return Status::Ok();
+        }
+        if (kind == "ivf") {
+            auto built = std::make_unique<InvertedFile>();
+            if (Status s = built->Build(data.data(), n, dim, IvfConfig()); !s.ok()) return s;
+            ivf = std::move(built);
+            DropRows();
             return Status::Ok();
         }
         try {
@@ -120,9 +179,8 @@ struct PlaceIndex::Impl {
         return Status::Ok();
     }
 
-    Status LoadFile(const std::string& path, uint64_t max_bytes);
-
-    uint32_t DescriptorsCrc() const { return Crc32c(data.data(), data.size() * sizeof(float)); }
+    Status LoadFile(const std::string& path, uint64_t max_bytes, size_t count, int d,
+                    const Get& get);
 
     std::vector<Match> QueryFlann(const float* q, int k) const {
         std::vector<size_t> idx(k);
@@ -137,6 +195,13 @@ struct PlaceIndex::Impl {
         for (int i = 0; i < std::min(found, k); ++i)
             if (idx[i] < n)
                 out.push_back({static_cast<int>(idx[i]), std::sqrt(std::max(0.f, d2[i]))});
+        return out;
+    }
+
+    std::vector<Match> QueryIvf(const float* q, int k) const {
+        std::vector<Match> out;
+        for (const InvertedFileHit& h : ivf->Search(q, k, config.ivf_probes))
+            out.push_back({h.id, std::sqrt(h.dist2)});
         return out;
     }
 };
@@ -161,6 +226,22 @@ Status PlaceIndex::Build(const PlaceMap& map) {
     return s.ok() ? impl_->BuildIndex() : s;
 }
 
+Result<PlaceIndex> PlaceIndex::Copy() const {
+    const Impl& m = *impl_;
+    PlaceIndex out(m.config);
+    Impl& c = *out.impl_;
+    c.dim = m.dim;
+    c.n = m.n;
+    c.data = m.data;
+    c.sq_norms = m.sq_norms;
+    c.crc = m.crc;
+    c.kind = m.kind;
+    if (m.ivf) c.ivf = std::make_unique<InvertedFile>(*m.ivf);
+    if (m.flann)
+        if (Status s = c.BuildIndex(); !s.ok()) return s;
+    return out;
+}
+
 Status PlaceIndex::Add(const std::vector<Descriptor>& descriptors) {
     if (impl_->dim == 0) return Status::BadInput("Add before Build: the dimension is unknown");
     for (size_t i = 0; i < descriptors.size(); ++i)
@@ -168,52 +249,79 @@ Status PlaceIndex::Add(const std::vector<Descriptor>& descriptors) {
             return Status::BadInput("added descriptor " + std::to_string(i) + " has length " +
                                     std::to_string(descriptors[i].size()) + ", expected " +
                                     std::to_string(impl_->dim));
-    impl_->flann.reset();  // FLANN points into data, which may move
-    for (const Descriptor& d : descriptors)
-        impl_->data.insert(impl_->data.end(), d.begin(), d.end());
-    impl_->n += descriptors.size();
-    impl_->sq_norms = Eigen::Map<const RowMatrix>(impl_->data.data(), impl_->n, impl_->dim)
-                          .rowwise()
-                          .squaredNorm();
-    return impl_->BuildIndex();
+    Impl& m = *impl_;
+    std::vector<float> rows;
+    rows.reserve(descriptors.size() * m.dim);
+    for (const Descriptor& d : descriptors) rows.insert(rows.end(), d.begin(), d.end());
+    m.crc = Crc32c(rows.data(), rows.size() * sizeof(float), m.crc);
+    // The inverted file keeps its cells and files the new places into them; its centres were
+    // trained on the places before, which a map growing by a few places keeps representative.
+    if (m.ivf) {
+        m.ivf->Add(rows.data(), descriptors.size());
+        m.n += descriptors.size();
+        return Status::Ok();
+    }
+    m.flann.reset();  // FLANN points into data, which may move
+    m.data.insert(m.data.end(), rows.begin(), rows.end());
+    m.n += descriptors.size();
+    m.sq_norms = Eigen::Map<const RowMatrix>(m.data.data(), m.n, m.dim).rowwise().squaredNorm();
+    return m.BuildIndex();
 }
 
-Status PlaceIndex::Save(const std::string& path) const {
-    if (!impl_->flann) return Status::Ok();
+namespace {
+
+// FLANN writes to a FILE*; this collects what it writes.
+Status SerializeFlann(const FlannIndex& flann, std::vector<char>& out) {
     char* blob = nullptr;
     size_t blob_size = 0;
     std::FILE* mem = open_memstream(&blob, &blob_size);
     if (!mem) return Status::Internal("open_memstream failed");
     try {
-        impl_->flann->saveIndex(mem);
+        const_cast<FlannIndex&>(flann).saveIndex(mem);
     } catch (const std::exception& e) {
         std::fclose(mem);
         std::free(blob);
         return Status::Internal(std::string("FLANN save failed: ") + e.what());
     }
     std::fclose(mem);
+    out.assign(blob, blob + blob_size);
+    std::free(blob);
+    return Status::Ok();
+}
+
+}  // namespace
+
+Status PlaceIndex::Save(const std::string& path) const {
+    if (!impl_->flann && !impl_->ivf) return Status::Ok();
+    std::vector<char> blob;
+    if (impl_->ivf)
+        blob = impl_->ivf->Serialize();
+    else if (Status s = SerializeFlann(*impl_->flann, blob); !s.ok())
+        return s;
     IndexFileHeader h{};
     std::memcpy(h.magic, kIndexMagic, sizeof(kIndexMagic));
     h.version = kIndexVersion;
     h.kind = KindCode(impl_->kind);
     h.dim = static_cast<uint32_t>(impl_->dim);
-    h.descriptors_crc = impl_->DescriptorsCrc();
+    h.descriptors_crc = impl_->crc;
     h.count = impl_->n;
-    h.blob_size = blob_size;
+    h.blob_size = blob.size();
     AtomicFileWriter out;
     Status s = out.Open(path);
     if (s.ok()) s = WritePod(out, h);
-    if (s.ok()) s = out.Write(blob, blob_size);
-    std::free(blob);
+    if (s.ok()) s = out.Write(blob.data(), blob.size());
     if (s.ok()) s = WritePod(out, out.crc());
     if (s.ok()) s = out.Commit();
     return s;
 }
 
-// Reads a saved FLANN index over the descriptors already assigned.
-Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes) {
+// Reads a saved index over the count descriptors get(i) (all of length dim). An inverted file
+// takes them into its cells; FLANN gets a copy to point into.
+Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes, size_t count,
+                                  int dim, const Get& get) {
     Impl& m = *this;
-    const int dim = m.dim;
+    uint32_t descriptors_crc = 0;
+    if (Status s = CheckAll(count, dim, get, descriptors_crc); !s.ok()) return s;
     auto file_or = InputFile::Open(path);
     if (!file_or.ok()) return file_or.status();
     const InputFile& file = *file_or;
@@ -234,7 +342,7 @@ Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes) {
         return Status::BadInput(
             where + (h.blob_size > blob_in_file ? "truncated: " : "size mismatch: ") +
             std::to_string(size) + " bytes, header says a " + std::to_string(h.blob_size) +
-            "-byte FLANN index plus " + std::to_string(sizeof(h) + 4));
+            "-byte index plus " + std::to_string(sizeof(h) + 4));
     if (Status s = file.CheckSize(max_bytes); !s.ok())
         return Status::BadInput("index " + s.message());
     auto bytes_or = file.ReadExact(0, static_cast<size_t>(size));
@@ -244,18 +352,34 @@ Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes) {
     std::memcpy(&stored, bytes.data() + bytes.size() - 4, 4);
     if (Crc32c(bytes.data(), bytes.size() - 4) != stored)
         return Status::BadInput(where + "checksum mismatch (file is corrupted)");
-    if (h.dim != static_cast<uint32_t>(dim) || h.count != m.n)
+    if (h.dim != static_cast<uint32_t>(dim) || h.count != count)
         return Status::BadInput(where + "built over other descriptors (" + std::to_string(h.count) +
                                 " x " + std::to_string(h.dim) + "-D, the map has " +
-                                std::to_string(m.n) + " x " + std::to_string(dim) +
+                                std::to_string(count) + " x " + std::to_string(dim) +
                                 "-D); rebuild it");
-    if (h.descriptors_crc != m.DescriptorsCrc())
+    if (h.descriptors_crc != descriptors_crc)
         return Status::BadInput(where +
                                 "built over other descriptors (same count, different "
                                 "values: the map changed since); rebuild it");
     const std::string kind = KindName(h.kind);
     if (kind == "?")
         return Status::BadInput(where + "unknown index kind " + std::to_string(h.kind));
+    if (kind == "ivf") {
+        auto index = std::make_unique<InvertedFile>();
+        const auto row = [&get](size_t i) { return get(i).data(); };
+        if (Status s = index->Deserialize(bytes.data() + sizeof(h), h.blob_size, row, count, dim);
+            !s.ok())
+            return Status::BadInput(where + s.message());
+        m.flann.reset();
+        m.DropRows();
+        m.ivf = std::move(index);
+        m.dim = dim;
+        m.n = count;
+        m.crc = descriptors_crc;
+        m.kind = kind;
+        return Status::Ok();
+    }
+    if (Status s = m.Assign(count, dim, get); !s.ok()) return s;
     std::FILE* mem = fmemopen(const_cast<char*>(bytes.data() + sizeof(h)), h.blob_size, "rb");
     if (!mem) return Status::Internal("fmemopen failed");
     try {
@@ -275,16 +399,13 @@ Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes) {
 
 Status PlaceIndex::Load(const std::string& path, const std::vector<Descriptor>& descriptors,
                         int dim, uint64_t max_bytes) {
-    Status s = impl_->Assign(descriptors.size(), dim,
-                             [&](size_t i) -> const Descriptor& { return descriptors[i]; });
-    return s.ok() ? impl_->LoadFile(path, max_bytes) : s;
+    return impl_->LoadFile(path, max_bytes, descriptors.size(), dim,
+                           [&](size_t i) -> const Descriptor& { return descriptors[i]; });
 }
 
 Status PlaceIndex::Load(const std::string& path, const PlaceMap& map, uint64_t max_bytes) {
-    Status s =
-        impl_->Assign(map.places.size(), map.descriptor_dim,
-                      [&](size_t i) -> const Descriptor& { return map.places[i].descriptor; });
-    return s.ok() ? impl_->LoadFile(path, max_bytes) : s;
+    return impl_->LoadFile(path, max_bytes, map.places.size(), map.descriptor_dim,
+                           [&](size_t i) -> const Descriptor& { return map.places[i].descriptor; });
 }
 
 std::vector<Match> PlaceIndex::Query(const Descriptor& query, int k) const {
@@ -292,6 +413,7 @@ std::vector<Match> PlaceIndex::Query(const Descriptor& query, int k) const {
     if (static_cast<int>(query.size()) != m.dim || m.n == 0 || k <= 0) return {};
     k = static_cast<int>(std::min<size_t>(k, m.n));
     if (m.flann) return m.QueryFlann(query.data(), k);
+    if (m.ivf) return m.QueryIvf(query.data(), k);
     const Eigen::Map<const RowMatrix> db(m.data.data(), m.n, m.dim);
     const Eigen::Map<const Eigen::VectorXf> q(query.data(), m.dim);
     const Eigen::VectorXf d2 = (m.sq_norms - 2.f * (db * q)).array() + q.squaredNorm();
@@ -302,7 +424,7 @@ std::vector<std::vector<Match>> PlaceIndex::QueryBatch(const std::vector<Descrip
                                                        int k) const {
     const Impl& m = *impl_;
     std::vector<std::vector<Match>> out(queries.size());
-    if (m.flann || m.n == 0 || k <= 0) {
+    if (m.flann || m.ivf || m.n == 0 || k <= 0) {
         for (size_t i = 0; i < queries.size(); ++i) out[i] = Query(queries[i], k);
         return out;
     }
@@ -345,7 +467,7 @@ Result<PlaceIndex> LoadOrBuildIndex(const PlaceMap& map, const std::string& map_
                                     uint64_t max_bytes) {
     const std::string index_path = IndexPathFor(map_path);
     const bool wants_flann =
-        config.kind == "kmeans" || config.kind == "kdtree" ||
+        config.kind == "ivf" || config.kind == "kmeans" || config.kind == "kdtree" ||
         (config.kind == "auto" &&
          map.places.size() >= static_cast<size_t>(std::max(config.auto_flann_min_places, 1)));
     if (wants_flann) {

@@ -1,6 +1,7 @@
 #pragma once
-// Nearest-neighbour search over a map's descriptors: exact linear search or a FLANN index,
-// chosen by map size or config. FLANN stays inside the .cpp.
+// Nearest-neighbour search over a map's descriptors: exact linear search, an inverted file
+// (common/map/InvertedFile.hpp) or a FLANN index, chosen by map size or config. FLANN stays inside
+// the .cpp.
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,14 +14,19 @@ namespace coral {
 
 // Defaults chosen by bench/bench_index (docs/map.md has the figures).
 struct IndexConfig {
-    std::string kind = "auto";          // auto | linear | kmeans | kdtree
-    int auto_flann_min_places = 20000;  // auto: FLANN k-means from this many places on
+    std::string kind = "auto";          // auto | linear | ivf | kmeans | kdtree
+    int auto_flann_min_places = 20000;  // auto: the inverted file from this many places on
     int kmeans_branching = 32;
     int kmeans_iterations = 3;
     float kmeans_cb_index = 0.2f;  // cluster-boundary weight used while searching
     int kdtree_trees = 8;
-    int checks = 512;   // FLANN leaves checked per query
-    unsigned seed = 1;  // FLANN's random centre / split choice
+    int checks = 512;    // FLANN leaves checked per query
+    int ivf_lists = 0;   // inverted-file cells; 0: round(sqrt(places))
+    int ivf_probes = 8;  // inverted-file cells scanned per query
+    unsigned seed = 1;   // FLANN's random centre / split choice, the inverted file's sample
+
+    // A kind this build knows and values the index can be built with; the message names the key.
+    Status Validate() const;
 };
 
 struct Match {
@@ -38,9 +44,13 @@ class PlaceIndex {
     // Builds the index over descriptors (each of length dim).
     Status Build(const std::vector<Descriptor>& descriptors, int dim);
     Status Build(const PlaceMap& map);
-    // Appends places and rebuilds the index over all of them (the kind may change with size).
+    // An independent copy (what a map that grows by a place is indexed from while the old one
+    // keeps serving): exact search and the inverted file are copied, a FLANN index is rebuilt.
+    Result<PlaceIndex> Copy() const;
+    // Appends places: an inverted file files them into their nearest cells; the other kinds
+    // rebuild over all places (the kind may change with size).
     Status Add(const std::vector<Descriptor>& descriptors);
-    // Saves / loads the built FLANN index (no-op for linear); the descriptors must match.
+    // Saves / loads the built index (no-op for linear); the descriptors must match.
     // The file is checksummed and records a CRC of the descriptors it was built over, so an
     // index saved for another map is rejected instead of returning wrong places.
     // A file larger than max_bytes is refused after reading only its header (it is read whole).
@@ -57,7 +67,7 @@ class PlaceIndex {
     std::vector<std::vector<Match>> QueryBatch(const std::vector<Descriptor>& queries, int k) const;
     size_t size() const;
     int dim() const;
-    std::string kind() const;  // what was actually built: linear | kmeans | kdtree
+    std::string kind() const;  // what was actually built: linear | ivf | kmeans | kdtree
     const IndexConfig& config() const;
 
   private:
@@ -65,7 +75,7 @@ class PlaceIndex {
     std::unique_ptr<Impl> impl_;
 };
 
-// "<map>.index": where the built FLANN index of a map file lives.
+// "<map>.index": where the built index of a map file lives.
 std::string IndexPathFor(const std::string& map_path);
 
 // Loads the index saved beside the map when it matches the descriptors and config kind, else

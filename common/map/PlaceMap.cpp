@@ -46,7 +46,7 @@ Status WriteWindow(AtomicFileWriter& out, const GeometryWindow& w) {
     return s;
 }
 
-Status ReadWindow(ByteReader& in, GeometryWindow& w, uint32_t version, const std::string& where) {
+Status ReadWindow(FileReader& in, GeometryWindow& w, uint32_t version, const std::string& where) {
     w.rows = in.Pod<uint16_t>();
     w.cols = in.Pod<uint16_t>();
     w.cell_size_m = in.Pod<double>();
@@ -127,12 +127,13 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
         return Status::BadInput(where + "header claims " + std::to_string(h.count) +
                                 " places, more than the file can hold");
 
-    auto bytes_or = file.ReadExact(0, static_cast<size_t>(size));
-    if (!bytes_or.ok()) return bytes_or.status();
-    const std::vector<char>& bytes = *bytes_or;
+    // The checksum first, then the places, each pass streamed through one buffer: nothing is
+    // parsed from a damaged file, and a map of a million places (3 GB) is never held whole.
     uint32_t stored_crc = 0;
-    std::memcpy(&stored_crc, bytes.data() + bytes.size() - 4, 4);
-    const uint32_t crc = Crc32c(bytes.data(), bytes.size() - 4);
+    if (Status s = file.ReadExact(size - 4, &stored_crc, 4); !s.ok()) return s;
+    const Result<uint32_t> crc_or = FileCrc32c(file, size - 4);
+    if (!crc_or.ok()) return crc_or.status();
+    const uint32_t crc = *crc_or;
     if (crc != stored_crc)
         return Status::BadInput(where + "checksum mismatch (file is corrupted): stored " +
                                 std::to_string(stored_crc) + ", computed " + std::to_string(crc));
@@ -144,7 +145,7 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
     PlaceMap map;
     map.descriptor_dim = static_cast<int>(h.descriptor_dim);
     map.created_unix_s = h.created_unix_s;
-    ByteReader in(bytes.data() + sizeof(h), bytes.size() - sizeof(h) - 4);
+    FileReader in(file, sizeof(h), size - 4);
     map.model_fingerprint = in.String();
     map.format_version = h.version;
     if (h.version >= 2)
@@ -182,7 +183,8 @@ Result<PlaceMap> ReadMapFile(const std::string& path, int expected_dim, uint64_t
         if (Status v = ValidatePlace(p, map.descriptor_dim, i); !v.ok())
             return Status::BadInput(where + v.message());
     }
-    if (in.failed() || in.pos() != bytes.size() - sizeof(h) - 4)
+    if (!in.io_status().ok()) return in.io_status();
+    if (in.failed() || in.pos() != size - sizeof(h) - 4)
         return Status::BadInput(where + "place records do not match the header's count " +
                                 std::to_string(h.count));
     return map;
@@ -271,7 +273,7 @@ Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim) {
 }
 
 Result<PlaceMap> LoadPlaceMap(const std::string& path, int expected_dim, uint64_t max_bytes) {
-    // The file and the places together need about twice its size; running out is a status.
+    // The places need about the file's size (it is streamed); running out is a status.
     try {
         return ReadMapFile(path, expected_dim, max_bytes);
     } catch (const std::bad_alloc&) {

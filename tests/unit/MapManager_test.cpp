@@ -105,5 +105,36 @@ TEST_F(MapManagerTest, AddAndSaveDuringALoadAreRefused) {
     EXPECT_TRUE(slow.Save((dir_ / "out.map").string()).ok());
 }
 
+// A place added to a map served by an inverted file goes into its nearest cell (the index is
+// copied, not trained again); the old map keeps serving unchanged, and the new place is found.
+TEST_F(MapManagerTest, AddToAnInvertedFileKeepsItsCellsAndFindsThePlace) {
+    IndexConfig ivf;
+    ivf.kind = "ivf";
+    MapManager maps(ivf, "fp", 4, kDefaultMaxMapBytes);
+    ASSERT_TRUE(maps.Load(Write("line.map", 2000)).ok());
+    const auto before = maps.Current();
+    ASSERT_EQ(before->index.kind(), "ivf");
+    Place p;
+    p.descriptor = {777.25f, 0.f, 0.f, 1.f};
+    auto added = maps.AddPlace(p);
+    ASSERT_TRUE(added.ok()) << added.status().ToString();
+    EXPECT_EQ(*added, 2000);
+    const auto after = maps.Current();
+    EXPECT_EQ(after->index.kind(), "ivf");
+    EXPECT_EQ(after->index.size(), 2001u);
+    EXPECT_EQ(after->map.places.size(), 2001u);
+    EXPECT_EQ(after->index.Query(p.descriptor, 1).at(0).place, 2000);
+    EXPECT_EQ(after->index.Query({1500.f, 0.f, 0.f, 1.f}, 1).at(0).place, 1500);
+    EXPECT_EQ(before->index.size(), 2000u);  // the map it replaced is untouched
+    EXPECT_EQ(before->index.Query(p.descriptor, 1).at(0).place, 777);
+    // Saved and loaded again: the index saved beside the map holds the added place.
+    const std::string saved = (dir_ / "grown.map").string();
+    ASSERT_TRUE(maps.Save(saved).ok());
+    MapManager again(ivf, "fp", 4, kDefaultMaxMapBytes);
+    ASSERT_TRUE(again.Load(saved).ok());
+    EXPECT_EQ(again.Current()->index.Query(p.descriptor, 1).at(0).place, 2000);
+    EXPECT_TRUE(PlaceIndex(ivf).Load(IndexPathFor(saved), again.Current()->map).ok());
+}
+
 }  // namespace
 }  // namespace coral::server

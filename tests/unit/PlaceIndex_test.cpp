@@ -89,7 +89,7 @@ TEST(PlaceIndex, AddRebuildsOverAllPlaces) {
     auto db = MakeRouteDescriptors(2000, route);
     const std::vector<Descriptor> first(db.begin(), db.begin() + 1000);
     const std::vector<Descriptor> second(db.begin() + 1000, db.end());
-    for (const char* kind : {"linear", "kmeans"}) {
+    for (const char* kind : {"linear", "ivf", "kmeans"}) {
         PlaceIndex index(Kind(kind));
         ASSERT_TRUE(index.Build(first, 32).ok());
         ASSERT_TRUE(index.Add(second).ok());
@@ -100,37 +100,39 @@ TEST(PlaceIndex, AddRebuildsOverAllPlaces) {
     }
 }
 
-TEST(PlaceIndex, AutoPicksFlannForLargeMaps) {
+TEST(PlaceIndex, AutoPicksTheInvertedFileForLargeMaps) {
     IndexConfig c;
     c.auto_flann_min_places = 1000;
     PlaceIndex small(c), large(c);
     ASSERT_TRUE(small.Build(MakeRouteDescriptors(999, {}), 256).ok());
     ASSERT_TRUE(large.Build(MakeRouteDescriptors(1000, {}), 256).ok());
     EXPECT_EQ(small.kind(), "linear");
-    EXPECT_EQ(large.kind(), "kmeans");
+    EXPECT_EQ(large.kind(), "ivf");
 }
 
 // The acceptance test of the issue: >= 99% top-1 agreement with exact search at 100k places,
-// for the default (k-means) configuration the server uses on large maps.
-TEST(PlaceIndex, FlannAgreesWithExactOn100kRouteMap) {
+// for the default configuration the server uses on large maps (auto -> the inverted file) and
+// for FLANN's k-means tree.
+TEST(PlaceIndex, ApproximateIndexesAgreeWithExactOn100kRouteMap) {
     SyntheticRouteConfig route;
     const auto db = MakeRouteDescriptors(100000, route);
     const auto queries = MakeNoisyQueries(db, 1000, route);
     PlaceIndex exact(Kind("linear"));
     ASSERT_TRUE(exact.Build(db, 256).ok());
-    IndexConfig c;  // defaults; auto -> kmeans at this size
-    PlaceIndex flann(c);
-    ASSERT_TRUE(flann.Build(db, 256).ok());
-    ASSERT_EQ(flann.kind(), "kmeans");
     const auto truth = exact.QueryBatch(queries, 1);
-    int agree = 0;
-    for (size_t q = 0; q < queries.size(); ++q) {
-        const auto m = flann.Query(queries[q], 1);
-        agree += !m.empty() && m[0].place == truth[q][0].place;
+    for (const char* kind : {"auto", "kmeans"}) {
+        PlaceIndex approx(Kind(kind));
+        ASSERT_TRUE(approx.Build(db, 256).ok());
+        ASSERT_EQ(approx.kind(), std::string(kind) == "auto" ? "ivf" : kind);
+        int agree = 0;
+        for (size_t q = 0; q < queries.size(); ++q) {
+            const auto m = approx.Query(queries[q], 1);
+            agree += !m.empty() && m[0].place == truth[q][0].place;
+        }
+        std::printf("%s top-1 agrees with exact search on %d of 1000 queries\n",
+                    approx.kind().c_str(), agree);
+        EXPECT_GE(agree, 990) << approx.kind() << ": " << agree << " of 1000 agree";
     }
-    std::printf("FLANN %s top-1 agrees with exact search on %d of 1000 queries\n",
-                flann.kind().c_str(), agree);
-    EXPECT_GE(agree, 990) << agree << " of 1000 agree";
 }
 
 TEST(PlaceIndex, ConcurrentQueriesMatchSequentialOnes) {
@@ -138,7 +140,7 @@ TEST(PlaceIndex, ConcurrentQueriesMatchSequentialOnes) {
     route.dim = 64;
     const auto db = MakeRouteDescriptors(4000, route);
     const auto queries = MakeNoisyQueries(db, 200, route);
-    for (const char* kind : {"linear", "kmeans", "kdtree"}) {
+    for (const char* kind : {"linear", "ivf", "kmeans", "kdtree"}) {
         PlaceIndex index(Kind(kind));
         ASSERT_TRUE(index.Build(db, 64).ok());
         std::vector<std::vector<Match>> expected;
@@ -205,7 +207,7 @@ TEST_P(SavedIndex, LoadsWithoutRebuildAndRejectsOtherDescriptors) {
     EXPECT_NE(corrupt.message().find("checksum"), std::string::npos) << corrupt.message();
 }
 
-INSTANTIATE_TEST_SUITE_P(Flann, SavedIndex, ::testing::Values("kmeans", "kdtree"));
+INSTANTIATE_TEST_SUITE_P(Kinds, SavedIndex, ::testing::Values("ivf", "kmeans", "kdtree"));
 
 TEST(PlaceIndex, LoadOrBuildSavesBesideTheMapAndReusesIt) {
     TempDir dir;
@@ -220,7 +222,7 @@ TEST(PlaceIndex, LoadOrBuildSavesBesideTheMapAndReusesIt) {
     c.auto_flann_min_places = 1000;
     auto first = LoadOrBuildIndex(map, map_path, c, true);
     ASSERT_TRUE(first.ok()) << first.status().ToString();
-    EXPECT_EQ(first->kind(), "kmeans");
+    EXPECT_EQ(first->kind(), "ivf");
     ASSERT_TRUE(fs::exists(IndexPathFor(map_path)));
     const auto stamp = fs::last_write_time(IndexPathFor(map_path));
     auto second = LoadOrBuildIndex(map, map_path, c, true);

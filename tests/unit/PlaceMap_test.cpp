@@ -413,13 +413,26 @@ TEST_F(PlaceMapTest, SparseTerabyteMapIsRefusedByTheCap) {
 // With a cap above the file (2 TB) every header check passes and the loader must read the file:
 // the cap is the defence, which is why it must stay below memory. What the loader must still do
 // is fail with a status, not std::bad_alloc: checked in a child whose address space is limited.
+// The loader streams the file (it never holds it whole), so memory runs out only for the places
+// themselves: a map of about 100 MB loaded with 48 MB of address space to spare.
 TEST_F(PlaceMapTest, OutOfMemoryWhileLoadingIsAStatus) {
-    if (!MakeSparseFile(path_, MapHeader(256, 1000, kTerabyte), kTerabyte))
-        GTEST_SKIP() << "this filesystem refuses a 1 TB sparse file";
+    // Written by a child, so that this process's heap (which the loading child inherits) has
+    // not held the places.
+    const pid_t writer = ::fork();
+    ASSERT_GE(writer, 0);
+    if (writer == 0) {
+        PlaceMap map = MakeMap(20000, 256, 5);
+        map.geometry_window = {8, 8, 0.5, false, -2.0, 8.0, GeometrySampling::kMean};
+        for (Place& p : map.places) p.geometry.assign(4000, 7);
+        ::_exit(SavePlaceMap(map, path_).ok() ? 0 : 1);
+    }
+    int written = 0;
+    ASSERT_EQ(::waitpid(writer, &written, 0), writer);
+    ASSERT_TRUE(WIFEXITED(written) && WEXITSTATUS(written) == 0);
     long pages = 0;
     std::ifstream("/proc/self/statm") >> pages;
     ASSERT_GT(pages, 0);
-    const rlim_t limit = static_cast<rlim_t>(pages) * ::sysconf(_SC_PAGESIZE) + (1ull << 30);
+    const rlim_t limit = static_cast<rlim_t>(pages) * ::sysconf(_SC_PAGESIZE) + (48ull << 20);
     const pid_t child = ::fork();
     ASSERT_GE(child, 0);
     if (child == 0) {
@@ -428,7 +441,7 @@ TEST_F(PlaceMapTest, OutOfMemoryWhileLoadingIsAStatus) {
         try {
             const rlimit rl{limit, limit};
             if (::setrlimit(RLIMIT_AS, &rl) != 0) ::_exit(3);
-            auto loaded = LoadPlaceMap(path_, 0, 2 * kTerabyte);
+            auto loaded = LoadPlaceMap(path_, 0, kDefaultMaxMapBytes);
             if (loaded.ok()) ::_exit(1);
             const bool named = loaded.status().code() == StatusCode::kBadInput &&
                                loaded.status().message().find("memory") != std::string::npos &&

@@ -135,5 +135,30 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     EXPECT_NE(c.status().message().find("map_max_bytes"), std::string::npos);
 }
 
+TEST(ServerConfig, IndexKeysAreReadAndBadValuesNamed) {
+    auto c = LoadServerConfig(Write("index: {kind: ivf, ivf_lists: 500, ivf_probes: 12}\n"));
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    EXPECT_EQ(c->index.kind, "ivf");
+    EXPECT_EQ(c->index.ivf_lists, 500);
+    EXPECT_EQ(c->index.ivf_probes, 12);
+    c = LoadServerConfig(Write("index: {ivf_probe: 3}\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("index.ivf_probe"), std::string::npos);
+    const std::pair<const char*, const char*> bad_values[] = {
+        {"index: {kind: hnsw}\n", "index.kind 'hnsw'"},
+        {"index: {ivf_probes: 0}\n", "index.ivf_probes"},
+        {"index: {ivf_lists: -1}\n", "index.ivf_lists"},
+        {"index: {checks: 0}\n", "index.checks"},
+        {"index: {kmeans_branching: 1}\n", "index.kmeans_branching"},
+    };
+    for (const auto& [yaml, key] : bad_values) {
+        c = LoadServerConfig(Write(std::string("model: m.pt\n") + yaml));
+        ASSERT_TRUE(c.ok()) << yaml;
+        const Status s = ValidateServerConfig(*c);
+        EXPECT_FALSE(s.ok()) << yaml;
+        EXPECT_NE(s.message().find(key), std::string::npos) << s.message();
+    }
+}
+
 }  // namespace
 }  // namespace coral::server

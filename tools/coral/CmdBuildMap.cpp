@@ -85,13 +85,14 @@ tools::Registration reg{
             "metres");
         tools::AddDatasetOptions(sub, o->inputs, /*model_required=*/true, "Keep");
         sub->add_option("--out", o->out,
-                        "Map file to write (atomically); a FLANN index goes to MAP.index")
+                        "Map file to write (atomically); its index goes to MAP.index")
             ->required();
         sub->add_option(
                "--index", o->index,
-               "Index kind: auto (FLANN k-means from 20000 places), linear, kmeans, kdtree")
+               "Index kind: auto (the inverted file from 20000 places), linear, ivf, kmeans, "
+               "kdtree")
             ->capture_default_str()
-            ->check(CLI::IsMember({"auto", "linear", "kmeans", "kdtree"}));
+            ->check(CLI::IsMember({"auto", "linear", "ivf", "kmeans", "kdtree"}));
         sub->callback([o, &exit_code] { exit_code = RunBuildMap(*o); });
     }};
 

@@ -1,0 +1,211 @@
+// Map benchmark at scale: a synthetic reference map of N places written as a real map file
+// (route-like 256-D descriptors, poses, names and a geometry blob per place), its index built and
+// saved beside it, then what the server's LOAD does before its swap (LoadPlaceMap +
+// LoadOrBuildIndex, server/MapManager.cpp), timed on the wall clock with the file in the page
+// cache; resident memory per place of the loaded map and index; top-1 query time (thread CPU)
+// and agreement with exact search.
+//   bench_map [--places 10000,100000,1000000] [--queries 500] [--geometry-bytes 2048]
+//             [--index ivf|kmeans|kdtree|linear] [--probes 8] [--lists 0] [--checks 512]
+//             [--dir /tmp] [--fingerprint F --keep]
+// --fingerprint writes maps a server running the model with that fingerprint accepts (coral
+// model-info prints it), and --keep leaves them in --dir, so that the same maps can be LOADed by
+// a real coral-server (its log prints the load time).
+#include <malloc.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/map/PlaceIndex.hpp"
+#include "common/map/PlaceMap.hpp"
+#include "common/map/SyntheticRoute.hpp"
+#include "common/net/SgemmRate.hpp"
+
+namespace {
+
+double WallNow() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+}
+double CpuNow() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+double ResidentMb() {
+    std::ifstream in("/proc/self/statm");
+    long pages = 0, resident = 0;
+    in >> pages >> resident;
+    return resident * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1 << 20);
+}
+
+coral::PlaceMap MakeMap(const std::vector<coral::Descriptor>& descriptors, size_t geometry_bytes,
+                        const std::string& fingerprint) {
+    coral::PlaceMap map;
+    map.descriptor_dim = 256;
+    map.model_fingerprint = fingerprint;
+    map.geometry_window = {80, 80, 0.5, false, -2.0, 8.0, coral::GeometrySampling::kMean};
+    std::mt19937 rng(3);
+    map.places.resize(descriptors.size());
+    for (size_t i = 0; i < descriptors.size(); ++i) {
+        coral::Place& p = map.places[i];
+        p.descriptor = descriptors[i];
+        p.T_world_lidar.translation() = Eigen::Vector3d(2.0 * i, 0, 0);
+        p.run = "run-" + std::to_string(i / 10000);
+        p.frame = static_cast<int>(i % 10000);
+        p.stamp = static_cast<int64_t>(i) * 100000000;
+        p.condition = "overcast";
+        p.geometry.resize(geometry_bytes);
+        for (auto& b : p.geometry) b = static_cast<uint8_t>(rng());
+    }
+    return map;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::printf("%s\n", coral::net::SgemmLine(coral::net::MeasureSgemm(1)).c_str());
+    std::vector<size_t> sizes = {10000, 100000};
+    size_t num_queries = 500, geometry_bytes = 2048;
+    std::string dir = "/tmp", fingerprint = "bench";
+    bool keep = false;
+    coral::IndexConfig config;
+    config.kind = "ivf";
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const bool has_value = i + 1 < argc;
+        if (a == "--places" && has_value) {
+            sizes.clear();
+            std::stringstream ss(argv[++i]);
+            for (std::string item; std::getline(ss, item, ',');) sizes.push_back(std::stoul(item));
+        } else if (a == "--queries" && has_value) {
+            num_queries = std::stoul(argv[++i]);
+        } else if (a == "--geometry-bytes" && has_value) {
+            geometry_bytes = std::stoul(argv[++i]);
+        } else if (a == "--index" && has_value) {
+            config.kind = argv[++i];
+        } else if (a == "--probes" && has_value) {
+            config.ivf_probes = std::atoi(argv[++i]);
+        } else if (a == "--lists" && has_value) {
+            config.ivf_lists = std::atoi(argv[++i]);
+        } else if (a == "--checks" && has_value) {
+            config.checks = std::atoi(argv[++i]);
+        } else if (a == "--dir" && has_value) {
+            dir = argv[++i];
+        } else if (a == "--fingerprint" && has_value) {
+            fingerprint = argv[++i];
+        } else if (a == "--keep") {
+            keep = true;
+        } else {
+            std::fprintf(stderr,
+                         "usage: %s [--places N,N,...] [--queries Q] [--geometry-bytes B] "
+                         "[--index ivf|kmeans|kdtree|linear] [--probes P] [--lists L] "
+                         "[--checks C] [--dir DIR] [--fingerprint F] [--keep]\n",
+                         argv[0]);
+            return 2;
+        }
+    }
+    if (coral::Status s = config.Validate(); !s.ok()) {
+        std::fprintf(stderr, "%s\n", s.ToString().c_str());
+        return 2;
+    }
+    const char* tunables = std::getenv("GLIBC_TUNABLES");
+    std::printf(
+        "index %s (probes %d, lists %d, checks %d), %zu bytes of geometry per place, "
+        "%zu queries, 256-D; load = wall time, query = thread CPU; GLIBC_TUNABLES=%s\n",
+        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks, geometry_bytes,
+        num_queries, tunables ? tunables : "(unset)");
+    std::printf("%-8s %8s %9s %9s %9s %10s %9s %10s %9s %10s %10s\n", "places", "save_s", "map_MB",
+                "build_s", "index_MB", "load_map_s", "index_s", "to_swap_s", "KB/place", "query_ms",
+                "top1_agree");
+    coral::SyntheticRouteConfig route;
+    for (size_t n : sizes) {
+        const std::string path =
+            dir + "/bench_map_" + (keep ? std::to_string(n) : std::to_string(::getpid())) + ".map";
+        const auto descriptors = coral::MakeRouteDescriptors(n, route);
+        const auto queries = coral::MakeNoisyQueries(descriptors, num_queries, route);
+        double save_s = 0, build_s = 0;
+        {
+            const coral::PlaceMap map = MakeMap(descriptors, geometry_bytes, fingerprint);
+            double t = WallNow();
+            if (coral::Status s = coral::SavePlaceMap(map, path); !s.ok()) {
+                std::fprintf(stderr, "%s\n", s.ToString().c_str());
+                return 1;
+            }
+            save_s = WallNow() - t;
+            t = WallNow();
+            coral::PlaceIndex index(config);
+            if (coral::Status s = index.Build(map); !s.ok()) {
+                std::fprintf(stderr, "%s\n", s.ToString().c_str());
+                return 1;
+            }
+            build_s = WallNow() - t;
+            if (coral::Status s = index.Save(coral::IndexPathFor(path)); !s.ok()) {
+                std::fprintf(stderr, "%s\n", s.ToString().c_str());
+                return 1;
+            }
+        }
+        std::error_code ec;
+        const double map_mb = std::filesystem::file_size(path, ec) / 1048576.0;
+        const double index_mb =
+            std::filesystem::exists(coral::IndexPathFor(path))
+                ? std::filesystem::file_size(coral::IndexPathFor(path), ec) / 1048576.0
+                : 0.0;
+
+        // What MapManager::Load runs before it swaps the map in. The memory the map above was
+        // built in goes back to the system first, so that the growth is the loaded map's.
+        malloc_trim(0);
+        const double rss0 = ResidentMb();
+        double t = WallNow();
+        auto map = coral::LoadPlaceMap(path, 256);
+        const double load_map_s = WallNow() - t;
+        if (!map.ok()) {
+            std::fprintf(stderr, "%s\n", map.status().ToString().c_str());
+            return 1;
+        }
+        const double t_index = WallNow();
+        auto index = coral::LoadOrBuildIndex(*map, path, config, false);
+        const double index_s = WallNow() - t_index, to_swap_s = WallNow() - t;
+        if (!index.ok()) {
+            std::fprintf(stderr, "%s\n", index.status().ToString().c_str());
+            return 1;
+        }
+        const double kb_per_place = (ResidentMb() - rss0) * 1024.0 / n;
+
+        std::vector<int> truth(queries.size());
+        {
+            coral::IndexConfig lin;
+            lin.kind = "linear";
+            coral::PlaceIndex exact(lin);
+            exact.Build(descriptors, route.dim);
+            const auto found = exact.QueryBatch(queries, 1);
+            for (size_t q = 0; q < queries.size(); ++q) truth[q] = found[q].at(0).place;
+        }
+        size_t agree = 0;
+        t = CpuNow();
+        for (size_t q = 0; q < queries.size(); ++q) {
+            const auto m = index->Query(queries[q], 1);
+            agree += !m.empty() && m[0].place == truth[q];
+        }
+        const double query_ms = (CpuNow() - t) * 1e3 / queries.size();
+        std::printf("%-8zu %8.2f %9.1f %9.2f %9.2f %10.2f %9.2f %10.2f %9.2f %10.3f %10.4f  (%s)\n",
+                    n, save_s, map_mb, build_s, index_mb, load_map_s, index_s, to_swap_s,
+                    kb_per_place, query_ms, double(agree) / queries.size(), index->kind().c_str());
+        std::fflush(stdout);
+        if (keep) {
+            std::printf("kept %s and %s\n", path.c_str(), coral::IndexPathFor(path).c_str());
+            continue;
+        }
+        std::filesystem::remove(path, ec);
+        std::filesystem::remove(coral::IndexPathFor(path), ec);
+    }
+    return 0;
+}

@@ -1,0 +1,72 @@
+#pragma once
+// Inverted-file index (IVF) over descriptors: a k-means quantizer splits the places into cells,
+// each cell keeps its places' descriptors side by side, and a query scans exactly only the
+// `probes` cells whose centres are nearest to it (Jegou, Douze, Schmid, "Product quantization for
+// nearest neighbor search", TPAMI 2011, section IV.A, without the product quantizer).
+// Against FLANN's trees it reads memory in long runs instead of one place at a time, saves as a
+// few megabytes of cell members (the descriptors come from the map), and adds a place by
+// appending it to its nearest cell instead of rebuilding.
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "common/core/Status.hpp"
+
+namespace coral {
+
+struct InvertedFileConfig {
+    int lists = 0;            // cells; 0: round(2 sqrt(places)) (2,000 at 1M places)
+    int probes = 8;           // cells scanned per query
+    int train_per_list = 32;  // k-means trains on this many sampled places per cell
+    int iterations = 8;       // Lloyd iterations
+    unsigned seed = 1;        // sample and initial centres
+};
+
+struct InvertedFileHit {
+    int id = -1;        // row of the data the index was built over
+    float dist2 = 0.f;  // squared L2 distance
+};
+
+class InvertedFile {
+  public:
+    // data: n x dim, row-major; the index copies what it needs.
+    Status Build(const float* data, size_t n, int dim, const InvertedFileConfig& config);
+    // Appends count rows (ids size() .. size()+count-1) to their nearest cells.
+    void Add(const float* data, size_t count);
+    // The k nearest of the places in the probed cells, nearest first; more cells are scanned
+    // when the probed ones hold fewer than k places.
+    std::vector<InvertedFileHit> Search(const float* query, int k, int probes) const;
+
+    // Centres and cell members (ids), not the descriptors: Deserialize takes those from the
+    // rows the index was built over (row(i): dim floats of place i) and checks that every id is
+    // in exactly one cell.
+    std::vector<char> Serialize() const;
+    using RowOf = std::function<const float*(size_t)>;
+    Status Deserialize(const char* bytes, size_t size, const RowOf& row, size_t n, int dim);
+
+    size_t size() const { return n_; }
+    int lists() const { return static_cast<int>(cells_.size()); }
+
+  private:
+    using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    struct Cell {
+        std::vector<int> ids;
+        std::vector<float> vectors;  // ids.size() x dim, row-major
+        std::vector<float> sq_norms;
+    };
+    void Reserve(int cell, size_t more);
+    void Append(int cell, int id, const float* row);
+    void SetCentres(RowMatrix centres);
+    // Nearest centre of each of the rows (one matrix product per chunk).
+    std::vector<int> Nearest(const float* rows, size_t count) const;
+
+    int dim_ = 0;
+    size_t n_ = 0;
+    RowMatrix centres_;
+    Eigen::VectorXf centre_sq_norms_;
+    std::vector<Cell> cells_;
+};
+
+}  // namespace coral
