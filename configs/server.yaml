@@ -15,6 +15,8 @@ dds:
 model: models/coral-lite.coral
 model_threads: 1                 # libtorch intra-op threads per worker call (0 = its default); with
                                  # worker_threads 2 one query per core (bench/README.md)
+model_precision: fp32            # fp32 | bf16: convolutions in bfloat16 (CPUs with avx512_bf16 only;
+                                 # checked against fp32 at start-up, docs/net.md)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
 map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
 allowed_map_dirs: [maps]

@@ -8,6 +8,7 @@
 #include "common/eval/RunDescriptors.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "server/MapManager.hpp"
+#include "server/ModelLoad.hpp"
 
 namespace coral::server {
 
@@ -77,9 +78,9 @@ void Index(YAML::Emitter& out, const IndexConfig& c) {
     Key(out, "kmeans_branching", c.kmeans_branching);
     Key(out, "kmeans_iterations", c.kmeans_iterations);
     Key(out, "checks", c.checks);
-    out << YAML::EndMap;
     Key(out, "ivf_lists", c.ivf_lists);
     Key(out, "ivf_probes", c.ivf_probes);
+    out << YAML::EndMap;
 }
 
 void Elevation(YAML::Emitter& out, const ObservationConfig& c) {
@@ -206,6 +207,7 @@ std::string Yaml(const ServerConfig& c, const std::string& min_score_note) {
     Dds(out, c);
     Key(out, "model", c.model_path);
     Key(out, "model_threads", c.model_threads);
+    Key(out, "model_precision", c.model_precision);
     Key(out, "map", c.map_path);
     Key(out, "map_max_bytes", c.map_max_bytes);
     List(out, "allowed_map_dirs", c.allowed_map_dirs);
@@ -245,10 +247,8 @@ Result<std::string> CheckServerConfig(const ServerConfig& config) {
                                 config.transport.profiles_xml);
     }
     std::vector<std::string> notes;
-    auto loaded = DescriptorModel::Load(config.model_path);
-    if (!loaded.ok())
-        return Status(loaded.status().code(),
-                      "model " + config.model_path + ": " + loaded.status().message());
+    auto loaded = LoadServerModel(config);
+    if (!loaded.ok()) return loaded.status();
     const ModelInfo& info = (*loaded)->info();
     {
         std::ostringstream s;
@@ -258,6 +258,9 @@ Result<std::string> CheckServerConfig(const ServerConfig& config) {
           << info.elevation_cell_size_m << " m, image " << info.image_width << "x"
           << info.image_height << ", fingerprint " << info.fingerprint << ", "
           << (info.accept_distance > 0 ? "calibrated" : "uncalibrated");
+        if (info.precision != "fp32")
+            s << ", " << info.precision << " (cosine " << info.precision_cosine
+              << " to fp32 on the check input)";
         notes.push_back(s.str());
     }
     // The elevation image geometry the server uses is the model's (MakeElevationSourceFactory).

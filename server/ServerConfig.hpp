@@ -69,7 +69,10 @@ struct ServerConfig {
     SecuritySection security;  // off by default
     std::string model_path;
     int model_threads = 0;  // libtorch intra-op threads (0 = libtorch's default)
-    std::string map_path;   // loaded at start-up (not subject to allowed_map_dirs)
+    // fp32, or bf16: the network's convolution streams in bfloat16 (needs AVX512-BF16; checked
+    // against fp32 at load, server/ModelLoad.hpp).
+    std::string model_precision = "fp32";
+    std::string map_path;  // loaded at start-up (not subject to allowed_map_dirs)
     uint64_t map_max_bytes = kDefaultMaxMapBytes;  // largest map / index file a LOAD reads
     std::vector<std::string> allowed_map_dirs;     // LOAD/SAVE paths must lie inside one of these
     // Map operations remote clients may request; the authorisation hook enforces this list.

@@ -201,6 +201,8 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (Status s = ros2::ValidateRos2Config(c.ros2); !s.ok()) return bad(s.message());
     if (c.model_threads < 0 || c.model_threads > 256)
         return bad("model_threads must lie in 0..256");
+    if (c.model_precision != "fp32" && c.model_precision != "bf16")
+        return bad("model_precision must be fp32 or bf16, not '" + c.model_precision + "'");
     if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
         return bad("dds.profiles_xml needs dds.participant_profile");
@@ -223,14 +225,16 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
     ServerConfig c;
     try {
         const YAML::Node root = YAML::LoadFile(path);
-        CheckKeys(root, "",
-                  {"server_id", "dds", "model", "model_threads", "map", "map_max_bytes",
-                   "allowed_map_dirs", "map_operations", "index", "elevation", "queue", "sessions",
-                   "verification", "status_period_s", "log_level", "security", "ros2"});
+        CheckKeys(
+            root, "",
+            {"server_id", "dds", "model", "model_threads", "model_precision", "map",
+             "map_max_bytes", "allowed_map_dirs", "map_operations", "index", "elevation", "queue",
+             "sessions", "verification", "status_period_s", "log_level", "security", "ros2"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
         Read(root, "model_threads", "", c.model_threads);
+        Read(root, "model_precision", "", c.model_precision);
         Read(root, "map", "", c.map_path);
         Read(root, "map_max_bytes", "", c.map_max_bytes);
         Read(root, "allowed_map_dirs", "", c.allowed_map_dirs);

@@ -11,6 +11,7 @@
 #include "common/net/DescriptorModel.hpp"
 #include "server/ConfigReport.hpp"
 #include "server/ElevationSource.hpp"
+#include "server/ModelLoad.hpp"
 #include "server/Server.hpp"
 
 int main(int argc, char** argv) {
@@ -65,13 +66,13 @@ int main(int argc, char** argv) {
         coral::ThrowIfError(coral::server::ValidateServerConfig(config));
         spdlog::set_level(spdlog::level::from_str(config.log_level));
 
-        coral::ModelLoadOptions load_options;
-        load_options.threads = config.model_threads;
-        auto loaded = coral::DescriptorModel::Load(config.model_path, load_options);
-        if (!loaded.ok())
-            throw std::runtime_error("model " + config.model_path + ": " +
-                                     loaded.status().ToString());
+        auto loaded = coral::server::LoadServerModel(config);
+        if (!loaded.ok()) throw std::runtime_error(loaded.status().ToString());
         std::shared_ptr<const coral::DescriptorModel> descriptor_model = std::move(loaded).value();
+        if (descriptor_model->info().precision != "fp32")
+            spdlog::info("model_precision {}: descriptors agree with fp32 to cosine {:.6f}",
+                         descriptor_model->info().precision,
+                         descriptor_model->info().precision_cosine);
         auto sources = coral::ValueOrThrow(
             coral::server::MakeElevationSourceFactory(config, descriptor_model->info()));
         coral::server::Server server(config, descriptor_model, std::move(sources));

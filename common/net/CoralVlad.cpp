@@ -83,7 +83,10 @@ torch::Tensor StructuralStreamImpl::forward(const torch::Tensor& elevation,
         x = groups[g]->as<torch::nn::SequentialImpl>()->forward(x);
         if (fusion_index[g] >= 0) {
             // V_i = Conv1x1(Pool(V)) matched to S_i, then F_i = [V_i, S_i] or V_i + S_i.
-            torch::Tensor v = pooled->At(x.size(2), x.size(3));
+            // Pooled in fp32 (the mask's mean), convolved in the stream's format.
+            torch::Tensor v = pooled->At(x.size(2), x.size(3))
+                                  .to(x.scalar_type())
+                                  .contiguous(x.suggest_memory_format());
             v = fusion[fusion_index[g]]->as<ConvBnImpl>()->forward(v);
             x = concat ? torch::cat({x, v}, 1) : x + v;
         }
@@ -118,34 +121,56 @@ CoralVladImpl::CoralVladImpl(const NetConfig& c) : config(c) {
         if (p.key().find("bias") != std::string::npos) p.value().zero_();
 }
 
+torch::Tensor CoralVladImpl::ToStream(const torch::Tensor& t) const {
+    return t.to(streams.dtype)
+        .contiguous(streams.channels_last ? torch::MemoryFormat::ChannelsLast
+                                          : torch::MemoryFormat::Contiguous);
+}
+
+namespace {
+torch::Tensor FromStream(const torch::Tensor& t) { return t.to(torch::kFloat).contiguous(); }
+}  // namespace
+
 torch::Tensor CoralVladImpl::Features(const NetInput& in) {
-    if (config.variant == FusionVariant::kVisOnly) return visual(in.image);
+    if (config.variant == FusionVariant::kVisOnly) return FromStream(visual(ToStream(in.image)));
     torch::Tensor bev, mask;
     if (config.variant != FusionVariant::kEleOnly) {
-        bev = ProjectToBev(visual(in.image), in.grid, in.mask);
+        bev = ProjectToBev(FromStream(visual(ToStream(in.image))), in.grid, in.mask);
+        // NHWC BEV features for the fused groups' pooling too: libtorch's avg_pool2d is ~9x
+        // faster on them (the turned copies below keep the layout). Only for small maps: the
+        // transposing copy itself is slow on large ones (measured, bf16, 1 thread: lite batch 1,
+        // 0.2 M values, 9.3 ms with it vs 10.7 - 12.1 without; paper batch 8, 1.6 M values per
+        // sample, 221 - 266 ms with it vs 124 without).
+        constexpr int64_t kMaxNhwcBevValues = 1 << 20;
+        if (streams.channels_last && bev.numel() <= kMaxNhwcBevValues)
+            bev = bev.contiguous(torch::MemoryFormat::ChannelsLast);
         mask = in.mask;
     }
     const int turns = config.structural_turns;
-    if (turns <= 1) return structural(in.elevation, bev, mask);
+    if (turns <= 1) return FromStream(structural(ToStream(in.elevation), bev, mask));
     // Rotation pooling: all turned copies in one batch (turn k = k * 4/turns quarter turns of the
     // cell grid), each feature map turned back, then the element-wise max. Turning the input by
     // one step permutes the copies and turns the pooled map, so NetVLAD's sum over cells (and
     // the descriptor) is unchanged.
     const int64_t step = 4 / turns;
+    // rot90 by 0 would copy.
+    auto turn = [](const torch::Tensor& t, int64_t k) {
+        return k == 0 ? t : torch::rot90(t, k, {2, 3});
+    };
     auto stack = [&](const torch::Tensor& t) {
         if (!t.defined()) return t;
         std::vector<torch::Tensor> copies;
-        for (int k = 0; k < turns; ++k) copies.push_back(torch::rot90(t, k * step, {2, 3}));
+        for (int k = 0; k < turns; ++k) copies.push_back(turn(t, k * step));
         return torch::cat(copies, 0);
     };
-    const torch::Tensor all = structural(stack(in.elevation), stack(bev), stack(mask));
+    const torch::Tensor all = structural(ToStream(stack(in.elevation)), stack(bev), stack(mask));
     const int64_t batch = in.elevation.size(0);
     torch::Tensor pooled;
     for (int k = 0; k < turns; ++k) {
-        torch::Tensor f = torch::rot90(all.narrow(0, k * batch, batch), -k * step, {2, 3});
+        torch::Tensor f = turn(all.narrow(0, k * batch, batch), -k * step);
         pooled = pooled.defined() ? torch::max(pooled, f) : f;
     }
-    return pooled;
+    return FromStream(pooled);
 }
 
 torch::Tensor CoralVladImpl::forward(const NetInput& in) {

@@ -43,10 +43,21 @@ struct StructuralStreamImpl : torch::nn::Module {
 };
 TORCH_MODULE(StructuralStream);
 
+// The arithmetic of the visual and structural streams (set by SetPrecision, Precision.hpp).
+struct StreamFormat {
+    torch::ScalarType dtype = torch::kFloat;
+    bool channels_last = false;  // NHWC activations (oneDNN's native order)
+};
+
 struct CoralVladImpl : torch::nn::Module {
     explicit CoralVladImpl(const NetConfig& config);
-    torch::Tensor forward(const NetInput& input);   // [B, descriptor_dim], unit norm
-    torch::Tensor Features(const NetInput& input);  // the map NetVLAD aggregates
+    torch::Tensor forward(const NetInput& input);   // [B, descriptor_dim], unit norm, fp32
+    torch::Tensor Features(const NetInput& input);  // the map NetVLAD aggregates, fp32
+    // A stream input in `streams` format. The streams run in it from their inputs on; the visual
+    // features return to fp32 for the projection (grid sample), the pooled BEV features enter the
+    // fusion convolutions in it, and NetVLAD and the MLP run in fp32 on the structural output.
+    torch::Tensor ToStream(const torch::Tensor& t) const;
+    StreamFormat streams;
     NetConfig config;
     VisualStream visual{nullptr};
     StructuralStream structural{nullptr};

@@ -33,10 +33,18 @@ struct ModelInfo {
     // registration score (RegistrationScore) of a verified match; 0 = uncalibrated.
     double verify_min_score = 0.0;
     std::string notes;  // how the model was made (training command, data, time)
+    // Set at load, not stored in the file: the arithmetic of the convolution streams
+    // (ModelLoadOptions::precision) and the least cosine between the descriptors at it and at
+    // fp32 on a fixed synthetic batch (1 for fp32; a low-precision model is usable above ~0.995).
+    std::string precision = "fp32";
+    double precision_cosine = 1.0;
 };
 
 struct ModelLoadOptions {
     int threads = 0;  // libtorch intra-op threads (at::set_num_threads, process-wide); 0 = keep
+    // fp32, or bf16: the visual and structural streams' convolutions in bfloat16 (NetVLAD and the
+    // MLP stay fp32); needs a CPU with AVX512-BF16, refused elsewhere.
+    std::string precision = "fp32";
 };
 
 class DescriptorModel {
@@ -50,6 +58,8 @@ class DescriptorModel {
     // is trained.
     static Result<std::shared_ptr<DescriptorModel>> CreateUntrained(
         const std::string& preset_or_yaml, uint64_t seed);
+    static Result<std::shared_ptr<DescriptorModel>> CreateUntrained(
+        const std::string& preset_or_yaml, uint64_t seed, const ModelLoadOptions& options);
     virtual ~DescriptorModel() = default;
 
     virtual const ModelInfo& info() const = 0;

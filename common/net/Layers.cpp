@@ -5,6 +5,17 @@ namespace F = torch::nn::functional;
 namespace {
 thread_local FlopScope* g_scope = nullptr;
 
+// ReLU in place. bf16 through its int16 view: a bf16 is negative exactly when its int16 bits are
+// (the sign bit), so clamping the bits at 0 is the ReLU, in native int16 vector instructions
+// (libtorch 1.13's bf16 ReLU converts every element to float and back, ten times slower).
+torch::Tensor ReluInPlace(torch::Tensor y) {
+    if (y.scalar_type() == torch::kBFloat16) {
+        y.view(torch::kShort).relu_();
+        return y;
+    }
+    return torch::relu_(y);
+}
+
 void CountConv(const torch::nn::Conv2d& conv, const torch::Tensor& out) {
     if (!g_scope) return;
     const auto& w = conv->weight;  // [out, in, kh, kw]
@@ -29,11 +40,14 @@ ConvBnImpl::ConvBnImpl(int in, int out, int kernel, int stride, bool relu_) : re
 torch::Tensor ConvBnImpl::forward(const torch::Tensor& x) {
     if (folded_weight.defined() && !is_training()) {
         const auto& o = conv->options;
-        torch::Tensor y = F::conv2d(
-            x, folded_weight,
-            F::Conv2dFuncOptions().bias(folded_bias).stride(o.stride()).padding(o.padding()));
+        const bool low = low_weight.defined() && x.scalar_type() == low_weight.scalar_type();
+        torch::Tensor y = F::conv2d(x, low ? low_weight : folded_weight,
+                                    F::Conv2dFuncOptions()
+                                        .bias(low ? low_bias : folded_bias)
+                                        .stride(o.stride())
+                                        .padding(o.padding()));
         CountConv(conv, y);
-        return relu ? torch::relu_(y) : y;
+        return relu ? ReluInPlace(y) : y;
     }
     torch::Tensor y = conv(x);
     CountConv(conv, y);
@@ -50,13 +64,31 @@ void ConvBnImpl::FoldBatchNorm() {
 }
 
 void ConvBnImpl::train(bool on) {
-    if (on) folded_weight = folded_bias = torch::Tensor();
+    if (on) folded_weight = folded_bias = low_weight = low_bias = torch::Tensor();
     torch::nn::Module::train(on);
 }
 
 void FoldBatchNorms(torch::nn::Module& module) {
     for (const auto& m : module.modules(/*include_self=*/true))
         if (auto* cb = dynamic_cast<ConvBnImpl*>(m.get())) cb->FoldBatchNorm();
+}
+
+void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last) {
+    const auto format =
+        channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+    torch::NoGradGuard no_grad;
+    for (const auto& m : module.modules(/*include_self=*/true)) {
+        auto* cb = dynamic_cast<ConvBnImpl*>(m.get());
+        if (!cb) continue;
+        TORCH_CHECK(cb->folded_weight.defined(), "ConvertFoldedConvs needs FoldBatchNorms first");
+        cb->folded_weight = cb->folded_weight.contiguous(format);
+        if (dtype == torch::kFloat) {
+            cb->low_weight = cb->low_bias = torch::Tensor();
+        } else {
+            cb->low_weight = cb->folded_weight.to(dtype).contiguous(format);
+            cb->low_bias = cb->folded_bias.to(dtype);
+        }
+    }
 }
 
 BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
@@ -68,6 +100,7 @@ BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
     torch::Tensor skip = shortcut ? shortcut(x) : x;
+    if (x.scalar_type() == torch::kBFloat16) return ReluInPlace(b(a(x)).add_(skip));  // inference
     return torch::relu(b(a(x)) + skip);
 }
 

@@ -34,12 +34,21 @@ struct ConvBnImpl : torch::nn::Module {
     torch::nn::BatchNorm2d bn{nullptr};
     bool relu;
     torch::Tensor folded_weight, folded_bias;  // undefined unless folded
+    // The fold in a lower precision (ConvertFoldedConvs), used for inputs of that dtype; fp32
+    // inputs still use the fp32 fold.
+    torch::Tensor low_weight, low_bias;
 };
 TORCH_MODULE(ConvBn);
 
 // FoldBatchNorm() on every ConvBn below `module`, which must be in eval mode (BAD use otherwise:
 // throws). For inference-only copies of a network (DescriptorModel, bench-model).
 void FoldBatchNorms(torch::nn::Module& module);
+
+// After FoldBatchNorms: every folded ConvBn below `module` also holds its fold in `dtype` (bf16:
+// oneDNN's bf16 kernels) and runs in it for inputs of that dtype; with channels_last the weights
+// (the fp32 fold too) are laid out NHWC, oneDNN's native order, so NHWC activations need no
+// reorder around each convolution.
+void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last);
 
 // ResNet basic block: two 3x3 convs with an identity (or 1x1 projection) shortcut.
 struct BasicBlockImpl : torch::nn::Module {

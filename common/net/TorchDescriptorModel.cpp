@@ -6,6 +6,7 @@
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
 #include "common/net/NetYaml.hpp"
+#include "common/net/Precision.hpp"
 #include "common/net/Preprocess.hpp"
 
 namespace coral {
@@ -17,6 +18,18 @@ class TorchDescriptorModel final : public DescriptorModel {
         : net_(std::move(net)), info_(std::move(info)) {
         net_->eval();
         net::FoldBatchNorms(*net_);  // inference only: one convolution per ConvBn
+    }
+    // Before the model is shared: converts the folded weights once and measures the agreement.
+    Status SetPrecision(const std::string& precision) {
+        if (Status s = net::SetPrecision(*net_, precision, precision != "fp32"); !s.ok()) return s;
+        info_.precision = precision;
+        try {
+            info_.precision_cosine = net::PrecisionAgreement(*net_);
+        } catch (const std::exception& e) {
+            return Status::Internal("model precision " + precision +
+                                    ": network forward failed: " + e.what());
+        }
+        return Status::Ok();
     }
     const ModelInfo& info() const override { return info_; }
 
@@ -64,17 +77,30 @@ Result<std::shared_ptr<DescriptorModel>> DescriptorModel::Load(const std::string
     return Load(path, ModelLoadOptions{});
 }
 
+namespace {
+Result<std::shared_ptr<DescriptorModel>> Make(net::CoralVlad net, ModelInfo info,
+                                              const ModelLoadOptions& options) {
+    auto model = std::make_shared<TorchDescriptorModel>(std::move(net), std::move(info));
+    if (Status s = model->SetPrecision(options.precision); !s.ok()) return s;
+    return std::shared_ptr<DescriptorModel>(std::move(model));
+}
+}  // namespace
+
 Result<std::shared_ptr<DescriptorModel>> DescriptorModel::Load(const std::string& path,
                                                                const ModelLoadOptions& options) {
     if (options.threads > 0) SetTorchThreads(options.threads);
     Result<net::LoadedModel> m = net::LoadModelFile(path);
     if (!m.ok()) return m.status();
-    return std::shared_ptr<DescriptorModel>(
-        std::make_shared<TorchDescriptorModel>(m->net, m->info));
+    return Make(m->net, m->info, options);
 }
 
 Result<std::shared_ptr<DescriptorModel>> DescriptorModel::CreateUntrained(
     const std::string& preset_or_yaml, uint64_t seed) {
+    return CreateUntrained(preset_or_yaml, seed, ModelLoadOptions{});
+}
+
+Result<std::shared_ptr<DescriptorModel>> DescriptorModel::CreateUntrained(
+    const std::string& preset_or_yaml, uint64_t seed, const ModelLoadOptions& options) {
     Result<NetConfig> config = preset_or_yaml.find("model") != std::string::npos
                                    ? NetConfigFromYamlText(preset_or_yaml)
                                    : NetPreset(preset_or_yaml);
@@ -84,7 +110,8 @@ Result<std::shared_ptr<DescriptorModel>> DescriptorModel::CreateUntrained(
     ModelInfo info = net::MakeModelInfo(config.value());
     info.fingerprint = net::Fingerprint(net);
     info.notes = "untrained (seed " + std::to_string(seed) + ")";
-    return std::shared_ptr<DescriptorModel>(std::make_shared<TorchDescriptorModel>(net, info));
+    if (options.threads > 0) SetTorchThreads(options.threads);
+    return Make(net, info, options);
 }
 
 void SetTorchThreads(int n) {

@@ -1,20 +1,25 @@
 // coral bench-model: parameters, GFLOPs and measured milliseconds per descriptor of a preset or a
 // model file, with the machine's SGEMM rate measured in the same run and, with --profile, the
-// milliseconds of each stage.
+// milliseconds of each stage; --precision bf16 measures the low-precision streams, and
+// --agreement-dataset the cosine between fp32 and low-precision descriptors of real frames.
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
 #include <torch/csrc/autograd/profiler_legacy.h>
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 
 #include "common/core/Blas.hpp"
 #include "common/core/InputFile.hpp"
+#include "common/eval/RunDescriptors.hpp"
 #include "common/net/BenchInput.hpp"
 #include "common/net/CoralVlad.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
 #include "common/net/NetYaml.hpp"
+#include "common/net/Precision.hpp"
 #include "common/net/SgemmRate.hpp"
 #include "tools/coral/Command.hpp"
 #include "tools/coral/ModelProfile.hpp"
@@ -27,6 +32,9 @@ struct Options {
     std::string variant;
     std::string model;
     std::string trace;
+    std::string precision = "fp32";
+    std::string memory_format = "auto";  // auto (as DescriptorModel), nchw, nhwc
+    std::string agreement_dataset;
     bool profile = false;
     bool fold = true;
     int batch = 1;
@@ -35,8 +43,74 @@ struct Options {
     bool json = false;
 };
 
+// The cosine between fp32 and --precision descriptors of every frame eval would use (every 2 m of
+// each run), both through DescriptorModel::Embed as the server computes them.
+int RunAgreement(const Options& o) {
+    coral::SetTorchThreads(o.threads);
+    coral::ModelLoadOptions full, low;
+    low.precision = o.precision;
+    auto a = coral::DescriptorModel::Load(o.model, full);
+    auto b = a.ok() ? coral::DescriptorModel::Load(o.model, low) : a;
+    auto dataset = coral::Dataset::Open(o.agreement_dataset);
+    for (const coral::Status& s : {a.status(), b.status(), dataset.status()}) {
+        if (!s.ok()) {
+            std::cerr << "coral bench-model: " << s.ToString() << "\n";
+            return 2;
+        }
+    }
+    coral::DescribeOptions describe;
+    describe.batch = o.batch;
+    std::vector<double> cosines;
+    for (const coral::RunInfo& run : (*dataset)->runs()) {
+        auto fa = coral::DescribeRun(**dataset, run, **a, describe, nullptr);
+        auto fb = fa.ok() ? coral::DescribeRun(**dataset, run, **b, describe, nullptr) : fa;
+        if (!fb.ok()) {
+            std::cerr << "coral bench-model: run " << run.name << ": " << fb.status().ToString()
+                      << "\n";
+            return 2;
+        }
+        for (size_t i = 0; i < fa->size() && i < fb->size(); ++i) {
+            const coral::Descriptor& x = (*fa)[i].descriptor;
+            const coral::Descriptor& y = (*fb)[i].descriptor;
+            double dot = 0, xx = 0, yy = 0;
+            for (size_t k = 0; k < x.size() && k < y.size(); ++k) {
+                dot += double(x[k]) * y[k];
+                xx += double(x[k]) * x[k];
+                yy += double(y[k]) * y[k];
+            }
+            cosines.push_back(dot / std::sqrt(std::max(xx * yy, 1e-30)));
+        }
+    }
+    if (cosines.empty()) {
+        std::cerr << "coral bench-model: no frames in " << o.agreement_dataset << "\n";
+        return 2;
+    }
+    std::sort(cosines.begin(), cosines.end());
+    double sum = 0;
+    for (double c : cosines) sum += c;
+    const double p01 = cosines[cosines.size() / 100];
+    nlohmann::json j = {{"model", o.model},
+                        {"dataset", o.agreement_dataset},
+                        {"precision", o.precision},
+                        {"frames", cosines.size()},
+                        {"synthetic_check_cosine", (*b)->info().precision_cosine},
+                        {"min_cosine", cosines.front()},
+                        {"p01_cosine", p01},
+                        {"mean_cosine", sum / cosines.size()}};
+    if (o.json) {
+        std::cout << j.dump(2) << "\n";
+    } else {
+        std::cout << "fp32 vs " << o.precision << " descriptors of " << cosines.size()
+                  << " frames: cosine min " << cosines.front() << ", 1st percentile " << p01
+                  << ", mean " << sum / cosines.size() << " (synthetic check "
+                  << (*b)->info().precision_cosine << ")\n";
+    }
+    return 0;
+}
+
 int Run(const Options& o) {
     coral::WarnIfNotOpenBlas();
+    if (!o.agreement_dataset.empty()) return RunAgreement(o);
     coral::Result<coral::NetConfig> config = coral::NetPreset(o.preset);
     if (!o.config.empty()) {
         auto text = coral::ReadFileToString(o.config, coral::net::kMaxModelBytes);
@@ -71,6 +145,19 @@ int Run(const Options& o) {
     }
     net->eval();
     if (o.fold) coral::net::FoldBatchNorms(*net);
+    if (o.precision != "fp32" || o.memory_format != "auto") {
+        const bool channels_last =
+            o.memory_format == "auto" ? o.precision != "fp32" : o.memory_format == "nhwc";
+        coral::Status s = o.fold ? coral::net::SetPrecision(*net, o.precision, channels_last)
+                                 : coral::Status::BadInput(
+                                       "--precision and --memory-format "
+                                       "need folded batch norms (no --no-fold)");
+        if (!s.ok()) {
+            std::cerr << "coral bench-model: " << s.ToString() << "\n";
+            return 2;
+        }
+    }
+    const double agreement = coral::net::PrecisionAgreement(*net);
     const coral::net::SgemmRate sgemm = coral::net::MeasureSgemm(at::get_num_threads());
     const int64_t params = coral::net::CountParameters(*net);
     c10::InferenceMode guard;
@@ -95,6 +182,9 @@ int Run(const Options& o) {
                         {"variant", coral::ToString(config->variant)},
                         {"batch", o.batch},
                         {"folded", o.fold},
+                        {"precision", o.precision},
+                        {"channels_last", net->streams.channels_last},
+                        {"synthetic_check_cosine", agreement},
                         {"threads", at::get_num_threads()},
                         {"parameters", params},
                         {"gflops_per_descriptor", flops / 1e9},
@@ -110,7 +200,9 @@ int Run(const Options& o) {
     } else {
         std::cout << "preset " << config->preset << " (" << coral::ToString(config->variant)
                   << "), batch " << o.batch << ", " << at::get_num_threads()
-                  << " libtorch threads, " << coral::BlasThreads() << " OpenBLAS\n"
+                  << " libtorch threads, " << coral::BlasThreads() << " OpenBLAS, " << o.precision
+                  << (net->streams.channels_last ? " NHWC" : " NCHW") << " streams (cosine to fp32 "
+                  << agreement << ")\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
                   << "ms / descriptor:     " << ms << "\n"
@@ -128,16 +220,17 @@ coral::tools::Registration reg{
         auto opts = std::make_shared<Options>();
         auto* sub = app.add_subcommand(
             "bench-model",
-            "Measure a network preset: parameters, GFLOPs and ms per descriptor (fp32, CPU)");
+            "Measure a network preset: parameters, GFLOPs and ms per descriptor (CPU)");
         sub->add_option("--preset", opts->preset, "Model preset: paper or lite")
             ->check(CLI::IsMember({"paper", "lite"}))
             ->capture_default_str();
         sub->add_option("--config", opts->config,
                         "Training/model YAML whose `model:` map to measure (instead of --preset)")
             ->check(CLI::ExistingFile);
-        sub->add_option("--model", opts->model,
-                        "Model file to measure (its network and weights; instead of --preset)")
-            ->check(CLI::ExistingFile);
+        auto* model =
+            sub->add_option("--model", opts->model,
+                            "Model file to measure (its network and weights; instead of --preset)");
+        model->check(CLI::ExistingFile);
         sub->add_flag("--profile", opts->profile,
                       "Also time each stage (visual, projection, structural, NetVLAD, MLP)");
         sub->add_option("--trace", opts->trace,
@@ -154,6 +247,22 @@ coral::tools::Registration reg{
         sub->add_option("--threads", opts->threads,
                         "libtorch intra-op threads (0 = libtorch default)")
             ->check(CLI::Range(0, 256));
+        sub->add_option("--precision", opts->precision,
+                        "Arithmetic of the convolution streams: fp32, or bf16 (needs "
+                        "AVX512-BF16; NetVLAD and the MLP stay fp32), as model_precision")
+            ->check(CLI::IsMember({"fp32", "bf16"}))
+            ->capture_default_str();
+        sub->add_option("--memory-format", opts->memory_format,
+                        "Layout of the streams' weights and activations: auto (as the server: "
+                        "NHWC for bf16, NCHW for fp32), nchw or nhwc")
+            ->check(CLI::IsMember({"auto", "nchw", "nhwc"}))
+            ->capture_default_str();
+        sub->add_option("--agreement-dataset", opts->agreement_dataset,
+                        "With --model: embed the frames of this dataset (every 2 m of each run) "
+                        "at fp32 and at --precision and print the min / mean cosine between them "
+                        "(instead of timing)")
+            ->check(CLI::ExistingDirectory)
+            ->needs(model);
         sub->add_option("--seconds", opts->seconds, "Minimum measuring time [s]")
             ->check(CLI::Range(0.0, 600.0))
             ->capture_default_str();

@@ -43,6 +43,7 @@ Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& a) {
     if (!a.model.empty()) {
         ModelLoadOptions load;
         load.threads = a.threads;
+        load.precision = a.precision;
         auto model = DescriptorModel::Load(a.model, load);
         if (!model.ok()) return model.status();
         in.model = *model;

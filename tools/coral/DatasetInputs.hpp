@@ -16,6 +16,7 @@ struct DatasetArgs {
     int first_frame = 0;
     int batch = 8;
     int threads = 0;
+    std::string precision = "fp32";  // ModelLoadOptions::precision (eval's --precision)
     bool odometry = false;
 };
 

@@ -29,8 +29,10 @@ std::vector<StageTime> ProfileStages(net::CoralVladImpl& net, const net::NetInpu
     std::vector<StageTime> out;
     torch::Tensor visual;
     if (net.visual) {
-        visual = net.visual->forward(in.image);
-        out.push_back({"visual stream", TimeMs([&] { net.visual->forward(in.image); }, seconds)});
+        // In the streams' format (Features casts the image on entry, the features back to fp32).
+        const torch::Tensor image = net.ToStream(in.image);
+        visual = net.visual->forward(image).to(torch::kFloat).contiguous();
+        out.push_back({"visual stream", TimeMs([&] { net.visual->forward(image); }, seconds)});
     }
     if (net.visual && net.structural) {
         out.push_back({"projection (grid sample)",

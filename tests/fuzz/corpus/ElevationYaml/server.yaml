@@ -15,14 +15,18 @@ dds:
 model: models/coral-lite.coral
 model_threads: 1                 # libtorch intra-op threads per worker call (0 = its default); with
                                  # worker_threads 2 one query per core (bench/README.md)
+model_precision: fp32            # fp32 | bf16: convolutions in bfloat16 (CPUs with avx512_bf16 only;
+                                 # checked against fp32 at start-up, docs/net.md)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
 map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
 allowed_map_dirs: [maps]
 map_operations: [load, save, add_current, info]
 index:
-  kind: auto                     # auto | linear | kmeans | kdtree
-  auto_flann_min_places: 20000
-  checks: 1024
+  kind: auto                     # auto (linear, the inverted file from auto_flann_min_places on) |
+  auto_flann_min_places: 20000   # linear | ivf | kmeans | kdtree (docs/map.md)
+  ivf_lists: 0                   # inverted-file cells; 0 = 2 sqrt(places)
+  ivf_probes: 8                  # cells scanned per query
+  checks: 1024                   # FLANN kmeans / kdtree only
 elevation:                       # common/elevation (docs/elevation.md); the image window (rows, cols,
   image: {}                      # cell_size_m, forward) always comes from the model file
 queue:
@@ -33,6 +37,7 @@ queue:
   max_deadline_ms: 60000
   sync_wait_ms: 500              # longest wait for a robot's just-published scan (read-your-writes)
   map_op_capacity: 16
+  admission: true                # OVERLOADED at once when the expected wait exceeds the deadline
 sessions:
   max_robots: 16
   max_per_participant: 8         # robot ids one DDS participant may publish for
@@ -41,6 +46,9 @@ sessions:
   ingest_threads: 1
   ingest_queue_per_robot: 32     # a robot publishing faster than integration drops its own oldest
   ingest_queue_per_thread: 64
+  max_future_s: 86400            # scans and frames stamped further ahead of the server's clock are refused
+  restart_back_s: 10             # a stamp this far before the robot's previous one restarts its session;
+                                 # a smaller step back (or a repeated stamp) is refused as BAD_INPUT
 verification:                    # registration of the best matches (docs/service.md, issue 14)
   verify_k: 5                    # matches registered per query (0 = off); verified ones move first
   min_overlap: 0.5               # share of the query's cells that land on the place's
@@ -53,8 +61,24 @@ security:                        # DDS Security (docs/security.md); needed on an
   enabled: false
   enclave: ""                    # scripts/make-keystore's DIR/enclaves/coral-server
   # identity_ca, certificate, private_key, permissions_ca, governance, permissions: explicit
-  # files instead of (or relative to) the enclave
+  # files instead of (or relative to) the enclave; identity_crl: the CA's revocation list
+  # (default: the enclave's crl.pem if there is one, made by scripts/make-keystore --revoke)
   admin_subjects: []             # RFC 2253 subjects that may LOAD/SAVE/ADD_CURRENT, e.g.
                                  # ["CN=coral-admin,O=CORAL"]; only with enabled: true
+ros2:                            # ROS 2 input mode (docs/ros2.md): robots on rmw_fastrtps, no bridge
+  enabled: false
+  robots: []                     # ROS 2 namespaces, e.g. [/robot1]; robot id = "robot1"
+  topics:                        # relative to each namespace: rt/<ns>/<topic> on the wire
+    cloud: points                # sensor_msgs/PointCloud2 in the LiDAR frame
+    pose: odom                   # nav_msgs/Odometry (pose_type odometry) or geometry_msgs/PoseStamped
+    image: image                 # sensor_msgs/Image
+    camera_info: camera_info     # sensor_msgs/CameraInfo of that image
+  pose_type: odometry            # odometry | pose_stamped
+  sync_tolerance_s: 0.05         # a cloud pairs with the pose and image nearest its stamp within this
+  query_period_s: 1.0            # each robot's place is recognised this often (0 = never)
+  k: 5                           # matches per query
+  T_lidar_camera: {translation_m: [0, 0, 0], rotation_xyzw: [0, 0, 0, 1]}  # camera in the LiDAR frame
+  T_base_lidar: {translation_m: [0, 0, 0], rotation_xyzw: [0, 0, 0, 1]}    # LiDAR in the pose's frame
+  map_frame: map                 # frame_id of the published rt/<ns>/coral/match_pose
 status_period_s: 1.0
 log_level: info

@@ -1,0 +1,28 @@
+#pragma once
+// Low-precision inference (issue 15): the convolution streams of a folded network in bfloat16,
+// NetVLAD and the MLP in fp32 (StreamFormat, CoralVlad.hpp).
+#include <string>
+
+#include "common/core/Status.hpp"
+#include "common/net/CoralVlad.hpp"
+
+namespace coral::net {
+
+// Whether this CPU (and its OS) runs AVX512-BF16 instructions, which oneDNN's fast bf16
+// convolutions need; elsewhere oneDNN emulates bf16, slower than fp32.
+bool CpuHasAvx512Bf16();
+
+// "fp32" or "bf16" (channels_last: NHWC weights and activations) on a network in eval mode with
+// its batch norms folded (FoldBatchNorms). fp32 undoes an earlier bf16. Refuses another name and
+// bf16 without AVX512-BF16, naming the reason.
+Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last);
+
+// The least cosine over rows of two [B, D] descriptor batches.
+double MinRowCosine(const torch::Tensor& a, const torch::Tensor& b);
+
+// The least cosine between the network's descriptors at its precision and at fp32 on a fixed
+// synthetic batch (BenchInput.hpp): the check a low-precision model must pass before use. Runs
+// the network at fp32 for a moment: not while other threads use it.
+double PrecisionAgreement(CoralVladImpl& net);
+
+}  // namespace coral::net
