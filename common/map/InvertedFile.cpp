@@ -140,16 +140,20 @@ std::vector<InvertedFileHit> InvertedFile::Search(const float* query, int k, int
     const Eigen::VectorXf coarse = centre_sq_norms_ - 2.f * (centres_ * q);
     std::vector<int> cells(cells_.size());
     std::iota(cells.begin(), cells.end(), 0);
-    std::sort(cells.begin(), cells.end(), [&coarse](int a, int b) {
+    const auto closer = [&coarse](int a, int b) {
         return coarse[a] < coarse[b] || (coarse[a] == coarse[b] && a < b);
-    });
+    };
+    // Only the probed cells are ranked; the rest only when those hold fewer than k places.
+    const size_t ranked = std::min(cells.size(), static_cast<size_t>(std::max(probes, 0)));
+    std::partial_sort(cells.begin(), cells.begin() + ranked, cells.end(), closer);
     const float q2 = q.squaredNorm();
     std::vector<InvertedFileHit> hits;
-    int scanned = 0;
-    for (int c : cells) {
-        if (scanned >= probes && hits.size() >= static_cast<size_t>(k)) break;
-        ++scanned;
-        const Cell& cell = cells_[c];
+    for (size_t i = 0; i < cells.size(); ++i) {
+        if (i >= ranked) {
+            if (hits.size() >= static_cast<size_t>(k)) break;
+            if (i == ranked) std::sort(cells.begin() + ranked, cells.end(), closer);
+        }
+        const Cell& cell = cells_[cells[i]];
         const size_t size = cell.ids.size();
         if (size == 0) continue;
         const Eigen::Map<const RowMatrix> v(cell.vectors.data(), size, dim_);

@@ -108,6 +108,12 @@ struct PlaceIndex::Impl {
     Status Assign(size_t count, int d, const Get& get) {
         uint32_t c = 0;
         if (Status s = CheckAll(count, d, get, c); !s.ok()) return s;
+        Fill(count, d, get, c);
+        return Status::Ok();
+    }
+
+    // Copies descriptors CheckAll has passed (their CRC c) into data.
+    void Fill(size_t count, int d, const Get& get, uint32_t c) {
         std::vector<float> buf(count * static_cast<size_t>(d));
         for (size_t i = 0; i < count; ++i)
             std::copy(get(i).begin(), get(i).end(), buf.begin() + i * d);
@@ -118,7 +124,6 @@ struct PlaceIndex::Impl {
         n = count;
         crc = c;
         sq_norms = Eigen::Map<const RowMatrix>(data.data(), n, dim).rowwise().squaredNorm();
-        return Status::Ok();
     }
 
     // The inverted file holds the descriptors from here on.
@@ -379,7 +384,7 @@ Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes, s
         m.kind = kind;
         return Status::Ok();
     }
-    if (Status s = m.Assign(count, dim, get); !s.ok()) return s;
+    m.Fill(count, dim, get, descriptors_crc);
     std::FILE* mem = fmemopen(const_cast<char*>(bytes.data() + sizeof(h)), h.blob_size, "rb");
     if (!mem) return Status::Internal("fmemopen failed");
     try {
