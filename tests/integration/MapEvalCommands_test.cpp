@@ -227,6 +227,19 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
                           Dataset() + " --json " + File("x.json"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("variant"), std::string::npos) << out.text;
+    // The flags of this round: a precision or index kind the build does not know is named.
+    out = RunCoral("eval --precision int8 --model " + Model() + " --dataset " + Dataset() +
+                   " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
+    out = RunCoral("bench-model --preset lite --precision fp16");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
+    out = RunCoral("build-map --index hnsw --model " + Model() + " --dataset " + Dataset() +
+                   " --out " + File("bad-index.map"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--index"), std::string::npos) << out.text;
+    EXPECT_FALSE(fs::exists(File("bad-index.map")));
     out = RunCoral("eval --dataset " + Dataset() + " --json " + File("x.json"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--model"), std::string::npos) << out.text;
