@@ -15,8 +15,9 @@ dds:
 model: models/coral-lite.coral
 model_threads: 1                 # libtorch intra-op threads per worker call (0 = its default); with
                                  # worker_threads 2 one query per core (bench/README.md)
-model_precision: fp32            # fp32 | bf16: convolutions in bfloat16 (CPUs with avx512_bf16 only;
-                                 # checked against fp32 at start-up, docs/net.md)
+model_precision: auto            # auto | fp32 | bf16: convolutions in bfloat16 (CPUs with avx512_bf16
+                                 # only; checked against fp32 at start-up, docs/net.md); auto = bf16
+                                 # where the CPU has it and the check passes, else fp32 (key absent: fp32)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
 map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
 allowed_map_dirs: [maps]
@@ -51,6 +52,7 @@ sessions:
                                  # a smaller step back (or a repeated stamp) is refused as BAD_INPUT
 verification:                    # registration of the best matches (docs/service.md, issue 14)
   verify_k: 5                    # matches registered per query (0 = off); verified ones move first
+  stop_after_verified: 1         # registration (in descriptor order) stops at this many verified; 0 = all
   min_overlap: 0.5               # share of the query's cells that land on the place's
   min_inlier_share: 0.7          # of those, share whose heights agree within 0.3 m
   min_conditioning: 0.02         # both horizontal directions constrained (not a bare corridor)

@@ -155,6 +155,7 @@ void Verification(YAML::Emitter& out, const VerificationSection& c, const std::s
     const VerificationConfig& t = c.thresholds;
     out << YAML::Key << "verification" << YAML::Value << YAML::BeginMap;
     Key(out, "verify_k", c.verify_k);
+    Key(out, "stop_after_verified", c.stop_after_verified);
     Key(out, "min_overlap", t.min_overlap);
     Key(out, "min_inlier_share", t.min_inlier_share);
     Key(out, "min_conditioning", t.min_conditioning);

@@ -1,10 +1,35 @@
 #include "server/ModelLoad.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <sstream>
+
+#include "common/net/Precision.hpp"
 
 namespace coral::server {
 
+namespace {
+
+ServerConfig AtPrecision(const ServerConfig& config, const char* precision) {
+    ServerConfig c = config;
+    c.model_precision = precision;
+    return c;
+}
+
+}  // namespace
+
 Result<std::shared_ptr<DescriptorModel>> LoadServerModel(const ServerConfig& config) {
+    if (config.model_precision == "auto") {
+        // bf16 where the CPU runs it and the check passes; fp32 everywhere else.
+        if (!net::CpuHasAvx512Bf16()) {
+            spdlog::info("model_precision auto: this CPU has no avx512_bf16; serving at fp32");
+            return LoadServerModel(AtPrecision(config, "fp32"));
+        }
+        auto bf16 = LoadServerModel(AtPrecision(config, "bf16"));
+        if (bf16.ok()) return bf16;
+        spdlog::warn("model_precision auto: {}; serving at fp32", bf16.status().message());
+        return LoadServerModel(AtPrecision(config, "fp32"));
+    }
     ModelLoadOptions options;
     options.threads = config.model_threads;
     options.precision = config.model_precision;

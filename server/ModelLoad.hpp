@@ -12,8 +12,9 @@ namespace coral::server {
 // check batch (ModelInfo::precision_cosine) for the server to use it.
 inline constexpr double kMinPrecisionCosine = 0.995;
 
-// Loads config.model_path; with model_precision other than fp32 refuses a model whose check
-// cosine lies below kMinPrecisionCosine, naming the key and the cosine found.
+// Loads config.model_path; with model_precision bf16 refuses a model whose check cosine lies
+// below kMinPrecisionCosine, naming the key and the cosine found. auto: bf16 on a CPU with
+// AVX512-BF16 when that load and its check pass, else fp32 (logged).
 Result<std::shared_ptr<DescriptorModel>> LoadServerModel(const ServerConfig& config);
 
 }  // namespace coral::server

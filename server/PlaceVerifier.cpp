@@ -15,8 +15,10 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
     if (n == 0 || !query || !CheckRegistrable(*query, "query").ok()) return 0.f;
     const QueryFields query_fields(*query, config.registration);  // once for all candidates
     std::vector<std::pair<int, MatchResult>> ranked(n);           // (RankTier, match)
+    int verified = 0;
     for (size_t i = 0; i < n; ++i) {
         ranked[i].second = matches[i];
+        if (config.stop_after_verified > 0 && verified >= config.stop_after_verified) continue;
         MatchResult& m = ranked[i].second;
         if (m.place_id < 0 || m.place_id >= static_cast<int>(map.places.size())) continue;
         const Place& place = map.places[m.place_id];
@@ -32,6 +34,7 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
         ranked[i].first = RankTier(*r, config.verification);
         m.verified = ranked[i].first == 2;
         if (m.verified) {
+            ++verified;
             m.confidence = std::max(m.confidence, static_cast<float>(config.verified_confidence));
             m.accepted = true;
         }

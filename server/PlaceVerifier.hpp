@@ -16,6 +16,9 @@ namespace coral::server {
 
 struct VerifyConfig {
     int verify_k = 5;  // 0 = no verification (T_place_query identity, verified false)
+    // Registration, in descriptor order, stops once this many are verified; the matches after
+    // stay unregistered (identity, not verified). 0 = all verify_k registered.
+    int stop_after_verified = 1;
     RegistrationOptions registration;
     VerificationConfig verification;
     double verified_confidence = 0.95;  // a verified match's confidence is at least this

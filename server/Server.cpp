@@ -336,15 +336,20 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     rc.sync_wait_ms = config.queue.sync_wait_ms;
     rc.admission = config.queue.admission;
     rc.verify.verify_k = config.verification.verify_k;
+    rc.verify.stop_after_verified = config.verification.stop_after_verified;
     rc.verify.verification = config.verification.thresholds;
     // The least registration score: the config's, else the model's calibration (docs/eval.md).
     rc.verify.verification.min_score =
         config.verification.min_score.value_or(s.model->info().verify_min_score);
-    spdlog::info("verification: top {} registered, min_score {} ({})", config.verification.verify_k,
-                 rc.verify.verification.min_score,
-                 config.verification.min_score          ? "config"
-                 : s.model->info().verify_min_score > 0 ? "model calibration"
-                                                        : "uncalibrated model: not used");
+    spdlog::info(
+        "verification: top {} registered{}, min_score {} ({})", config.verification.verify_k,
+        config.verification.stop_after_verified > 0
+            ? " until " + std::to_string(config.verification.stop_after_verified) + " verified"
+            : std::string(),
+        rc.verify.verification.min_score,
+        config.verification.min_score          ? "config"
+        : s.model->info().verify_min_score > 0 ? "model calibration"
+                                               : "uncalibrated model: not used");
     s.recognizer = std::make_unique<Recognizer>(
         rc, s.model, s.sessions, s.maps,
         [&s](const RecognizeJob& j, const RecognizeOutcome& o) { s.ReplyRecognize(j, o); });

@@ -45,6 +45,8 @@ struct SessionConfig {
 // of the decision (common/registration/Verification.hpp).
 struct VerificationSection {
     int verify_k = 5;
+    // Registration stops once this many matches are verified (0 = all verify_k registered).
+    int stop_after_verified = 1;
     VerificationConfig thresholds;
     // thresholds.min_score from the config; unset: the model's calibrated verify_min_score.
     std::optional<double> min_score;

@@ -133,9 +133,10 @@ void ReadSessions(const YAML::Node& n, SessionConfig& c) {
 
 void ReadVerification(const YAML::Node& n, VerificationSection& c) {
     CheckKeys(n, "verification",
-              {"verify_k", "min_overlap", "min_inlier_share", "min_conditioning",
-               "max_coarse_shift_m", "max_coarse_turn_deg", "min_score"});
+              {"verify_k", "stop_after_verified", "min_overlap", "min_inlier_share",
+               "min_conditioning", "max_coarse_shift_m", "max_coarse_turn_deg", "min_score"});
     Read(n, "verify_k", "verification", c.verify_k);
+    Read(n, "stop_after_verified", "verification", c.stop_after_verified);
     VerificationConfig& t = c.thresholds;
     Read(n, "min_overlap", "verification", t.min_overlap);
     Read(n, "min_inlier_share", "verification", t.min_inlier_share);
@@ -187,6 +188,8 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (!(c.status_period_s > 0)) return bad("status_period_s must be positive");
     if (c.verification.verify_k < 0 || c.verification.verify_k > 64)
         return bad("verification.verify_k must lie in 0..64");
+    if (c.verification.stop_after_verified < 0)
+        return bad("verification.stop_after_verified must be >= 0 (0 = register all verify_k)");
     if (Status s = c.verification.thresholds.Validate(); !s.ok()) return bad(s.message());
     for (const auto& op : c.map_operations) {
         if (op != "load" && op != "save" && op != "add_current" && op != "info") {
@@ -201,8 +204,8 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (Status s = ros2::ValidateRos2Config(c.ros2); !s.ok()) return bad(s.message());
     if (c.model_threads < 0 || c.model_threads > 256)
         return bad("model_threads must lie in 0..256");
-    if (c.model_precision != "fp32" && c.model_precision != "bf16")
-        return bad("model_precision must be fp32 or bf16, not '" + c.model_precision + "'");
+    if (c.model_precision != "fp32" && c.model_precision != "bf16" && c.model_precision != "auto")
+        return bad("model_precision must be fp32, bf16 or auto, not '" + c.model_precision + "'");
     if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
         return bad("dds.profiles_xml needs dds.participant_profile");

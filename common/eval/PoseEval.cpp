@@ -154,8 +154,13 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
             std::vector<Scored> top;
             const size_t n = std::min<size_t>(cands.size(), std::max(config_.verify_k, 0));
             std::unique_ptr<QueryFields> query_fields;
-            for (size_t c = 0; c < n; ++c)
+            int verified = 0;  // the unregistered rest keep their descriptor order after these
+            for (size_t c = 0; c < n; ++c) {
+                if (config_.stop_after_verified > 0 && verified >= config_.stop_after_verified)
+                    break;
                 top.push_back({cands[c], &RegisterPair(db[cands[c].place], q, query_fields)});
+                if (top.back().reg->verified) ++verified;
+            }
             // Verified, then plausible, each by score; then the rest in descriptor order.
             std::stable_sort(top.begin(), top.end(), [](const Scored& a, const Scored& b) {
                 return RanksBefore(a.reg->tier, a.reg->score, b.reg->tier, b.reg->score);
@@ -195,7 +200,8 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
                     o.yaw_error_deg = std::abs(YawOf(dR)) * 180.0 / M_PI;
                 }
             }
-            if (!db.empty()) outcomes_[{db.front(), q}] = o;
+            if (!db.empty() && outcomes_.insert_or_assign({db.front(), q}, o).second)
+                candidates_registered_ += static_cast<long>(top.size());
             if (static_cast<int>(cands.size()) > k) cands.resize(k);
         }
         return ranked;
@@ -234,6 +240,9 @@ nlohmann::json PoseEvaluator::Json() const {
     for (const PoseOutcome& o : all) by[o.direction].push_back(o);
     for (const auto& [name, v] : by) j["per_direction"][name] = PoseSummaryJson(SummarisePoses(v));
     j["verify_k"] = config_.verify_k;
+    j["stop_after_verified"] = config_.stop_after_verified;
+    j["registrations_per_query"] =
+        outcomes_.empty() ? 0.0 : static_cast<double>(candidates_registered_) / outcomes_.size();
     j["ms_per_verification"] = ms_per_verification();
     return j;
 }

@@ -67,7 +67,8 @@ VerificationCalibration CalibrateVerification(const std::vector<PoseOutcome>& ou
 nlohmann::json VerificationCalibrationJson(const VerificationCalibration& c);
 
 struct PoseEvalConfig {
-    int verify_k = 3;  // candidates registered per query
+    int verify_k = 3;             // candidates registered per query
+    int stop_after_verified = 0;  // as the server's key: stop once this many verified (0 = all)
     RegistrationOptions registration;
     VerificationConfig verification;
     double positive_radius_m = 25.0;
@@ -104,6 +105,7 @@ class PoseEvaluator {
     std::map<std::pair<int, int>, PoseOutcome> outcomes_;  // (first db item, query item)
     double ms_ = 0.0;
     long registrations_ = 0;
+    long candidates_registered_ = 0;  // over the outcomes: what each query's answer cost
 };
 
 nlohmann::json PoseSummaryJson(const PoseSummary& s);

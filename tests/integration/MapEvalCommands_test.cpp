@@ -190,6 +190,8 @@ TEST_F(MapEvalCommands, VerifyKCalibratesTheVerificationAndPlotsPoseErrors) {
     const nlohmann::json j = nlohmann::json::parse(in);
     ASSERT_TRUE(j.contains("pose")) << j.dump();
     EXPECT_DOUBLE_EQ(j["pose"]["min_score"].get<double>(), 0.0);  // a calibration measures all
+    EXPECT_EQ(j["pose"]["stop_after_verified"].get<int>(), 0);
+    EXPECT_DOUBLE_EQ(j["pose"]["registrations_per_query"].get<double>(), 2.0);
     const nlohmann::json& cal = j["pose"]["calibration"];
     for (const char* key : {"min_score", "reached_target_precision", "verified", "precision",
                             "recall", "target_precision", "written_to"})
@@ -202,6 +204,16 @@ TEST_F(MapEvalCommands, VerifyKCalibratesTheVerificationAndPlotsPoseErrors) {
     EXPECT_DOUBLE_EQ((*calibrated)->info().confidence_scale, descriptor_cal.confidence_scale);
     EXPECT_EQ((*calibrated)->info().fingerprint, descriptor_cal.fingerprint);
     EXPECT_TRUE(fs::exists(File("pose-eval-pose.png"))) << out.text;
+
+    // As the server: registration stops at the first verified candidate (at most K per query).
+    const Output served = RunCoral("eval --model " + model + " --dataset " + Dataset() +
+                                   " --json " + json + " --verify-k 2 --threads 1");
+    ASSERT_EQ(served.rc, 0) << served.text;
+    std::ifstream served_in(json);
+    const nlohmann::json sj = nlohmann::json::parse(served_in);
+    EXPECT_EQ(sj["pose"]["stop_after_verified"].get<int>(), 1);
+    EXPECT_GE(sj["pose"]["registrations_per_query"].get<double>(), 1.0);
+    EXPECT_LE(sj["pose"]["registrations_per_query"].get<double>(), 2.0);
 
     // Without --verify-k there is nothing to calibrate the verification on.
     const Output refused = RunCoral("eval --model " + model + " --dataset " + Dataset() +
@@ -232,6 +244,10 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
                    " --json " + File("x.json"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
+    out = RunCoral("eval --verify-k 2 --stop-after-verified -1 --model " + Model() + " --dataset " +
+                   Dataset() + " --json " + File("x.json"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--stop-after-verified"), std::string::npos) << out.text;
     out = RunCoral("bench-model --preset lite --precision fp16");
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;

@@ -251,9 +251,10 @@ TEST_F(ServiceInProcess, ShutdownAnswersQueuedRequests) {
     for (auto& f : futures) {
         RecognizeResult r = f.get();
         answered += r.replied;
-        if (r.replied)
+        if (r.replied) {
             EXPECT_TRUE(r.status.ok() || r.status.code() == StatusCode::kInternal)
                 << r.status.ToString();
+        }
     }
     EXPECT_EQ(answered, 4);
 }

@@ -44,6 +44,10 @@ TEST(ModelPrecisionConfig, DefaultsToFp32AndReadsBf16) {
     ASSERT_TRUE(c.ok()) << c.status().ToString();
     EXPECT_EQ(c->model_precision, "bf16");
     EXPECT_TRUE(server::ValidateServerConfig(*c).ok());
+    c = server::LoadServerConfig(Write("model: m.coral\nmodel_precision: auto\n"));
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    EXPECT_EQ(c->model_precision, "auto");
+    EXPECT_TRUE(server::ValidateServerConfig(*c).ok());
 }
 
 TEST(ModelPrecisionConfig, RefusesAnotherPrecisionNamingTheKey) {
@@ -159,20 +163,35 @@ TEST(ModelPrecision, SetPrecisionNeedsTheFold) {
         }
 }
 
+// A tiny untrained model file and a server config that loads it at `precision`.
+server::ServerConfig ServerConfigForTinyModel(const std::string& precision) {
+    auto made = DescriptorModel::CreateUntrained(NetConfigToYamlText(test::TinyNetConfig()), 9);
+    EXPECT_TRUE(made.ok());
+    server::ServerConfig c;
+    c.model_path = Write("") + ".coral";
+    EXPECT_TRUE(made.ok() && (*made)->Save(c.model_path).ok());
+    c.model_precision = precision;
+    return c;
+}
+
 // coral-server's load: model_precision reaches the model, which then serves at it.
 TEST(ModelPrecision, ServerLoadsAtTheConfiguredPrecision) {
     SKIP_WITHOUT_BF16();
-    auto made = DescriptorModel::CreateUntrained(NetConfigToYamlText(test::TinyNetConfig()), 9);
-    ASSERT_TRUE(made.ok());
-    const std::string path = Write("") + ".coral";
-    ASSERT_TRUE((*made)->Save(path).ok());
-    server::ServerConfig c;
-    c.model_path = path;
-    c.model_precision = "bf16";
-    auto loaded = server::LoadServerModel(c);
+    auto loaded = server::LoadServerModel(ServerConfigForTinyModel("bf16"));
     ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
     EXPECT_EQ((*loaded)->info().precision, "bf16");
     EXPECT_GE((*loaded)->info().precision_cosine, server::kMinPrecisionCosine);
+}
+
+// auto: bf16 where this CPU runs it (and the check passes), fp32 elsewhere; a missing model
+// is still refused.
+TEST(ModelPrecision, ServerAutoPicksBf16OnlyWhereTheCpuRunsIt) {
+    server::ServerConfig c = ServerConfigForTinyModel("auto");
+    auto loaded = server::LoadServerModel(c);
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    EXPECT_EQ((*loaded)->info().precision, net::CpuHasAvx512Bf16() ? "bf16" : "fp32");
+    c.model_path += ".missing";
+    EXPECT_FALSE(server::LoadServerModel(c).ok());
 }
 
 }  // namespace

@@ -69,6 +69,48 @@ TEST(PlaceVerifier, VerifiesTheTruePlaceAndMovesItFirst) {
     EXPECT_FALSE(plain[0].verified);
 }
 
+TEST(PlaceVerifier, StopsRegisteringOnceEnoughAreVerified) {
+    const testing::Scene town = Town(21), elsewhere = Town(22);
+    const Eigen::Isometry3d at = testing::StreetPose(town, 0, 0, 0.4);
+    const Eigen::Isometry3d query_pose = testing::StreetPose(town, 2.0, 0.5, 0.45);
+    PlaceMap map;
+    map.descriptor_dim = 1;
+    map.places.push_back(WithGeometry(HandMade(elsewhere, at), at));  // 0: another street
+    map.places.push_back(WithGeometry(HandMade(town, at), at));       // 1, 2: the true place
+    map.places.push_back(map.places[1]);
+    map.geometry_window = WindowOf(HandMade(town, at).config);
+    PlaceObservation query;
+    query.geometry = HandMade(town, query_pose);
+    auto verify = [&](int stop_after) {
+        std::vector<MatchResult> matches(3);
+        for (int i = 0; i < 3; ++i) matches[i].place_id = i;
+        VerifyConfig config;
+        config.stop_after_verified = stop_after;
+        VerifyMatches(config, map, query, matches);
+        return matches;
+    };
+    // The default (1): the first verified match ends the registration; the one after it keeps
+    // identity and is not verified, the unverified one before it goes behind the verified.
+    std::vector<MatchResult> first = verify(1);
+    EXPECT_EQ(first[0].place_id, 1);
+    EXPECT_TRUE(first[0].verified);
+    EXPECT_FALSE(first[0].T_place_query.isApprox(Eigen::Isometry3d::Identity()));
+    EXPECT_EQ(first[1].place_id, 0);
+    EXPECT_FALSE(first[1].verified);
+    EXPECT_EQ(first[2].place_id, 2);
+    EXPECT_FALSE(first[2].verified);
+    EXPECT_TRUE(first[2].T_place_query.isApprox(Eigen::Isometry3d::Identity()));
+    // 0: every one registered, both true places verified.
+    std::vector<MatchResult> all = verify(0);
+    EXPECT_TRUE(all[0].verified);
+    EXPECT_TRUE(all[1].verified);
+    EXPECT_EQ(all[2].place_id, 0);
+    EXPECT_FALSE(all[2].verified);
+    // 2: both true places, as with 0 here.
+    std::vector<MatchResult> two = verify(2);
+    EXPECT_TRUE(two[0].verified && two[1].verified);
+}
+
 TEST(PlaceVerifier, TheQueryImageIsSampledAsTheMapsGeometry) {
     const testing::Scene town = Town(21);
     const Eigen::Isometry3d at = testing::StreetPose(town, 0, 0, 0.4);

@@ -24,7 +24,7 @@ elevation: {image: {rows: 64, cols: 64}}
 queue: {worker_threads: 2, max_batch: 8, capacity: 5, admission: false}
 sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3, max_future_s: 60, restart_back_s: 2}
 map_max_bytes: 1048576
-verification: {verify_k: 5, min_overlap: 0.4, max_coarse_turn_deg: 3}
+verification: {verify_k: 5, stop_after_verified: 2, min_overlap: 0.4, max_coarse_turn_deg: 3}
 status_period_s: 0.5
 log_level: debug
 )"));
@@ -53,6 +53,7 @@ log_level: debug
     EXPECT_DOUBLE_EQ(c->sessions.restart_back_s, 2.0);
     EXPECT_EQ(c->map_max_bytes, 1048576u);
     EXPECT_EQ(c->verification.verify_k, 5);
+    EXPECT_EQ(c->verification.stop_after_verified, 2);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.min_overlap, 0.4);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.max_coarse_turn_deg, 3.0);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.min_inlier_share, 0.7);  // default kept
@@ -125,6 +126,9 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
     bad.verification.verify_k = -1;
     EXPECT_NE(ValidateServerConfig(bad).message().find("verify_k"), std::string::npos);
     bad.verification.verify_k = 3;
+    bad.verification.stop_after_verified = -1;
+    EXPECT_NE(ValidateServerConfig(bad).message().find("stop_after_verified"), std::string::npos);
+    bad.verification.stop_after_verified = 1;
     bad.verification.thresholds.min_overlap = 1.5;
     EXPECT_NE(ValidateServerConfig(bad).message().find("min_overlap"), std::string::npos);
     c = LoadServerConfig(Write("verification: {verify: 3}\n"));

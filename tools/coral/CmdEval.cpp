@@ -32,6 +32,7 @@ struct EvalOptions {
     bool calibrate_verification = false;  // only the verification threshold
     bool half_turn = false;
     int verify_k = 0;  // > 0: register the top K of every query (pose report, re-ranking)
+    int stop_after_verified = 1;      // as the server's verification.stop_after_verified
     double verify_precision = 0.995;  // verified precision the calibration aims at
 };
 
@@ -205,6 +206,7 @@ int RunEval(const EvalOptions& o) {
         pe.positive_radius_m = o.radius_m;
         // As the server decides: the model's calibrated threshold; a calibration measures all.
         const bool calibrating = o.calibrate || o.calibrate_verification;
+        pe.stop_after_verified = calibrating ? 0 : o.stop_after_verified;
         pe.verification.min_score = calibrating ? 0.0 : model->info().verify_min_score;
         PoseEvaluator evaluator(items, elevations, poses, pe);
         const RankFn reranked = evaluator.Wrap(rank);
@@ -389,6 +391,12 @@ tools::Registration reg{
                         "Register each query against its top K candidates: relative-pose errors, "
                         "verified precision / recall and recall@1 after re-ranking (the JSON's "
                         "pose object, docs/eval.md); 0 = off")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 100));
+        sub->add_option("--stop-after-verified", o->stop_after_verified,
+                        "With --verify-k: stop registering a query's candidates once this many are "
+                        "verified, as the server's verification.stop_after_verified (0 = all K; "
+                        "a calibration always registers all K)")
             ->capture_default_str()
             ->check(CLI::Range(0, 100));
         sub->add_flag("--calibrate", o->calibrate,
