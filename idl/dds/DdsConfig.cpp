@@ -78,12 +78,21 @@ DomainParticipantQos MakeParticipantQos(const std::string& name, const Transport
     return qos;
 }
 
+namespace {
+// How often a reliable writer with unacknowledged samples sends a heartbeat.
+const eprosima::fastrtps::Duration_t kHeartbeatPeriod(0, 100 * 1000 * 1000);
+}  // namespace
+
 DataWriterQos ReliableWriterQos(int depth) {
     DataWriterQos qos = DATAWRITER_QOS_DEFAULT;
     qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
     qos.durability().kind = VOLATILE_DURABILITY_QOS;
     qos.history().kind = KEEP_LAST_HISTORY_QOS;
     qos.history().depth = depth;
+    // A sample the transport dropped (a shared-memory segment full of megabyte frames) is sent
+    // again when the reader answers the writer's next heartbeat; Fast DDS's default period of 3 s
+    // outlasts a request's 2 s timeout. 100 ms bounds the repair (docs/reliability.md).
+    qos.reliable_writer_qos().times.heartbeatPeriod = kHeartbeatPeriod;
     qos.endpoint().history_memory_policy =
         eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
     return qos;
