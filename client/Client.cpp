@@ -88,8 +88,12 @@ struct Client::Impl {
     std::map<uint64_t, Pending<MapResult>> map_pending;
     std::map<std::string, Published> published;
     std::optional<ServerStatusInfo> latest_status;
-    std::map<std::string, ServerStatusInfo> servers;           // by server id
-    std::map<std::string, std::string> server_of_participant;  // GUID prefix -> server id
+    std::map<std::string, ServerStatusInfo> servers;  // by server id
+    struct KnownParticipant {
+        std::string server_id;
+        SteadyClock::time_point heard;  // its latest status
+    };
+    std::map<std::string, KnownParticipant> server_of_participant;  // by GUID prefix
     // Partitions: the endpoint group of every coral endpoint and where its publisher is now.
     dds::Participant::Group group = 0;
     std::vector<std::string> current_partitions;
@@ -112,7 +116,8 @@ struct Client::Impl {
         if (!IdentityMatches(it->second.identity, info.related_sample_identity)) return;
         const std::string writer = dds::ParticipantOf(info.sample_identity.writer_guid());
         const auto known = server_of_participant.find(writer);
-        const std::string server = known == server_of_participant.end() ? writer : known->second;
+        const std::string server =
+            known == server_of_participant.end() ? writer : known->second.server_id;
         RecognizeResult r = client::RecognizeResultFromMsg(m, it->second.k, server);
         r.latency_ms = MsBetween(it->second.sent, now);
         auto& pending = it->second;
@@ -149,12 +154,28 @@ struct Client::Impl {
         s.received = SteadyClock::now();
         {
             std::lock_guard<std::mutex> lock(mutex);
-            server_of_participant[dds::ParticipantOf(info.sample_identity.writer_guid())] =
-                s.server_id;
+            server_of_participant[dds::ParticipantOf(info.sample_identity.writer_guid())] = {
+                s.server_id, s.received};
             servers[s.server_id] = s;
             latest_status = std::move(s);
+            ForgetOldestServers();
         }
         changed.notify_all();
+    }
+
+    // Any participant may publish statuses under new server ids (or restart with new GUIDs):
+    // both tables stay bounded by forgetting what was heard from longest ago. Needs `mutex`.
+    void ForgetOldestServers() {
+        auto forget_oldest = [](auto& table, auto heard) {
+            auto oldest = table.begin();
+            for (auto it = table.begin(); it != table.end(); ++it)
+                if (heard(it->second) < heard(oldest->second)) oldest = it;
+            table.erase(oldest);
+        };
+        while (servers.size() > Client::kMaxKnownServers)
+            forget_oldest(servers, [](const ServerStatusInfo& s) { return s.received; });
+        while (server_of_participant.size() > Client::kMaxKnownServers)
+            forget_oldest(server_of_participant, [](const KnownParticipant& p) { return p.heard; });
     }
 
     // Gives up on requests whose timeout passed: they resolve as lost (replied = false).

@@ -113,8 +113,10 @@ class Client {
     const std::string& client_id() const;
     // The DDS partitions requests and sensor data go to now (empty = the default partition).
     std::vector<std::string> partitions() const;
-    // The newest ServerStatus of every server heard from, one per server id.
+    // The newest ServerStatus of every server heard from, one per server id; at most
+    // kMaxKnownServers: beyond that the one heard from longest ago is forgotten.
     std::vector<ServerStatusInfo> Servers() const;
+    static constexpr size_t kMaxKnownServers = 256;
     // True once a server's request readers and reply writers are matched and its first
     // ServerStatus has arrived (or false at timeout). Endpoints this identity may not have
     // (security permissions) are not waited for.

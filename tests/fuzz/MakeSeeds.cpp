@@ -12,6 +12,7 @@
 #include "idl/convert/MsgConvert.hpp"
 #include "tests/fuzz/FuzzSupport.hpp"
 #include "tests/unit/NetTestUtil.hpp"
+#include "tests/unit/SampleMessages.hpp"
 
 namespace fs = std::filesystem;
 using namespace coral;
@@ -156,26 +157,7 @@ void ReplySeeds(const fs::path& recognize, const fs::path& map, const fs::path& 
     m.status(static_cast<msg::StatusCode>(1000));
     Put(map, "unknown-status", fuzz::SerializeCdr<msg::MapReplyPubSubType>(m));
 
-    msg::ServerStatus s;
-    s.server_id("coral-server");
-    s.stamp(msgconv::TimeToMsg(1700000000123456789));
-    s.uptime_s(12.5);
-    s.map_version(4);
-    s.num_places(120);
-    s.model_fingerprint("0123456789abcdef");
-    s.robots({"robot-1", "/fleet/robot_2"});
-    s.queue_depth(1);
-    s.queue_capacity(64);
-    msg::LatencyStats l;
-    l.p50_ms(20.f);
-    l.p90_ms(30.f);
-    l.p99_ms(45.f);
-    l.max_ms(50.f);
-    l.count(300);
-    s.latency(l);
-    s.requests_total(310);
-    s.rejected_total(10);
-    s.max_deadline_ms(60000);
+    msg::ServerStatus s = coral::testing::SampleServerStatusMsg();
     Put(status, "status", fuzz::SerializeCdr<msg::ServerStatusPubSubType>(s));
 }
 

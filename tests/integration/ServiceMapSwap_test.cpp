@@ -23,7 +23,9 @@ class ServiceMapSwap : public ::testing::Test {
     }
     void TearDown() override {
         client_.reset();
-        if (server_) EXPECT_EQ(server_->Kill(SIGINT), 0);
+        if (server_) {
+            EXPECT_EQ(server_->Kill(SIGINT), 0);
+        }
     }
 
     static std::unique_ptr<ServiceData> data_;

@@ -25,8 +25,9 @@ class ServiceProcess : public ::testing::Test {
     }
     void TearDown() override {
         client_.reset();
-        if (server_)
+        if (server_) {
             EXPECT_EQ(server_->Kill(SIGINT), 0) << "coral-server did not exit cleanly on SIGINT";
+        }
     }
 
     // Publishes the frames as `robot`, queries, and compares with the offline reference.

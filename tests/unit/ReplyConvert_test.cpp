@@ -8,6 +8,7 @@
 
 #include "client/ReplyConvert.hpp"
 #include "idl/convert/MsgConvert.hpp"
+#include "tests/unit/SampleMessages.hpp"
 
 namespace coral {
 namespace {
@@ -355,31 +356,8 @@ TEST(ReplyConvert, MalformedMapReplyIsInternalNamingTheField) {
     EXPECT_TRUE(MapResultFromMsg(longest).status.ok());
 }
 
-msg::ServerStatus StatusMsg() {
-    msg::ServerStatus s;
-    s.server_id("coral-server");
-    s.uptime_s(12.5);
-    s.map_version(4);
-    s.num_places(120);
-    s.model_fingerprint("0123456789abcdef");
-    s.robots({"robot-1", "/fleet/robot_2"});
-    s.queue_depth(1);
-    s.queue_capacity(64);
-    msg::LatencyStats l;
-    l.p50_ms(20.f);
-    l.p90_ms(30.f);
-    l.p99_ms(45.f);
-    l.max_ms(50.f);
-    l.count(300);
-    s.latency(l);
-    s.requests_total(310);
-    s.rejected_total(10);
-    s.max_deadline_ms(60000);
-    return s;
-}
-
 TEST(ReplyConvert, ServerStatusConvertsExactly) {
-    const Result<ServerStatusInfo> s = ServerStatusFromMsg(StatusMsg());
+    const Result<ServerStatusInfo> s = ServerStatusFromMsg(testing::SampleServerStatusMsg());
     ASSERT_TRUE(s.ok()) << s.status().ToString();
     EXPECT_EQ(s->server_id, "coral-server");
     EXPECT_EQ(s->uptime_s, 12.5);
@@ -411,7 +389,7 @@ TEST(ReplyConvert, UnusableServerStatusIsRefusedNamingTheField) {
         {[](auto& s) { s.robots()[0] = std::string(client::kMaxReplyNameBytes + 1, 'r'); },
          "robots[0]"}};
     for (const auto& [spoil, field] : cases) {
-        msg::ServerStatus m = StatusMsg();
+        msg::ServerStatus m = testing::SampleServerStatusMsg();
         spoil(m);
         const Result<ServerStatusInfo> s = ServerStatusFromMsg(m);
         ASSERT_FALSE(s.ok()) << field;
@@ -421,7 +399,7 @@ TEST(ReplyConvert, UnusableServerStatusIsRefusedNamingTheField) {
 }
 
 TEST(ReplyConvert, BadServerStatusTimesReadAsZero) {
-    msg::ServerStatus m = StatusMsg();
+    msg::ServerStatus m = testing::SampleServerStatusMsg();
     m.uptime_s(std::nan(""));
     m.latency().p50_ms(-3.f);
     m.latency().p99_ms(kInf);

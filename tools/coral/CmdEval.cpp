@@ -283,6 +283,12 @@ int RunEval(const EvalOptions& o) {
             // Without --verify-k the model keeps the verification threshold it has, with
             // --calibrate-verification its descriptor calibration.
             const ModelInfo& had = model->info();
+            if (had.precision != "fp32")
+                std::fprintf(stderr,
+                             "note: calibrating from %s descriptors (cosine %.6f with fp32 on the "
+                             "check batch); the model file keeps one calibration, used at every "
+                             "precision\n",
+                             had.precision.c_str(), had.precision_cosine);
             const double min_score = verify_cal ? verify_cal->min_score : had.verify_min_score;
             const bool descriptor = o.calibrate;
             if (Status s = WriteModelCalibration(
