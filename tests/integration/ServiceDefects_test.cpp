@@ -287,6 +287,11 @@ TEST_F(ServiceDefects, AFloodDoesNotMakeARealRobotsRequestStale) {
     for (int i = 0; i < 15; ++i) ExpectServes("real", i, 1000 + i);
     stop = true;
     flood.join();
+    // The flood's invalid scans may still be on the way (a loaded machine ran the 15 queries
+    // before they arrived): wait for the first refusal rather than read the counter at once.
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (server_->counters().scans_refused == 0 && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(10ms);
     EXPECT_GT(server_->counters().scans_refused, 0u);
 }
 
