@@ -111,7 +111,9 @@ class LampGrid {
 
   private:
     static int Cell(double v) { return static_cast<int>(std::floor(v / 20.0)); }
-    static int64_t Pack(int x, int y) { return (int64_t(x) << 32) ^ int64_t(uint32_t(y)); }
+    static int64_t Pack(int x, int y) {  // x in the high half, y in the low (no signed shift)
+        return static_cast<int64_t>((uint64_t(uint32_t(x)) << 32) | uint32_t(y));
+    }
     static int64_t Key(double x, double y) { return Pack(Cell(x), Cell(y)); }
     const std::vector<Eigen::Vector3d>& lamps_;
     std::unordered_map<int64_t, std::vector<int>> cells_;
