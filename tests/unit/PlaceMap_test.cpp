@@ -416,6 +416,10 @@ TEST_F(PlaceMapTest, SparseTerabyteMapIsRefusedByTheCap) {
 // The loader streams the file (it never holds it whole), so memory runs out only for the places
 // themselves: a map of about 100 MB loaded with 48 MB of address space to spare.
 TEST_F(PlaceMapTest, OutOfMemoryWhileLoadingIsAStatus) {
+#ifdef __SANITIZE_ADDRESS__
+    GTEST_SKIP() << "RLIMIT_AS does not limit AddressSanitizer's allocator (it maps from its own "
+                    "reserved range), so no allocation fails here";
+#endif
     // Written by a child, so that this process's heap (which the loading child inherits) has
     // not held the places.
     const pid_t writer = ::fork();
