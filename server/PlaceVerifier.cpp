@@ -18,7 +18,7 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
     int verified = 0;
     for (size_t i = 0; i < n; ++i) {
         ranked[i].second = matches[i];
-        if (config.stop_after_verified > 0 && verified >= config.stop_after_verified) continue;
+        if (EnoughVerified(verified, config.stop_after_verified)) continue;
         MatchResult& m = ranked[i].second;
         if (m.place_id < 0 || m.place_id >= static_cast<int>(map.places.size())) continue;
         const Place& place = map.places[m.place_id];

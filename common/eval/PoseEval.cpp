@@ -156,8 +156,7 @@ RankFn PoseEvaluator::Wrap(RankFn rank) {
             std::unique_ptr<QueryFields> query_fields;
             int verified = 0;  // the unregistered rest keep their descriptor order after these
             for (size_t c = 0; c < n; ++c) {
-                if (config_.stop_after_verified > 0 && verified >= config_.stop_after_verified)
-                    break;
+                if (EnoughVerified(verified, config_.stop_after_verified)) break;
                 top.push_back({cands[c], &RegisterPair(db[cands[c].place], q, query_fields)});
                 if (top.back().reg->verified) ++verified;
             }

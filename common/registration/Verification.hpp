@@ -45,4 +45,12 @@ inline bool RanksBefore(int tier_a, double score_a, int tier_b, double score_b) 
     return tier_a > 0 && score_a > score_b;
 }
 
+// The stop rule of re-ranking by registration, shared by the server
+// (verification.stop_after_verified) and `coral eval --stop-after-verified` so that the two
+// cannot drift apart: candidates are registered in descriptor order until this many are
+// verified; 0 registers all verify_k.
+inline bool EnoughVerified(int verified, int stop_after_verified) {
+    return stop_after_verified > 0 && verified >= stop_after_verified;
+}
+
 }  // namespace coral

@@ -70,6 +70,16 @@ TEST(VerificationCalibration, FallsBackToMaxF1WhenTheTargetIsNeverReached) {
     EXPECT_EQ(none.verified, 0);
 }
 
+// The stop rule the server and coral eval share: 0 registers every candidate.
+TEST(VerificationStop, StopsOnceEnoughAreVerifiedAndZeroNeverStops) {
+    EXPECT_FALSE(EnoughVerified(0, 1));
+    EXPECT_TRUE(EnoughVerified(1, 1));
+    EXPECT_FALSE(EnoughVerified(1, 2));
+    EXPECT_TRUE(EnoughVerified(3, 2));
+    EXPECT_FALSE(EnoughVerified(0, 0));
+    EXPECT_FALSE(EnoughVerified(5, 0));
+}
+
 TEST(PoseSummary, SplitsTheTranslationErrorAlongGravity) {
     std::vector<PoseOutcome> outcomes(3, Outcome(0.9, true));
     const double h[3] = {0.1, 0.2, 0.4}, v[3] = {0.3, 0.0, 0.1};
