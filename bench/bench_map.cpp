@@ -6,10 +6,14 @@
 // and agreement with exact search.
 //   bench_map [--places 10000,100000,1000000] [--queries 500] [--geometry-bytes 2048]
 //             [--index ivf|kmeans|kdtree|linear] [--probes 8] [--lists 0] [--checks 512]
-//             [--dir /tmp] [--fingerprint F --keep]
+//             [--dir /tmp] [--fingerprint F --keep] [--map REAL.map --query-map QUERIES.map]
 // --fingerprint writes maps a server running the model with that fingerprint accepts (coral
 // model-info prints it), and --keep leaves them in --dir, so that the same maps can be LOADed by
 // a real coral-server (its log prints the load time).
+// --map takes the places (real descriptors and geometry) from a map `coral build-map` wrote, the
+// first N of them for each size (at most the map's count; default: all), and --query-map the
+// query descriptors from another run's map (--queries of them, evenly spaced), so that the same
+// figures hold for the network's descriptors and not only for the synthetic route.
 #include <malloc.h>
 #include <unistd.h>
 
@@ -19,6 +23,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -69,20 +74,40 @@ coral::PlaceMap MakeMap(const std::vector<coral::Descriptor>& descriptors, size_
     return map;
 }
 
+// The first n places of a real map, as the map file of that size.
+coral::PlaceMap Prefix(const coral::PlaceMap& real, size_t n) {
+    coral::PlaceMap map;
+    map.descriptor_dim = real.descriptor_dim;
+    map.model_fingerprint = real.model_fingerprint;
+    map.geometry_window = real.geometry_window;
+    map.places.assign(real.places.begin(), real.places.begin() + n);
+    return map;
+}
+
+// Up to n descriptors of a map's places, evenly spaced along it.
+std::vector<coral::Descriptor> EvenlySpaced(const coral::PlaceMap& map, size_t n) {
+    std::vector<coral::Descriptor> out;
+    const size_t count = std::min(n, map.places.size());
+    for (size_t i = 0; i < count; ++i)
+        out.push_back(map.places[i * map.places.size() / count].descriptor);
+    return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     std::printf("%s\n", coral::net::SgemmLine(coral::net::MeasureSgemm(1)).c_str());
     std::vector<size_t> sizes = {10000, 100000};
     size_t num_queries = 500, geometry_bytes = 2048;
-    std::string dir = "/tmp", fingerprint = "bench";
-    bool keep = false;
+    std::string dir = "/tmp", fingerprint = "bench", real_path, query_path;
+    bool keep = false, sizes_given = false;
     coral::IndexConfig config;
     config.kind = "ivf";
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         const bool has_value = i + 1 < argc;
         if (a == "--places" && has_value) {
+            sizes_given = true;
             sizes.clear();
             std::stringstream ss(argv[++i]);
             for (std::string item; std::getline(ss, item, ',');) sizes.push_back(std::stoul(item));
@@ -102,13 +127,18 @@ int main(int argc, char** argv) {
             dir = argv[++i];
         } else if (a == "--fingerprint" && has_value) {
             fingerprint = argv[++i];
+        } else if (a == "--map" && has_value) {
+            real_path = argv[++i];
+        } else if (a == "--query-map" && has_value) {
+            query_path = argv[++i];
         } else if (a == "--keep") {
             keep = true;
         } else {
             std::fprintf(stderr,
                          "usage: %s [--places N,N,...] [--queries Q] [--geometry-bytes B] "
                          "[--index ivf|kmeans|kdtree|linear] [--probes P] [--lists L] "
-                         "[--checks C] [--dir DIR] [--fingerprint F] [--keep]\n",
+                         "[--checks C] [--dir DIR] [--fingerprint F] [--keep] "
+                         "[--map REAL.map --query-map QUERIES.map]\n",
                          argv[0]);
             return 2;
         }
@@ -117,12 +147,44 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "%s\n", s.ToString().c_str());
         return 2;
     }
+    if (real_path.empty() != query_path.empty()) {
+        std::fprintf(stderr, "--map and --query-map go together\n");
+        return 2;
+    }
+    std::optional<coral::PlaceMap> real;
+    std::vector<coral::Descriptor> real_queries;
+    if (!real_path.empty()) {
+        auto loaded = coral::LoadPlaceMap(real_path);
+        auto queries = coral::LoadPlaceMap(query_path, loaded.ok() ? loaded->descriptor_dim : 0);
+        for (const auto* r : {&loaded, &queries}) {
+            if (!r->ok()) {
+                std::fprintf(stderr, "%s\n", r->status().ToString().c_str());
+                return 1;
+            }
+        }
+        real = std::move(loaded).value();
+        real_queries = EvenlySpaced(*queries, num_queries);
+        if (!sizes_given) sizes = {real->places.size()};
+        for (size_t n : sizes) {
+            if (n == 0 || n > real->places.size()) {
+                std::fprintf(stderr, "--places %zu: %s holds %zu places\n", n, real_path.c_str(),
+                             real->places.size());
+                return 2;
+            }
+        }
+        std::printf("real descriptors: %zu places of %s (%d-D, model %s), %zu queries from %s\n",
+                    real->places.size(), real_path.c_str(), real->descriptor_dim,
+                    real->model_fingerprint.c_str(), real_queries.size(), query_path.c_str());
+    }
+    const int dim = real ? real->descriptor_dim : 256;
     const char* tunables = std::getenv("GLIBC_TUNABLES");
     std::printf(
         "index %s (probes %d, lists %d, checks %d), %zu bytes of geometry per place, "
-        "%zu queries, 256-D; load = wall time, query = thread CPU; GLIBC_TUNABLES=%s\n",
-        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks, geometry_bytes,
-        num_queries, tunables ? tunables : "(unset)");
+        "%zu queries, %d-D; load = wall time, query = thread CPU; GLIBC_TUNABLES=%s\n",
+        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks,
+        real ? size_t(0) : geometry_bytes, real ? real_queries.size() : num_queries, dim,
+        tunables ? tunables : "(unset)");
+    if (real) std::printf("(geometry: each real place's own)\n");
     std::printf("%-8s %8s %9s %9s %9s %10s %9s %10s %9s %10s %10s\n", "places", "save_s", "map_MB",
                 "build_s", "index_MB", "load_map_s", "index_s", "to_swap_s", "KB/place", "query_ms",
                 "top1_agree");
@@ -130,11 +192,18 @@ int main(int argc, char** argv) {
     for (size_t n : sizes) {
         const std::string path =
             dir + "/bench_map_" + (keep ? std::to_string(n) : std::to_string(::getpid())) + ".map";
-        const auto descriptors = coral::MakeRouteDescriptors(n, route);
-        const auto queries = coral::MakeNoisyQueries(descriptors, num_queries, route);
+        std::vector<coral::Descriptor> descriptors, queries;
+        if (real) {
+            for (size_t i = 0; i < n; ++i) descriptors.push_back(real->places[i].descriptor);
+            queries = real_queries;
+        } else {
+            descriptors = coral::MakeRouteDescriptors(n, route);
+            queries = coral::MakeNoisyQueries(descriptors, num_queries, route);
+        }
         double save_s = 0, build_s = 0;
         {
-            const coral::PlaceMap map = MakeMap(descriptors, geometry_bytes, fingerprint);
+            const coral::PlaceMap map =
+                real ? Prefix(*real, n) : MakeMap(descriptors, geometry_bytes, fingerprint);
             double t = WallNow();
             if (coral::Status s = coral::SavePlaceMap(map, path); !s.ok()) {
                 std::fprintf(stderr, "%s\n", s.ToString().c_str());
@@ -165,7 +234,7 @@ int main(int argc, char** argv) {
         malloc_trim(0);
         const double rss0 = ResidentMb();
         double t = WallNow();
-        auto map = coral::LoadPlaceMap(path, 256);
+        auto map = coral::LoadPlaceMap(path, dim);
         const double load_map_s = WallNow() - t;
         if (!map.ok()) {
             std::fprintf(stderr, "%s\n", map.status().ToString().c_str());
@@ -185,7 +254,7 @@ int main(int argc, char** argv) {
             coral::IndexConfig lin;
             lin.kind = "linear";
             coral::PlaceIndex exact(lin);
-            exact.Build(descriptors, route.dim);
+            exact.Build(descriptors, dim);
             const auto found = exact.QueryBatch(queries, 1);
             for (size_t q = 0; q < queries.size(); ++q) truth[q] = found[q].at(0).place;
         }
