@@ -19,6 +19,12 @@ if(CORAL_SANITIZE)
   if("undefined" IN_LIST CORAL_SANITIZERS)
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
+  if("address" IN_LIST CORAL_SANITIZERS)
+    # The runtimes' default options (cmake/sanitizer/SanitizerDefaults.cpp) in every target made
+    # after this point, so that every executable, coral-server included, starts with them.
+    add_library(coral_sanitizer_defaults OBJECT ${CMAKE_CURRENT_LIST_DIR}/sanitizer/SanitizerDefaults.cpp)
+    link_libraries(coral_sanitizer_defaults)
+  endif()
 endif()
 
 if(CORAL_FUZZ)

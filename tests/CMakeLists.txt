@@ -15,6 +15,19 @@ add_subdirectory(fuzz)
 
 # The short version of scripts/soak (docs/reliability.md): 2 robots for 15 s, 8 robots querying
 # after every frame for 5 s, then 15 s of recovery, on 40 simulated frames.
+set(CORAL_SOAK_SHORT_ENV "CORAL_BIN_DIR=${PROJECT_BINARY_DIR}/bin;CORAL_SOAK_SKIP_SETUP=1;CORAL_SOAK_OUT=${PROJECT_BINARY_DIR}/soak-short;CORAL_SOAK_DOMAIN=69;SOAK_ROBOTS=2;OVERLOAD_ROBOTS=8;SOAK_FRAMES=40;SOAK_DURATION=15;OVERLOAD_DURATION=5;RECOVERY_DURATION=15")
+if(CORAL_SANITIZE)
+  # An instrumented server integrates a 120,000-point scan several times slower, so its robots
+  # stream at 2 Hz and a query waits up to 5 s for the robot's own scan (the shipped config with
+  # a longer queue.sync_wait_ms); the overload phase is still many times its capacity.
+  file(READ ${PROJECT_SOURCE_DIR}/configs/server.yaml _coral_server_yaml)
+  string(REGEX REPLACE "sync_wait_ms: [0-9]+" "sync_wait_ms: 5000" _coral_soak_yaml "${_coral_server_yaml}")
+  if(_coral_soak_yaml STREQUAL _coral_server_yaml)
+    message(FATAL_ERROR "configs/server.yaml has no queue.sync_wait_ms for the sanitizer soak-short")
+  endif()
+  file(WRITE ${PROJECT_BINARY_DIR}/soak-short-sanitizer.yaml "${_coral_soak_yaml}")
+  string(APPEND CORAL_SOAK_SHORT_ENV ";SOAK_RATE=2;CORAL_SOAK_CONFIG=${PROJECT_BINARY_DIR}/soak-short-sanitizer.yaml")
+endif()
 add_test(NAME soak-short COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak)
 set_tests_properties(soak-short PROPERTIES LABELS "integration;soak" TIMEOUT 600
-  ENVIRONMENT "CORAL_BIN_DIR=${PROJECT_BINARY_DIR}/bin;CORAL_SOAK_SKIP_SETUP=1;CORAL_SOAK_OUT=${PROJECT_BINARY_DIR}/soak-short;CORAL_SOAK_DOMAIN=69;SOAK_ROBOTS=2;OVERLOAD_ROBOTS=8;SOAK_FRAMES=40;SOAK_DURATION=15;OVERLOAD_DURATION=5;RECOVERY_DURATION=15")
+  ENVIRONMENT "${CORAL_SOAK_SHORT_ENV}")

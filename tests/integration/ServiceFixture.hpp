@@ -44,6 +44,20 @@ inline int Shell(const std::string& command) {
 
 inline std::string TestPrefix();
 
+// The last `lines` lines of a log file, for a failure message (a server's own log is removed with
+// its test directory, so a test that sees an unclean exit prints what the server said last).
+inline std::string LogTail(const fs::path& log, size_t lines = 40) {
+    std::ifstream in(log);
+    std::vector<std::string> tail;
+    for (std::string line; std::getline(in, line);) {
+        tail.push_back(std::move(line));
+        if (tail.size() > lines) tail.erase(tail.begin());
+    }
+    std::string out = "--- last lines of " + log.string() + " ---\n";
+    for (const auto& l : tail) out += l + "\n";
+    return out;
+}
+
 // What a robot sends for a frame: the run's stamp shifted by 1 s (as coral-client replay does,
 // so that none is 0; the elevation map only uses stamp differences) and the ground-truth pose.
 inline TimestampNs SentStamp(const Frame& f) { return f.stamp + 1000000000LL; }
