@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -106,32 +107,38 @@ TEST(IngestPool, DropsTheOldestAndRunsItsDropHandler) {
     EXPECT_EQ(ran.load(), 2);
 }
 
-// Blocks the pool's only lane until released, so that posts pile up behind it.
+// Blocks the pool's only lane until released, so that posts pile up behind it. The state lives
+// in the task too: a blocker that goes out of scope while the lane thread is still waking from
+// its wait (as RobotsTakeTurns' does) must not leave that thread reading a dead stack frame
+// (AddressSanitizer: stack-use-after-scope, found by the sanitizer suite).
 class LaneBlocker {
   public:
-    explicit LaneBlocker(IngestPool& pool) {
+    explicit LaneBlocker(IngestPool& pool) : state_(std::make_shared<State>()) {
         pool.Post(
             "blocker",
-            [this] {
-                std::unique_lock<std::mutex> lock(m_);
-                cv_.wait(lock, [&] { return release_; });
+            [state = state_] {
+                std::unique_lock<std::mutex> lock(state->m);
+                state->cv.wait(lock, [&] { return state->release; });
             },
             [] {});
         while (pool.pending() != 0) std::this_thread::yield();
     }
     void Release() {
         {
-            std::lock_guard<std::mutex> lock(m_);
-            release_ = true;
+            std::lock_guard<std::mutex> lock(state_->m);
+            state_->release = true;
         }
-        cv_.notify_all();
+        state_->cv.notify_all();
     }
     ~LaneBlocker() { Release(); }
 
   private:
-    std::mutex m_;
-    std::condition_variable cv_;
-    bool release_ = false;
+    struct State {
+        std::mutex m;
+        std::condition_variable cv;
+        bool release = false;
+    };
+    std::shared_ptr<State> state_;
 };
 
 // Issue 12 item 4: a full lane used to drop the oldest task whoever it belonged to, so one
