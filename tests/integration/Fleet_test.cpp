@@ -63,7 +63,7 @@ class Fleet : public ::testing::Test {
         }
     }
     void TearDown() override {
-        for (auto& server : servers_) EXPECT_EQ(server->Kill(SIGINT), 0);
+        for (auto& server : servers_) EXPECT_EQ(server->Kill(SIGINT), 0) << server->Tail();
     }
 
     fs::path WriteConfig(const Half& half) const {
@@ -258,7 +258,7 @@ TEST(FleetDiscoveryServer, ProfilesConnectThroughTheDiscoveryServer) {
         simple.partitions = {"west"};
         Client stranger(simple);
         EXPECT_FALSE(stranger.WaitForServer(1500ms)) << "found without the discovery server";
-        EXPECT_EQ(server.Kill(SIGINT), 0);
+        EXPECT_EQ(server.Kill(SIGINT), 0) << server.Tail();
     }
     ::kill(ds, SIGTERM);
     waitpid(ds, nullptr, 0);

@@ -409,7 +409,7 @@ TEST_P(Ros2Input, PlainRos2RobotGetsTheRightMatchPose) {
     EXPECT_EQ(reply.robot_id(), TestPrefix());
     EXPECT_EQ(reply.client_id(), "coral-server/ros2");
     EXPECT_LE(reply.matches().size(), 3u);
-    EXPECT_EQ(server.Kill(SIGINT), 0) << "coral-server did not exit cleanly on SIGINT";
+    EXPECT_EQ(server.Kill(SIGINT), 0) << server.Tail();
 }
 
 INSTANTIATE_TEST_SUITE_P(PoseTypes, Ros2Input,

@@ -92,8 +92,7 @@ class Security : public ::testing::Test {
     void TearDown() override {
         robot_.reset();
         if (server_) {
-            EXPECT_EQ(server_->Kill(SIGINT), 0) << "coral-server did not exit cleanly\n"
-                                                << LogTail(data_->dir / "server.log");
+            EXPECT_EQ(server_->Kill(SIGINT), 0) << server_->Tail();
         }
     }
 

@@ -99,7 +99,7 @@ TEST_F(ServiceFaults, AClientKilledMidRequestLeavesTheServerServing) {
     }
     // The killed robot's id keeps working for a robot that takes it over.
     ExpectServes("victim");
-    EXPECT_EQ(server_->Kill(SIGTERM), 0);
+    EXPECT_EQ(server_->Kill(SIGTERM), 0) << server_->Tail();
 }
 
 TEST_F(ServiceFaults, ServerKilledDuringASaveLeavesTheOldFileOrACompleteNewOne) {
@@ -144,7 +144,7 @@ TEST_F(ServiceFaults, ServerKilledDuringASaveLeavesTheOldFileOrACompleteNewOne) 
     StartServer();
     ASSERT_TRUE(client_->LoadMap(target.string(), 60s).get().status.ok());
     ExpectServes("after-kill");
-    EXPECT_EQ(server_->Kill(SIGTERM), 0);
+    EXPECT_EQ(server_->Kill(SIGTERM), 0) << server_->Tail();
 }
 
 TEST_F(ServiceFaults, ADiskThatFillsDuringASaveIsAnErrorAndTheOldFileStays) {
@@ -183,7 +183,7 @@ TEST_F(ServiceFaults, ADiskThatFillsDuringASaveIsAnErrorAndTheOldFileStays) {
     ExpectServes("disk-full");
     EXPECT_EQ(client_->MapInfo(10s).get().num_places, PlacesIn(big));
     EXPECT_TRUE(client_->SaveMap((data_->maps_dir / "roomy.map").string(), 60s).get().status.ok());
-    EXPECT_EQ(server_->Kill(SIGTERM), 0);
+    EXPECT_EQ(server_->Kill(SIGTERM), 0) << server_->Tail();
 }
 
 }  // namespace

@@ -191,7 +191,8 @@ struct ServiceData {
 // coral-server as a child process (optionally inside a network namespace); killed on destruction.
 class ServerProcess {
   public:
-    ServerProcess(const fs::path& config, const fs::path& log, const std::string& netns = "") {
+    ServerProcess(const fs::path& config, const fs::path& log, const std::string& netns = "")
+        : log_(log) {
         pid_ = fork();
         if (pid_ == 0) {
             const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
@@ -222,12 +223,15 @@ class ServerProcess {
         pid_ = -1;
         return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
     }
+    // The end of the server's log, for the message of a failed check on its exit status.
+    std::string Tail() const { return "coral-server did not exit cleanly\n" + LogTail(log_); }
     bool Running() const {
         if (pid_ <= 0) return false;
         return waitpid(pid_, nullptr, WNOHANG) == 0;
     }
 
   private:
+    fs::path log_;
     pid_t pid_ = -1;
 };
 

@@ -24,7 +24,7 @@ class ServiceMapSwap : public ::testing::Test {
     void TearDown() override {
         client_.reset();
         if (server_) {
-            EXPECT_EQ(server_->Kill(SIGINT), 0);
+            EXPECT_EQ(server_->Kill(SIGINT), 0) << server_->Tail();
         }
     }
 

@@ -26,7 +26,7 @@ class ServiceProcess : public ::testing::Test {
     void TearDown() override {
         client_.reset();
         if (server_) {
-            EXPECT_EQ(server_->Kill(SIGINT), 0) << "coral-server did not exit cleanly on SIGINT";
+            EXPECT_EQ(server_->Kill(SIGINT), 0) << server_->Tail();
         }
     }
 

@@ -44,7 +44,7 @@ TEST(ServiceRestart, RunningClientFindsTheRestartedServer) {
         // Tolerance as ExpectSameRanking: 1e-4..6e-4 measured between runs of the same frames.
         EXPECT_NEAR(after.matches[i].distance, before.matches[i].distance, 2e-3) << "rank " << i;
     }
-    EXPECT_EQ(server->Kill(SIGTERM), 0);
+    EXPECT_EQ(server->Kill(SIGTERM), 0) << server->Tail();
 }
 
 }  // namespace

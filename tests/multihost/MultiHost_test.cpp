@@ -147,7 +147,7 @@ TEST(MultiHost, ServerAndTwoRobotsInSeparateNamespacesOverUdp) {
         }
         ExpectSameRanking(r, *offline, 5, "robot " + std::to_string(i));
     }
-    EXPECT_EQ(server.Kill(SIGINT), 0);
+    EXPECT_EQ(server.Kill(SIGINT), 0) << server.Tail();
 }
 
 }  // namespace
