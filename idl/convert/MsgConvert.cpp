@@ -244,6 +244,13 @@ Result<CloudLayout> CloudLayoutOf(const sensor_msgs::msg::PointCloud2& msg) {
     if (points > kMaxCloudPoints)
         return Status::BadInput("cloud has " + std::to_string(points) + " points (width*height), " +
                                 "at most " + std::to_string(kMaxCloudPoints));
+    // Each dimension on its own too: the conversion walks every row, so a cloud of width 0 and
+    // height 4e9 (no points, no data) took seconds (found by scripts/fuzz, ScanWithPose).
+    for (auto [dim, name] : {std::pair{msg.width(), "width"}, {msg.height(), "height"}}) {
+        if (dim > kMaxCloudPoints)
+            return Status::BadInput("cloud." + std::string(name) + " is " + std::to_string(dim) +
+                                    ", at most " + std::to_string(kMaxCloudPoints));
+    }
     const uint64_t row_need = uint64_t{msg.width()} * msg.point_step();
     if (msg.row_step() < row_need) {
         return Status::BadInput("cloud.row_step " + std::to_string(msg.row_step()) +

@@ -268,6 +268,19 @@ TEST(CloudConvert, RejectsShortData) {
     ExpectBadInput(CloudFromMsg(msg).status(), "height*row_step");
 }
 
+// A cloud without points but with billions of rows (width 0): refused at once, not walked.
+TEST(CloudConvert, RejectsAHugeHeightEvenWithoutPoints) {
+    sensor_msgs::msg::PointCloud2 msg;
+    CloudToMsg(MakeCloud(3), msg);
+    msg.width(0);
+    msg.height(0xF9000001u);
+    msg.row_step(0);
+    ExpectBadInput(CloudFromMsg(msg).status(), "cloud.height");
+    msg.height(0);
+    msg.width(0xF9000001u);
+    ExpectBadInput(CloudFromMsg(msg).status(), "cloud.width");
+}
+
 TEST(CloudConvert, RejectsFieldOutsidePoint) {
     sensor_msgs::msg::PointCloud2 msg;
     CloudToMsg(MakeCloud(3), msg);
