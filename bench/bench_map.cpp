@@ -178,13 +178,14 @@ int main(int argc, char** argv) {
     }
     const int dim = real ? real->descriptor_dim : 256;
     const char* tunables = std::getenv("GLIBC_TUNABLES");
+    const std::string geometry =
+        real ? "each real place's own geometry"
+             : std::to_string(geometry_bytes) + " bytes of geometry per place";
     std::printf(
-        "index %s (probes %d, lists %d, checks %d), %zu bytes of geometry per place, "
-        "%zu queries, %d-D; load = wall time, query = thread CPU; GLIBC_TUNABLES=%s\n",
-        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks,
-        real ? size_t(0) : geometry_bytes, real ? real_queries.size() : num_queries, dim,
-        tunables ? tunables : "(unset)");
-    if (real) std::printf("(geometry: each real place's own)\n");
+        "index %s (probes %d, lists %d, checks %d), %s, %zu queries, %d-D; load = wall time, "
+        "query = thread CPU; GLIBC_TUNABLES=%s\n",
+        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks, geometry.c_str(),
+        real ? real_queries.size() : num_queries, dim, tunables ? tunables : "(unset)");
     std::printf("%-8s %8s %9s %9s %9s %10s %9s %10s %9s %10s %10s\n", "places", "save_s", "map_MB",
                 "build_s", "index_MB", "load_map_s", "index_s", "to_swap_s", "KB/place", "query_ms",
                 "top1_agree");
