@@ -1,7 +1,7 @@
 // Faults survived (issue 16 item 3), each against a real coral-server process on DDS loopback
-// (domain 68): a client killed in the middle of its requests, the server killed with SIGKILL
-// while it SAVEs (the old file stays loadable, the new one is complete or absent), and a disk
-// that fills during a SAVE (an error reply, the old file intact, serving goes on). A server
+// (domains 68, 74 and 75): a client killed in the middle of its requests, the server killed with
+// SIGKILL while it SAVEs (the old file stays loadable, the new one is complete or absent), and a
+// disk that fills during a SAVE (an error reply, the old file intact, serving goes on). A server
 // restarted while robots stream is ServiceRestart_test; a robot flooding garbage is
 // ServiceDefects_test (AFloodDoesNotMakeARealRobotsRequestStale).
 #include <sched.h>
@@ -15,7 +15,16 @@
 namespace coral::testing {
 namespace {
 
-constexpr int kDomain = 68;
+// One DDS domain for each test. ctest runs these tests in parallel, and Fast DDS 2.9.1's
+// shared-memory transport does not survive a process SIGKILLed beside live participants of its
+// domain: in a repeated parallel run (`ctest -R ServiceFaults -j3 --repeat until-fail:6`) a
+// killed server or client left the other test's server unreachable (its requests timed out, or a
+// restarted server was never discovered). docs/reliability.md has the deployment side of this.
+int DomainOf(const std::string& test) {
+    if (test.rfind("AClientKilled", 0) == 0) return 68;
+    if (test.rfind("ServerKilled", 0) == 0) return 74;
+    return 75;
+}
 
 class ServiceFaults : public ::testing::Test {
   protected:
@@ -27,13 +36,16 @@ class ServiceFaults : public ::testing::Test {
 
     void SetUp() override {
         ASSERT_TRUE(data_);
-        config_ = data_->WriteConfig(kDomain);
+        domain_ = DomainOf(::testing::UnitTest::GetInstance()->current_test_info()->name());
+        config_ = data_->WriteConfig(domain_);
     }
 
     void StartServer() {
         server_ = std::make_unique<ServerProcess>(config_, data_->dir / "server.log");
-        client_ = std::make_unique<Client>(LoopbackClient(kDomain));
-        ASSERT_TRUE(client_->WaitForServer(30s));
+        client_ = std::make_unique<Client>(LoopbackClient(domain_));
+        ASSERT_TRUE(client_->WaitForServer(30s))
+            << "coral-server " << (server_->Running() ? "runs" : "exited") << "\n"
+            << LogTail(data_->dir / "server.log");
     }
 
     // Streams the first frames of a run as `robot` and checks that a query is answered.
@@ -70,6 +82,7 @@ class ServiceFaults : public ::testing::Test {
     }
 
     static inline ServiceData* data_ = nullptr;
+    int domain_ = 0;
     fs::path config_;
     std::unique_ptr<ServerProcess> server_;
     std::unique_ptr<Client> client_;
@@ -83,7 +96,7 @@ TEST_F(ServiceFaults, AClientKilledMidRequestLeavesTheServerServing) {
         const pid_t child = fork();
         if (child == 0) {
             const std::string tool = BinDir() + "/coral-client";
-            execl(tool.c_str(), tool.c_str(), "replay", "--domain", std::to_string(kDomain).c_str(),
+            execl(tool.c_str(), tool.c_str(), "replay", "--domain", std::to_string(domain_).c_str(),
                   "--prefix", TestPrefix().c_str(), "--interface", "127.0.0.1", "--dataset",
                   data_->dataset.c_str(), "--run", data_->RunAt(2).name.c_str(), "--robot",
                   "victim", "--rate", "0", "--query-every", "1", static_cast<char*>(nullptr));
