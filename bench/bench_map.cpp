@@ -3,7 +3,9 @@
 // saved beside it, then what the server's LOAD does before its swap (LoadPlaceMap +
 // LoadOrBuildIndex, server/MapManager.cpp), timed on the wall clock with the file in the page
 // cache; resident memory per place of the loaded map and index; top-1 query time (thread CPU)
-// and agreement with exact search.
+// and agreement with exact search; then what one MAP_ADD_CURRENT costs on that map (the next
+// version's places and index, sharing the old ones as server/MapManager.cpp does) against a full
+// copy of the places (what every add cost before versions shared them).
 //   bench_map [--places 10000,100000,1000000] [--queries 500] [--geometry-bytes 2048]
 //             [--index ivf|kmeans|kdtree|linear] [--probes 8] [--lists 0] [--checks 512]
 //             [--dir /tmp] [--fingerprint F --keep] [--map REAL.map --query-map QUERIES.map]
@@ -31,6 +33,7 @@
 
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/PlaceMap.hpp"
+#include "common/map/PlaceStore.hpp"
 #include "common/map/SyntheticRoute.hpp"
 #include "common/net/SgemmRate.hpp"
 
@@ -186,9 +189,9 @@ int main(int argc, char** argv) {
         "query = thread CPU; GLIBC_TUNABLES=%s\n",
         config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks, geometry.c_str(),
         real ? real_queries.size() : num_queries, dim, tunables ? tunables : "(unset)");
-    std::printf("%-8s %8s %9s %9s %9s %10s %9s %10s %9s %10s %10s\n", "places", "save_s", "map_MB",
-                "build_s", "index_MB", "load_map_s", "index_s", "to_swap_s", "KB/place", "query_ms",
-                "top1_agree");
+    std::printf("%-8s %8s %9s %9s %9s %10s %9s %10s %9s %10s %10s %8s %9s\n", "places", "save_s",
+                "map_MB", "build_s", "index_MB", "load_map_s", "index_s", "to_swap_s", "KB/place",
+                "query_ms", "top1_agree", "add_ms", "copy_ms");
     coral::SyntheticRouteConfig route;
     for (size_t n : sizes) {
         const std::string path =
@@ -266,9 +269,36 @@ int main(int argc, char** argv) {
             agree += !m.empty() && m[0].place == truth[q];
         }
         const double query_ms = (CpuNow() - t) * 1e3 / queries.size();
-        std::printf("%-8zu %8.2f %9.1f %9.2f %9.2f %10.2f %9.2f %10.2f %9.2f %10.3f %10.4f  (%s)\n",
-                    n, save_s, map_mb, build_s, index_mb, load_map_s, index_s, to_swap_s,
-                    kb_per_place, query_ms, double(agree) / queries.size(), index->kind().c_str());
+        const std::string kind = index->kind();
+
+        // MAP_ADD_CURRENT, kAdds times (server/MapManager.cpp AddPlace): the next version's
+        // places and index made from the current ones, which stay whole until it replaces them.
+        constexpr int kAdds = 20;
+        coral::PlaceStore store(std::move(map->places));
+        coral::PlaceIndex current = std::move(index).value();
+        t = WallNow();
+        for (int a = 0; a < kAdds; ++a) {
+            coral::Place place = store[static_cast<size_t>(a) * n / kAdds];
+            place.frame = -1 - a;
+            coral::PlaceStore next = store.Appended(std::move(place));
+            auto grown = current.Copy();
+            if (grown.ok()) grown->Add({next[next.size() - 1].descriptor});
+            if (!grown.ok()) {
+                std::fprintf(stderr, "%s\n", grown.status().ToString().c_str());
+                return 1;
+            }
+            store = std::move(next);
+            current = std::move(grown).value();
+        }
+        const double add_ms = (WallNow() - t) * 1e3 / kAdds;
+        t = WallNow();
+        if (store.Copy().size() != n + kAdds) return 1;
+        const double copy_ms = (WallNow() - t) * 1e3;
+        std::printf(
+            "%-8zu %8.2f %9.1f %9.2f %9.2f %10.2f %9.2f %10.2f %9.2f %10.3f %10.4f %8.3f %9.1f  "
+            "(%s)\n",
+            n, save_s, map_mb, build_s, index_mb, load_map_s, index_s, to_swap_s, kb_per_place,
+            query_ms, double(agree) / queries.size(), add_ms, copy_ms, kind.c_str());
         std::fflush(stdout);
         if (keep) {
             std::printf("kept %s and %s\n", path.c_str(), coral::IndexPathFor(path).c_str());

@@ -280,11 +280,12 @@ Result<std::string> CheckServerConfig(const ServerConfig& config) {
                        : Status(s.code(), "map " + config.map_path + ": " + s.message());
         const auto map = maps.Current();
         size_t with_geometry = 0;
-        for (const auto& p : map->map.places) with_geometry += p.geometry.empty() ? 0 : 1;
+        for (size_t i = 0; i < map->places.size(); ++i)
+            with_geometry += map->places[i].geometry.empty() ? 0 : 1;
         std::ostringstream s;
         s << "map " << config.map_path << ": " << FileSize(config.map_path) << ", "
-          << map->map.places.size() << " places (" << with_geometry << " with geometry), "
-          << map->map.descriptor_dim << "-D, fingerprint " << map->map.model_fingerprint
+          << map->places.size() << " places (" << with_geometry << " with geometry), "
+          << map->info.descriptor_dim << "-D, fingerprint " << map->info.model_fingerprint
           << " matches the model";
         notes.push_back(s.str());
     }

@@ -49,20 +49,16 @@ Result<std::shared_ptr<ServedMap>> MapManager::Prepare(PlaceMap map,
     auto next = std::make_shared<ServedMap>(index_config_);
     next->path = path;
     if (!map.places.empty()) {
-        // A FLANN index saved beside the map file (by build-map or SAVE) is reused when it
-        // matches; otherwise it is built here, off the serving path.
+        // An index saved beside the map file (by build-map or SAVE) is reused when it matches;
+        // otherwise it is built here, off the serving path.
         Result<PlaceIndex> index =
-            path.empty() ? Result<PlaceIndex>(PlaceIndex(index_config_))
-                         : LoadOrBuildIndex(map, path, index_config_, false, max_file_bytes_);
+            LoadOrBuildIndex(map, path, index_config_, false, max_file_bytes_);
         if (!index.ok())
             return Status::Internal("cannot index map " + path + ": " + index.status().message());
         next->index = std::move(index).value();
-        if (path.empty()) {
-            Status built = next->index.Build(map);
-            if (!built.ok()) return Status::Internal("cannot index the map: " + built.message());
-        }
     }
-    next->map = std::move(map);
+    next->info = map;  // the header part
+    next->places = PlaceStore(std::move(map.places));
     return next;
 }
 
@@ -87,7 +83,7 @@ Status MapManager::Load(const std::string& path) {
     }
     if (!prepared.ok()) return prepared.status();
     std::lock_guard<std::mutex> lock(swap_mutex_);
-    const size_t places = (*prepared)->map.places.size();
+    const size_t places = (*prepared)->places.size();
     Swap(std::move(prepared).value());
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -135,7 +131,7 @@ Status MapManager::Save(const std::string& path) const {
             "about to replace: retry when the LOAD has replied");
     auto map = Current();
     if (!map) return Status::NoMap("no map is loaded, nothing to save");
-    if (Status s = SavePlaceMap(map->map, path); !s.ok()) return s;
+    if (Status s = SavePlaceMap(map->info, map->places, path); !s.ok()) return s;
     // The index beside it lets the next LOAD skip the build (no-op for exact search).
     return map->index.Save(IndexPathFor(path));
 }
@@ -153,43 +149,48 @@ Result<int> MapManager::AddPlace(Place place, const GeometryWindow& window) {
             "a map LOAD is in progress; the place would be lost when the "
             "loaded map replaces this one: retry when the LOAD has replied");
     auto old = Current();
-    PlaceMap map;
+    PlaceMapInfo info;
+    PlaceStore places;
     if (old) {
-        map = old->map;
+        info = old->info;
+        places = old->places;  // shared, not copied
     } else {
-        map.descriptor_dim = descriptor_dim_;
-        map.model_fingerprint = model_fingerprint_;
-        map.created_unix_s = std::chrono::duration_cast<std::chrono::seconds>(
-                                 std::chrono::system_clock::now().time_since_epoch())
-                                 .count();
+        info.descriptor_dim = descriptor_dim_;
+        info.model_fingerprint = model_fingerprint_;
+        info.created_unix_s = std::chrono::duration_cast<std::chrono::seconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count();
     }
     if (!place.geometry.empty()) {
-        if (map.geometry_window.rows == 0) map.geometry_window = window;
+        if (info.geometry_window.rows == 0) info.geometry_window = window;
         // Geometry of another window cannot be decoded with the map's: keep the place without.
-        if (map.geometry_window != window) place.geometry.clear();
+        if (info.geometry_window != window) place.geometry.clear();
     }
-    map.places.push_back(std::move(place));
-    const int id = static_cast<int>(map.places.size()) - 1;
-    if (old && old->index.size() > 0 && old->index.size() + 1 == map.places.size()) {
-        // The old index copied and the place added to it: an inverted file files it into its
-        // nearest cell instead of training again over a map of a million places.
+    places = places.Appended(std::move(place));
+    const size_t id = places.size() - 1;
+    auto next = std::make_shared<ServedMap>(index_config_);
+    if (old && old->index.size() > 0 && old->index.size() == id) {
+        // The old index copied (an inverted file shares its cells) and the place added to it:
+        // an inverted file files it into its nearest cell instead of training again over a map
+        // of a million places.
         Result<PlaceIndex> index = old->index.Copy();
         if (!index.ok())
             return Status::Internal("cannot index the map: " + index.status().message());
-        if (Status s = index->Add({map.places.back().descriptor}); !s.ok())
+        if (Status s = index->Add({places[id].descriptor}); !s.ok())
             return Status::Internal("cannot index the map: " + s.message());
-        auto next = std::make_shared<ServedMap>(index_config_);
         next->index = std::move(index).value();
-        next->map = std::move(map);
-        next->path = old->path;
-        Swap(std::move(next));
-        return id;
+    } else {
+        std::vector<Descriptor> descriptors;
+        descriptors.reserve(places.size());
+        for (size_t i = 0; i < places.size(); ++i) descriptors.push_back(places[i].descriptor);
+        if (Status s = next->index.Build(descriptors, info.descriptor_dim); !s.ok())
+            return Status::Internal("cannot index the map: " + s.message());
     }
-    auto prepared = Prepare(std::move(map), "");  // index built in memory
-    if (!prepared.ok()) return prepared.status();
-    (*prepared)->path = old ? old->path : std::string();
-    Swap(std::move(prepared).value());
-    return id;
+    next->info = std::move(info);
+    next->places = std::move(places);
+    next->path = old ? old->path : std::string();
+    Swap(std::move(next));
+    return static_cast<int>(id);
 }
 
 }  // namespace coral::server

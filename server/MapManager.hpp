@@ -13,11 +13,13 @@
 
 #include "common/map/PlaceIndex.hpp"
 #include "common/map/PlaceMap.hpp"
+#include "common/map/PlaceStore.hpp"
 
 namespace coral::server {
 
 struct ServedMap {
-    PlaceMap map;
+    PlaceMapInfo info;  // dimension, model fingerprint, geometry window
+    PlaceStore places;  // shared with the versions before and after (ADD_CURRENT)
     PlaceIndex index;
     uint64_t version = 0;  // increases with every swap (load or added place)
     std::string path;      // file it came from ("" when built in memory)
@@ -53,7 +55,8 @@ class MapManager {
     void WaitForLoad();
     // Writes the current map atomically; NO_MAP when there is none, OVERLOADED during a LOAD.
     Status Save(const std::string& path) const;
-    // Appends a place (copy-on-write, index rebuilt) and swaps; returns its place id.
+    // Appends a place and swaps; returns its place id. The new version shares the places and
+    // the inverted file's cells with the old one (copying one chunk and one cell).
     // With no map loaded, starts an empty map for this model. OVERLOADED during a LOAD.
     // `window`: the geometry window of place.geometry (the map takes it when it has none; a
     // place whose window differs from the map's is kept without its geometry).

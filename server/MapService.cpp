@@ -54,7 +54,7 @@ MapOutcome MapService::Info(Status status) const {
     out.status = std::move(status);
     if (auto map = maps_.Current()) {
         out.map_version = map->version;
-        out.num_places = static_cast<uint32_t>(map->map.places.size());
+        out.num_places = static_cast<uint32_t>(map->places.size());
         out.map_path = map->path;
     }
     return out;
@@ -130,8 +130,8 @@ MapOutcome MapService::Serve(const MapJob& job) {
             // Its geometry, sampled as the map's places are, so later queries can register
             // against it (a place stays usable for retrieval without it).
             GeometrySampling sampling = GeometrySampling::kMean;
-            if (auto current = maps_.Current(); current && current->map.geometry_window.rows > 0)
-                sampling = current->map.geometry_window.sampling;
+            if (auto current = maps_.Current(); current && current->info.geometry_window.rows > 0)
+                sampling = current->info.geometry_window.sampling;
             GeometryWindow window;
             if (const ElevationImage* image = ImageForSampling(*observation, sampling)) {
                 if (auto geometry = EncodePlaceGeometry(*image); geometry.ok())

@@ -7,11 +7,12 @@
 
 namespace coral::server {
 
-float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
-                    const PlaceObservation& observation, std::vector<MatchResult>& matches) {
+float VerifyMatches(const VerifyConfig& config, const GeometryWindow& window,
+                    const PlaceStore& places, const PlaceObservation& observation,
+                    std::vector<MatchResult>& matches) {
     const auto start = std::chrono::steady_clock::now();
     const size_t n = std::min(matches.size(), static_cast<size_t>(std::max(config.verify_k, 0)));
-    const ElevationImage* query = ImageForSampling(observation, map.geometry_window.sampling);
+    const ElevationImage* query = ImageForSampling(observation, window.sampling);
     if (n == 0 || !query || !CheckRegistrable(*query, "query").ok()) return 0.f;
     const QueryFields query_fields(*query, config.registration);  // once for all candidates
     std::vector<std::pair<int, MatchResult>> ranked(n);           // (RankTier, match)
@@ -20,10 +21,10 @@ float VerifyMatches(const VerifyConfig& config, const PlaceMap& map,
         ranked[i].second = matches[i];
         if (EnoughVerified(verified, config.stop_after_verified)) continue;
         MatchResult& m = ranked[i].second;
-        if (m.place_id < 0 || m.place_id >= static_cast<int>(map.places.size())) continue;
-        const Place& place = map.places[m.place_id];
+        if (m.place_id < 0 || m.place_id >= static_cast<int>(places.size())) continue;
+        const Place& place = places[m.place_id];
         Result<ElevationImage> stored =
-            DecodePlaceGeometry(place.geometry, map.geometry_window, place.T_world_lidar);
+            DecodePlaceGeometry(place.geometry, window, place.T_world_lidar);
         if (!stored.ok()) continue;  // no geometry (an older map) or another window: unverified
         const PlaceFields place_fields(*stored, config.registration);
         Result<RegistrationResult> r =

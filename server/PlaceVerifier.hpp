@@ -9,6 +9,7 @@
 
 #include "common/elevation/Observation.hpp"
 #include "common/map/PlaceMap.hpp"
+#include "common/map/PlaceStore.hpp"
 #include "common/registration/Verification.hpp"
 #include "server/Jobs.hpp"
 
@@ -25,8 +26,10 @@ struct VerifyConfig {
 };
 
 // Returns the milliseconds spent (the reply's verify_ms).
-// The query's image is the observation's one sampled as the map's geometry (ImageForSampling).
-float VerifyMatches(const VerifyConfig& config, const PlaceMap& map, const PlaceObservation& query,
+// The query's image is the observation's one sampled as the map's geometry (ImageForSampling);
+// `window` is the map's geometry window and `places` its places.
+float VerifyMatches(const VerifyConfig& config, const GeometryWindow& window,
+                    const PlaceStore& places, const PlaceObservation& query,
                     std::vector<MatchResult>& matches);
 
 }  // namespace coral::server

@@ -239,7 +239,7 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             fail(sync.status);
             continue;
         }
-        if (!map || map->map.places.empty()) {
+        if (!map || map->places.empty()) {
             fail(
                 Status::NoMap(map ? "the loaded map has no places" : "no reference map is loaded"));
             continue;
@@ -293,8 +293,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
             const std::vector<Match> found = map->index.Query((*descriptors)[i], job.k);
             outcome.timing.search_ms = MsSince(search_start, now_());
             for (const Match& m : found) {
-                if (m.place < 0 || m.place >= static_cast<int>(map->map.places.size())) continue;
-                const Place& place = map->map.places[m.place];
+                if (m.place < 0 || m.place >= static_cast<int>(map->places.size())) continue;
+                const Place& place = map->places[m.place];
                 MatchResult r;
                 r.place_id = m.place;
                 r.distance = m.distance;
@@ -305,7 +305,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                 outcome.matches.push_back(std::move(r));
             }
             outcome.timing.verify_ms =
-                VerifyMatches(config_.verify, map->map, ready[i].observation, outcome.matches);
+                VerifyMatches(config_.verify, map->info.geometry_window, map->places,
+                              ready[i].observation, outcome.matches);
         }
         const bool served = outcome.status.ok();
         Answer(job, std::move(outcome));

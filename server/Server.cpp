@@ -264,7 +264,7 @@ struct Server::Impl {
         s.uptime_s(std::chrono::duration<double>(SteadyClock::now() - started).count());
         auto map = maps.Current();
         s.map_version(map ? map->version : 0);
-        s.num_places(map ? static_cast<uint32_t>(map->map.places.size()) : 0);
+        s.num_places(map ? static_cast<uint32_t>(map->places.size()) : 0);
         s.model_fingerprint(model->info().fingerprint);
         s.robots(sessions.Robots());
         s.queue_depth(static_cast<uint32_t>(recognizer->depth()));

@@ -61,15 +61,30 @@ std::vector<int> InvertedFile::Nearest(const float* rows, size_t count) const {
     return out;
 }
 
+InvertedFile::Cell& InvertedFile::Writable(int cell) {
+    std::shared_ptr<Cell>& c = cells_[cell];
+    // Another index holds it too (the map version still serving): this one gets its own copy.
+    // A count that drops meanwhile only costs a copy that was not needed.
+    if (c.use_count() > 1) c = std::make_shared<Cell>(*c);
+    return *c;
+}
+
+void InvertedFile::ResetCells(size_t lists) {
+    cells_.clear();
+    cells_.reserve(lists);
+    for (size_t i = 0; i < lists; ++i) cells_.push_back(std::make_shared<Cell>());
+}
+
 void InvertedFile::Reserve(int cell, size_t more) {
-    Cell& c = cells_[cell];
+    if (more == 0) return;
+    Cell& c = Writable(cell);
     c.ids.reserve(c.ids.size() + more);
     c.vectors.reserve(c.vectors.size() + more * dim_);
     c.sq_norms.reserve(c.sq_norms.size() + more);
 }
 
 void InvertedFile::Append(int cell, int id, const float* row) {
-    Cell& c = cells_[cell];
+    Cell& c = Writable(cell);
     c.ids.push_back(id);
     c.vectors.insert(c.vectors.end(), row, row + dim_);
     c.sq_norms.push_back(Eigen::Map<const Eigen::VectorXf>(row, dim_).squaredNorm());
@@ -118,7 +133,7 @@ Status InvertedFile::Build(const float* data, size_t n, int dim, const InvertedF
         }
         SetCentres(std::move(sums));
     }
-    cells_.assign(lists, Cell{});
+    ResetCells(lists);
     Add(data, n);
     return Status::Ok();
 }
@@ -153,7 +168,7 @@ std::vector<InvertedFileHit> InvertedFile::Search(const float* query, int k, int
             if (hits.size() >= static_cast<size_t>(k)) break;
             if (i == ranked) std::sort(cells.begin() + ranked, cells.end(), closer);
         }
-        const Cell& cell = cells_[cells[i]];
+        const Cell& cell = *cells_[cells[i]];
         const size_t size = cell.ids.size();
         if (size == 0) continue;
         const Eigen::Map<const RowMatrix> v(cell.vectors.data(), size, dim_);
@@ -178,7 +193,8 @@ std::vector<char> InvertedFile::Serialize() const {
     Put(out, static_cast<uint64_t>(n_));
     const char* c = reinterpret_cast<const char*>(centres_.data());
     out.insert(out.end(), c, c + centres_.size() * sizeof(float));
-    for (const Cell& cell : cells_) {
+    for (const auto& shared : cells_) {
+        const Cell& cell = *shared;
         Put(out, static_cast<uint32_t>(cell.ids.size()));
         const char* ids = reinterpret_cast<const char*>(cell.ids.data());
         out.insert(out.end(), ids, ids + cell.ids.size() * sizeof(int));
@@ -214,7 +230,7 @@ Status InvertedFile::Deserialize(const char* bytes, size_t size, const RowOf& ro
     dim_ = dim;
     n_ = n;
     SetCentres(std::move(centres));
-    cells_.assign(lists, Cell{});
+    ResetCells(lists);
     std::vector<uint8_t> seen(n, 0);
     uint64_t members = 0;
     for (uint32_t c = 0; c < lists; ++c) {

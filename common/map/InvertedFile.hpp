@@ -6,10 +6,13 @@
 // Against FLANN's trees it reads memory in long runs instead of one place at a time, saves as a
 // few megabytes of cell members (the descriptors come from the map), and adds a place by
 // appending it to its nearest cell instead of rebuilding.
+// A copy shares the cells with its original, and Add copies only the cells it changes (a map
+// of a million places that grows by one copies one cell of about 500 places, not the index).
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "common/core/Status.hpp"
@@ -56,6 +59,9 @@ class InvertedFile {
         std::vector<float> vectors;  // ids.size() x dim, row-major
         std::vector<float> sq_norms;
     };
+    // The cell, copied first when another copy of the index shares it.
+    Cell& Writable(int cell);
+    void ResetCells(size_t lists);
     void Reserve(int cell, size_t more);
     void Append(int cell, int id, const float* row);
     void SetCentres(RowMatrix centres);
@@ -66,7 +72,7 @@ class InvertedFile {
     size_t n_ = 0;
     RowMatrix centres_;
     Eigen::VectorXf centre_sq_norms_;
-    std::vector<Cell> cells_;
+    std::vector<std::shared_ptr<Cell>> cells_;  // shared between copies; written only alone
 };
 
 }  // namespace coral

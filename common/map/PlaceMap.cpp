@@ -223,6 +223,12 @@ Status ValidatePlace(const Place& p, int dim, size_t index) {
 }
 
 Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
+    return SavePlaceMap(
+        map, map.places.size(), [&](size_t i) -> const Place& { return map.places[i]; }, path);
+}
+
+Status SavePlaceMap(const PlaceMapInfo& map, size_t count, const PlaceAt& place_at,
+                    const std::string& path) {
     if (map.descriptor_dim <= 0 || map.descriptor_dim > kMaxDim)
         return Status::BadInput("descriptor dimension " + std::to_string(map.descriptor_dim) +
                                 " is out of range 1.." + std::to_string(kMaxDim));
@@ -232,8 +238,8 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
         return Status::BadInput("map geometry window is not valid");
     uint64_t size =
         sizeof(FixedHeader) + 2 + map.model_fingerprint.size() + kWindowBytes + sizeof(uint32_t);
-    for (size_t i = 0; i < map.places.size(); ++i) {
-        const Place& p = map.places[i];
+    for (size_t i = 0; i < count; ++i) {
+        const Place& p = place_at(i);
         if (Status v = ValidatePlace(p, map.descriptor_dim, i); !v.ok()) return v;
         if (!p.geometry.empty() && w.rows == 0)
             return Status::BadInput("place " + std::to_string(i) +
@@ -247,7 +253,7 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     std::memcpy(h.magic, kMagic, sizeof(kMagic));
     h.version = kPlaceMapFormatVersion;
     h.descriptor_dim = static_cast<uint32_t>(map.descriptor_dim);
-    h.count = map.places.size();
+    h.count = count;
     h.created_unix_s = map.created_unix_s;
     h.file_size = size;
 
@@ -256,7 +262,7 @@ Status SavePlaceMap(const PlaceMap& map, const std::string& path) {
     if (s.ok()) s = WritePod(out, h);
     if (s.ok()) s = WriteString(out, map.model_fingerprint);
     if (s.ok()) s = WriteWindow(out, w);
-    for (size_t i = 0; s.ok() && i < map.places.size(); ++i) s = WritePlace(out, map.places[i]);
+    for (size_t i = 0; s.ok() && i < count; ++i) s = WritePlace(out, place_at(i));
     if (s.ok() && out.bytes_written() + sizeof(uint32_t) != size)
         s = Status::Internal("map writer size mismatch");
     if (s.ok()) s = WritePod(out, out.crc());

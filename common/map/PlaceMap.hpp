@@ -4,6 +4,7 @@
 // File layout: docs/map.md.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -48,14 +49,18 @@ struct GeometryWindow {
     bool operator!=(const GeometryWindow& o) const { return !(*this == o); }
 };
 
-struct PlaceMap {
+// What a map says about all its places (the file's header).
+struct PlaceMapInfo {
     int descriptor_dim = 256;
     std::string model_fingerprint;
     int64_t created_unix_s = 0;
     GeometryWindow geometry_window;
-    std::vector<Place> places;
     // The format version the map was read from (SavePlaceMap always writes the current one).
     uint32_t format_version = 3;
+};
+
+struct PlaceMap : PlaceMapInfo {
+    std::vector<Place> places;
 };
 
 // 2: adds the geometry window and each place's geometry; 3: the geometry's sampling. Versions 1
@@ -78,6 +83,11 @@ Status ValidatePlace(const Place& p, int dim, size_t index);
 
 // Rejects places that fail ValidatePlace and names that are too long; the old file is untouched.
 Status SavePlaceMap(const PlaceMap& map, const std::string& path);
+// The same for `count` places that place_at(0 .. count-1) returns, wherever they are kept
+// (common/map/PlaceStore.hpp).
+using PlaceAt = std::function<const Place&(size_t)>;
+Status SavePlaceMap(const PlaceMapInfo& info, size_t count, const PlaceAt& place_at,
+                    const std::string& path);
 // Validates size (at most kDefaultMaxMapBytes), magic, version, checksum, dimension and every
 // place (ValidatePlace); the message names what is wrong.
 Result<PlaceMap> LoadPlaceMap(const std::string& path);

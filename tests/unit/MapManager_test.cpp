@@ -70,7 +70,7 @@ TEST_F(MapManagerTest, AFailedThreadStartLeavesNoLoadRunning) {
     EXPECT_TRUE(done.get_future().get().ok());
     maps.WaitForLoad();
     ASSERT_NE(maps.Current(), nullptr);
-    EXPECT_EQ(maps.Current()->map.places.size(), 5u);
+    EXPECT_EQ(maps.Current()->places.size(), 5u);
 }
 
 TEST_F(MapManagerTest, AddAndSaveDuringALoadAreRefused) {
@@ -98,7 +98,7 @@ TEST_F(MapManagerTest, AddAndSaveDuringALoadAreRefused) {
     release.set_value();
     EXPECT_TRUE(done.get_future().get().ok());
     slow.WaitForLoad();
-    EXPECT_EQ(slow.Current()->map.places.size(), 1000u);
+    EXPECT_EQ(slow.Current()->places.size(), 1000u);
     auto after = slow.AddPlace(p);
     ASSERT_TRUE(after.ok()) << after.status().ToString();
     EXPECT_EQ(*after, 1000);
@@ -122,7 +122,9 @@ TEST_F(MapManagerTest, AddToAnInvertedFileKeepsItsCellsAndFindsThePlace) {
     const auto after = maps.Current();
     EXPECT_EQ(after->index.kind(), "ivf");
     EXPECT_EQ(after->index.size(), 2001u);
-    EXPECT_EQ(after->map.places.size(), 2001u);
+    EXPECT_EQ(after->places.size(), 2001u);
+    // The new version holds the 2000 places of the old one, not copies of them.
+    EXPECT_EQ(after->places.SharedWith(before->places), 2000u);
     EXPECT_EQ(after->index.Query(p.descriptor, 1).at(0).place, 2000);
     EXPECT_EQ(after->index.Query({1500.f, 0.f, 0.f, 1.f}, 1).at(0).place, 1500);
     EXPECT_EQ(before->index.size(), 2000u);  // the map it replaced is untouched
@@ -133,7 +135,57 @@ TEST_F(MapManagerTest, AddToAnInvertedFileKeepsItsCellsAndFindsThePlace) {
     MapManager again(ivf, "fp", 4, kDefaultMaxMapBytes);
     ASSERT_TRUE(again.Load(saved).ok());
     EXPECT_EQ(again.Current()->index.Query(p.descriptor, 1).at(0).place, 2000);
-    EXPECT_TRUE(PlaceIndex(ivf).Load(IndexPathFor(saved), again.Current()->map).ok());
+    auto reread = LoadPlaceMap(saved);
+    ASSERT_TRUE(reread.ok()) << reread.status().ToString();
+    EXPECT_TRUE(PlaceIndex(ivf).Load(IndexPathFor(saved), *reread).ok());
+}
+
+TEST_F(MapManagerTest, AMapThatGrowsPlaceByPlaceSharesItsPlacesAndKeepsEveryVersion) {
+    IndexConfig ivf;
+    ivf.kind = "ivf";
+    MapManager maps(ivf, "fp", 4, kDefaultMaxMapBytes);
+    ASSERT_TRUE(maps.Load(Write("base.map", 1000)).ok());
+    std::vector<std::shared_ptr<const ServedMap>> versions{maps.Current()};
+    const int added = static_cast<int>(2 * PlaceStore::kChunkPlaces + 10);
+    for (int i = 0; i < added; ++i) {
+        Place p;
+        p.descriptor = {0.f, 10.f + i, 0.f, 1.f};  // apart from the base's line
+        p.frame = 1000 + i;
+        auto id = maps.AddPlace(p);
+        ASSERT_TRUE(id.ok()) << id.status().ToString();
+        ASSERT_EQ(*id, 1000 + i);
+        versions.push_back(maps.Current());
+    }
+    for (size_t v = 1; v < versions.size(); ++v) {
+        const ServedMap& old = *versions[v - 1];
+        const ServedMap& now = *versions[v];
+        ASSERT_EQ(now.places.size(), old.places.size() + 1);
+        // At most the last, partly filled chunk is copied.
+        EXPECT_GE(now.places.SharedWith(old.places) + PlaceStore::kChunkPlaces, old.places.size())
+            << "version " << v;
+        EXPECT_EQ(now.places.SharedWith(versions.front()->places), 1000u);
+    }
+    // Every version still answers as it did: its own last place, and no later one.
+    for (size_t v = 0; v < versions.size(); v += 97) {
+        const ServedMap& m = *versions[v];
+        EXPECT_EQ(m.places.size(), 1000u + v);
+        EXPECT_EQ(m.index.size(), 1000u + v);
+        if (v > 0) {
+            const int last = static_cast<int>(1000 + v - 1);
+            EXPECT_EQ(m.places[last].frame, last);
+            EXPECT_EQ(m.index.Query({0.f, 10.f + (v - 1), 0.f, 1.f}, 1).at(0).place, last);
+            EXPECT_EQ(m.index.Query({0.f, 10.f + added, 0.f, 1.f}, 1).at(0).place, last)
+                << "version " << v << " found a place added after it";
+        }
+    }
+    // SAVE writes all of them in order.
+    const std::string saved = (dir_ / "grown.map").string();
+    ASSERT_TRUE(maps.Save(saved).ok());
+    auto reread = LoadPlaceMap(saved);
+    ASSERT_TRUE(reread.ok()) << reread.status().ToString();
+    ASSERT_EQ(reread->places.size(), 1000u + added);
+    for (size_t i = 0; i < reread->places.size(); i += 37)
+        EXPECT_EQ(reread->places[i].descriptor, maps.Current()->places[i].descriptor) << i;
 }
 
 }  // namespace

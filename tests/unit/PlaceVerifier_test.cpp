@@ -43,7 +43,8 @@ TEST(PlaceVerifier, VerifiesTheTruePlaceAndMovesItFirst) {
     VerifyConfig config;
     PlaceObservation query;
     query.geometry = HandMade(town, query_pose);  // the map's geometry is mean-sampled
-    const float ms = VerifyMatches(config, map, query, matches);
+    const float ms =
+        VerifyMatches(config, map.geometry_window, PlaceStore(map.places), query, matches);
     EXPECT_GT(ms, 0.f);
     ASSERT_EQ(matches.size(), 3u);
     EXPECT_EQ(matches[0].place_id, 1);
@@ -65,7 +66,7 @@ TEST(PlaceVerifier, VerifiesTheTruePlaceAndMovesItFirst) {
     std::vector<MatchResult> plain(1);
     plain[0].place_id = 1;
     config.verify_k = 0;
-    VerifyMatches(config, map, query, plain);
+    VerifyMatches(config, map.geometry_window, PlaceStore(map.places), query, plain);
     EXPECT_FALSE(plain[0].verified);
 }
 
@@ -86,7 +87,7 @@ TEST(PlaceVerifier, StopsRegisteringOnceEnoughAreVerified) {
         for (int i = 0; i < 3; ++i) matches[i].place_id = i;
         VerifyConfig config;
         config.stop_after_verified = stop_after;
-        VerifyMatches(config, map, query, matches);
+        VerifyMatches(config, map.geometry_window, PlaceStore(map.places), query, matches);
         return matches;
     };
     // The default (1): the first verified match ends the registration; the one after it keeps
@@ -124,13 +125,13 @@ TEST(PlaceVerifier, TheQueryImageIsSampledAsTheMapsGeometry) {
     query.elevation = HandMade(town, query_pose);
     std::vector<MatchResult> matches(1);
     matches[0].place_id = 0;
-    VerifyMatches(config, map, query, matches);
+    VerifyMatches(config, map.geometry_window, PlaceStore(map.places), query, matches);
     EXPECT_TRUE(matches[0].verified);
 
     // A mean-sampled map and a query without a geometry image: nothing to register with.
     map.geometry_window.sampling = GeometrySampling::kMean;
     matches[0] = MatchResult{};
-    VerifyMatches(config, map, query, matches);
+    VerifyMatches(config, map.geometry_window, PlaceStore(map.places), query, matches);
     EXPECT_FALSE(matches[0].verified);
     EXPECT_TRUE(matches[0].T_place_query.isApprox(Eigen::Isometry3d::Identity()));
 }
