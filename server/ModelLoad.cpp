@@ -27,8 +27,12 @@ Result<std::shared_ptr<DescriptorModel>> LoadServerModel(const ServerConfig& con
         }
         auto bf16 = LoadServerModel(AtPrecision(config, "bf16"));
         if (bf16.ok()) return bf16;
-        spdlog::warn("model_precision auto: {}; serving at fp32", bf16.status().message());
-        return LoadServerModel(AtPrecision(config, "fp32"));
+        // A file that fails at fp32 too (missing, damaged) is reported as that, once, and not
+        // as a bf16 refusal followed by an fp32 model that never comes.
+        auto fp32 = LoadServerModel(AtPrecision(config, "fp32"));
+        if (fp32.ok())
+            spdlog::warn("model_precision auto: {}; serving at fp32", bf16.status().message());
+        return fp32;
     }
     ModelLoadOptions options;
     options.threads = config.model_threads;

@@ -1,6 +1,8 @@
 // Low-precision inference (issue 15): the model_precision key, the precision a model loads at,
 // and bf16 descriptors close to the fp32 ones (skipped on CPUs without AVX512-BF16).
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 
 #include <cmath>
 
@@ -191,7 +193,16 @@ TEST(ModelPrecision, ServerAutoPicksBf16OnlyWhereTheCpuRunsIt) {
     ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
     EXPECT_EQ((*loaded)->info().precision, net::CpuHasAvx512Bf16() ? "bf16" : "fp32");
     c.model_path += ".missing";
-    EXPECT_FALSE(server::LoadServerModel(c).ok());
+    // Refused once, as the file it is, without a log line that promises an fp32 model.
+    auto log = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(32);
+    spdlog::default_logger()->sinks().push_back(log);
+    auto missing = server::LoadServerModel(c);
+    spdlog::default_logger()->sinks().pop_back();
+    ASSERT_FALSE(missing.ok());
+    EXPECT_NE(missing.status().message().find(c.model_path), std::string::npos)
+        << missing.status().ToString();
+    for (const std::string& line : log->last_formatted())
+        EXPECT_EQ(line.find("serving at fp32"), std::string::npos) << line;
 }
 
 }  // namespace
