@@ -282,9 +282,10 @@ int main(int argc, char** argv) {
             place.frame = -1 - a;
             coral::PlaceStore next = store.Appended(std::move(place));
             auto grown = current.Copy();
-            if (grown.ok()) grown->Add({next[next.size() - 1].descriptor});
-            if (!grown.ok()) {
-                std::fprintf(stderr, "%s\n", grown.status().ToString().c_str());
+            const coral::Status added =
+                grown.ok() ? grown->Add({next[next.size() - 1].descriptor}) : grown.status();
+            if (!added.ok()) {
+                std::fprintf(stderr, "%s\n", added.ToString().c_str());
                 return 1;
             }
             store = std::move(next);

@@ -86,8 +86,8 @@ class Security : public ::testing::Test {
         server_ = std::make_unique<ServerProcess>(data_->WriteConfig(kDomain, security),
                                                   data_->dir / "server.log");
         robot_ = std::make_unique<Client>(SecureClient(keystore_, "robot-1"));
-        ASSERT_TRUE(robot_->WaitForServer(30s))
-            << "secured server not found by a certified robot; see " << (data_->dir / "server.log");
+        ASSERT_TRUE(robot_->WaitForServer(30s)) << "secured server not found by a certified robot\n"
+                                                << server_->State();
     }
     void TearDown() override {
         robot_.reset();

@@ -43,9 +43,7 @@ class ServiceFaults : public ::testing::Test {
     void StartServer() {
         server_ = std::make_unique<ServerProcess>(config_, data_->dir / "server.log");
         client_ = std::make_unique<Client>(LoopbackClient(domain_));
-        ASSERT_TRUE(client_->WaitForServer(30s))
-            << "coral-server " << (server_->Running() ? "runs" : "exited") << "\n"
-            << LogTail(data_->dir / "server.log");
+        ASSERT_TRUE(client_->WaitForServer(30s)) << server_->State();
     }
 
     // Streams the first frames of a run as `robot` and checks that a query is answered.

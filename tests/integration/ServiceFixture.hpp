@@ -225,6 +225,11 @@ class ServerProcess {
     }
     // The end of the server's log, for the message of a failed check on its exit status.
     std::string Tail() const { return "coral-server did not exit cleanly\n" + LogTail(log_); }
+    // Whether it still runs and the end of its log, for a failed check while it should serve.
+    std::string State() const {
+        return std::string("coral-server ") + (Running() ? "runs" : "exited") + "\n" +
+               LogTail(log_);
+    }
     bool Running() const {
         if (pid_ <= 0) return false;
         return waitpid(pid_, nullptr, WNOHANG) == 0;

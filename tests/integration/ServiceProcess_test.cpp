@@ -20,8 +20,7 @@ class ServiceProcess : public ::testing::Test {
         server_ =
             std::make_unique<ServerProcess>(data_->WriteConfig(kDomain), data_->dir / "server.log");
         client_ = std::make_unique<Client>(LoopbackClient(kDomain));
-        ASSERT_TRUE(client_->WaitForServer(30s))
-            << "server did not come up; see " << (data_->dir / "server.log");
+        ASSERT_TRUE(client_->WaitForServer(30s)) << "server did not come up\n" << server_->State();
     }
     void TearDown() override {
         client_.reset();
