@@ -13,9 +13,11 @@ foreach(area IN ITEMS unit integration multihost)
 endforeach()
 add_subdirectory(fuzz)
 
-# The short version of scripts/soak (docs/reliability.md): 2 robots for 15 s, 8 robots querying
-# after every frame for 5 s, then 15 s of recovery, on 40 simulated frames.
-set(CORAL_SOAK_SHORT_ENV "CORAL_BIN_DIR=${PROJECT_BINARY_DIR}/bin;CORAL_SOAK_SKIP_SETUP=1;CORAL_SOAK_OUT=${PROJECT_BINARY_DIR}/soak-short;CORAL_SOAK_DOMAIN=69;SOAK_ROBOTS=2;OVERLOAD_ROBOTS=8;SOAK_FRAMES=40;SOAK_DURATION=15;OVERLOAD_DURATION=5;RECOVERY_DURATION=15")
+# The short version of scripts/soak (docs/reliability.md): 2 robots for 15 s, 8 robots sending 4
+# queries after every frame for 5 s (320 per second, beyond any machine's capacity for the
+# shipped network: 8 robots querying once per frame did not overload a fast quiet one), then
+# 15 s of recovery, on 40 simulated frames.
+set(CORAL_SOAK_SHORT_ENV "CORAL_BIN_DIR=${PROJECT_BINARY_DIR}/bin;CORAL_SOAK_SKIP_SETUP=1;CORAL_SOAK_OUT=${PROJECT_BINARY_DIR}/soak-short;CORAL_SOAK_DOMAIN=69;SOAK_ROBOTS=2;OVERLOAD_ROBOTS=8;OVERLOAD_QUERIES=4;SOAK_FRAMES=40;SOAK_DURATION=15;OVERLOAD_DURATION=5;RECOVERY_DURATION=15")
 if(CORAL_SANITIZE)
   # An instrumented server integrates a 120,000-point scan several times slower, so its robots
   # stream at 2 Hz and a query waits up to 5 s for the robot's own scan (the shipped config with

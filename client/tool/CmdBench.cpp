@@ -111,6 +111,7 @@ int RunBench(BenchOptions& o) {
     j["wall_s"] = wall_s;
     j["throughput_qps"] = wall_s > 0 ? j["answered"].get<int>() / wall_s : 0.0;
     j["query_every"] = o.stream.query_every;
+    j["queries_per_frame"] = o.stream.queries_per_frame;
     j["per_robot"] = robots;
     auto status = clients.front()->Status(std::chrono::milliseconds(2000));
     if (status.ok()) j["server_status"] = ToJson(*status);

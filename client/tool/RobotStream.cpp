@@ -28,6 +28,10 @@ void AddStreamOptions(CLI::App* sub, StreamOptions& o) {
     sub->add_option("--query-every", o.query_every, "Query after every N-th frame")
         ->check(CLI::Range(1, 100000))
         ->capture_default_str();
+    sub->add_option("--queries-per-frame", o.queries_per_frame,
+                    "Queries sent at once after each such frame (a burst, for load tests)")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
     sub->add_option("--k", o.k, "Matches per query")
         ->check(CLI::Range(1, 100))
         ->capture_default_str();
@@ -124,9 +128,10 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
                 std::cerr << "coral-client: " << robot << ": camera: " << s.ToString() << "\n";
         }
         if ((step + 1) % std::max(1, o.query_every) == 0) {
-            waiting.push_back(
-                {index, frame->T_world_lidar.translation(),
-                 client.Recognize(robot, o.k, std::chrono::milliseconds(o.timeout_ms))});
+            for (int q = 0; q < std::max(1, o.queries_per_frame); ++q)
+                waiting.push_back(
+                    {index, frame->T_world_lidar.translation(),
+                     client.Recognize(robot, o.k, std::chrono::milliseconds(o.timeout_ms))});
         }
         if (progress && (step + 1) % 10 == 0) {
             std::cerr << "\r" << robot << ": " << (step + 1) << "/" << count << " frames"

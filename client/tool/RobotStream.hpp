@@ -15,15 +15,16 @@
 namespace coral::clienttool {
 
 struct StreamOptions {
-    double rate_hz = 10.0;  // frames per second (0 = as fast as possible)
-    int query_every = 1;    // query after every n-th frame
+    double rate_hz = 10.0;      // frames per second (0 = as fast as possible)
+    int query_every = 1;        // query after every n-th frame
+    int queries_per_frame = 1;  // queries sent at once after such a frame (load tests)
     int k = 5;
     int timeout_ms = 2000;     // a query without a reply by then counts as lost
     bool odometry = true;      // send the drifting odometry poses when the run has them
     double positive_m = 25.0;  // a top-1 place this close to the true position is a hit
 };
 
-// --query-every, --k, --timeout-ms, --positive-m (replay and bench).
+// --query-every, --queries-per-frame, --k, --timeout-ms, --positive-m (replay and bench).
 void AddStreamOptions(CLI::App* sub, StreamOptions& options);
 
 // Frames of one run, read lazily from disk or all preloaded (bench: disk reads must not

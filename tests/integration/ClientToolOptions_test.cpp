@@ -45,4 +45,16 @@ TEST(ClientToolOptions, BenchPlotMustBeAWritablePng) {
     }
 }
 
+TEST(ClientToolOptions, QueriesPerFrameMustBeFrom1To64) {
+    for (const char* bad : {"0", "65", "-2", "x"}) {
+        SCOPED_TRACE(bad);
+        for (const char* command : {"bench", "replay --robot r1"}) {
+            Output out = RunClientTool(std::string(command) +
+                                       " --dataset /tmp --run 01 --queries-per-frame " + bad);
+            EXPECT_NE(out.rc, 0);
+            EXPECT_NE(out.text.find("--queries-per-frame"), std::string::npos) << out.text;
+        }
+    }
+}
+
 }  // namespace
