@@ -153,5 +153,26 @@ int main(int argc, char** argv) {
                 projected);
     Print("elevation image:", {Summarise(img_cpu), Summarise(img_cpu)});
     Print("image + projection grid:", {Summarise(both_cpu), Summarise(both_wall)});
+
+    // What a query's elevation stage builds (ObservationBuilder::Build): the network's image
+    // and the geometry image verification registers, here and in the shipped model's window
+    // (80 x 80 cells of 1 m).
+    coral::ElevationImageConfig model_cfg;
+    model_cfg.cell_size_m = 1.0;
+    for (const auto& [name, cfg] :
+         {std::pair{"0.5 m", image_cfg}, std::pair{"1 m (shipped model)", model_cfg}}) {
+        std::vector<double> image_ms, geometry_ms;
+        for (int i = 0; i < 300; ++i) {
+            const double c0 = ThreadCpuMs();
+            const coral::ElevationImage img = coral::BuildElevationImage(map, T_b, cfg);
+            const double c1 = ThreadCpuMs();
+            const coral::ElevationImage geo = coral::BuildGeometryImage(map, T_b, cfg);
+            geometry_ms.push_back(ThreadCpuMs() - c1);
+            image_ms.push_back(c1 - c0);
+        }
+        std::printf("80x80 window of %s cells:\n", name);
+        Print("  elevation image:", {Summarise(image_ms), Summarise(image_ms)});
+        Print("  geometry image:", {Summarise(geometry_ms), Summarise(geometry_ms)});
+    }
     return 0;
 }

@@ -90,17 +90,24 @@ void Recognizer::Stop() {
 
 void Recognizer::Wake() {
     {
+        // Also while parked_ looks empty: the park loop may hold its jobs outside the lock,
+        // checking them, and a wake-up dropped then left a request whose scan had just landed
+        // parked until its sync_wait_ms (the 8-robot bench's queue p99 of 400 - 490 ms).
         std::lock_guard<std::mutex> lock(park_mutex_);
-        if (parked_.empty()) return;
         woken_ = true;
     }
     park_cv_.notify_one();
 }
 
+size_t Recognizer::parked() const {
+    std::lock_guard<std::mutex> lock(park_mutex_);
+    return parked_.size() + checking_;
+}
+
 void Recognizer::Park(RecognizeJob& job) {
     {
         std::lock_guard<std::mutex> lock(park_mutex_);
-        if (!park_stop_ && parked_.size() < queue_.capacity()) {
+        if (!park_stop_ && parked_.size() + checking_ < queue_.capacity()) {
             parked_.push_back(std::move(job));
             woken_ = true;  // look once more: the data may have arrived meanwhile
             park_cv_.notify_one();
@@ -124,9 +131,11 @@ void Recognizer::ParkLoop() {
         if (park_stop_) break;
         woken_ = false;
         // Back to the queue: what is no longer pending and what waited long enough (the
-        // worker then answers it). The check takes session locks, never the park lock's users.
+        // worker then answers it). The check takes session locks, never the park lock's users;
+        // a Wake meanwhile sets woken_ again, so the loop looks once more at once.
         std::vector<RecognizeJob> jobs;
         jobs.swap(parked_);
+        checking_ = jobs.size();
         lock.unlock();
         std::vector<RecognizeJob> keep;
         const auto now = now_();
@@ -141,6 +150,7 @@ void Recognizer::ParkLoop() {
             }
         }
         lock.lock();
+        checking_ = 0;
         for (auto& job : keep) parked_.push_back(std::move(job));
     }
 }

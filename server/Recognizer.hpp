@@ -58,6 +58,8 @@ class Recognizer {
     size_t depth() const { return queue_.size(); }
     size_t capacity() const { return queue_.capacity(); }
     int idle_workers() const { return idle_workers_.load(); }
+    // Requests waiting for their robots' data (parked, or being looked at again).
+    size_t parked() const;
     // The running mean of a batch's service time that admission uses (tests may seed it).
     ServiceTimeEstimate& service_time() { return service_time_; }
 
@@ -85,6 +87,7 @@ class Recognizer {
     mutable std::mutex park_mutex_;
     std::condition_variable park_cv_;
     std::vector<RecognizeJob> parked_;
+    size_t checking_ = 0;  // parked jobs the park loop holds outside the lock
     bool woken_ = false;
     bool park_stop_ = false;
     std::thread parker_;

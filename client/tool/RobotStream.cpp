@@ -224,7 +224,14 @@ nlohmann::json Summarize(const std::vector<QueryRecord>& records) {
                       {"total_p50", Percentile(total, 0.5)},
                       {"total_p99", Percentile(total, 0.99)},
                       {"batch_mean", Mean(batch)}};
-    j["transport_ms"] = {{"p50", Percentile(transport, 0.5)}, {"mean", Mean(transport)}};
+    // Where a tail comes from: each stage's own p99 (of OK replies).
+    j["server_ms_p99"] = {{"queue", Percentile(queue, 0.99)},
+                          {"elevation", Percentile(elevation, 0.99)},
+                          {"network", Percentile(network, 0.99)},
+                          {"verify", Percentile(verify, 0.99)}};
+    j["transport_ms"] = {{"p50", Percentile(transport, 0.5)},
+                         {"p99", Percentile(transport, 0.99)},
+                         {"mean", Mean(transport)}};
     // Share of the end-to-end latency the server spent computing (elevation + network + search +
     // verification).
     j["server_compute_share"] = Mean(latency) > 0 ? compute / Mean(latency) : 0.0;

@@ -204,18 +204,19 @@ TEST(CloudConvert, PclXYZRoundTripAndMissingIntensityIsZero) {
     EXPECT_EQ((*xyzi)[7].intensity, 0.f);
 }
 
+sensor_msgs::msg::PointField Field(const char* name, uint32_t offset, uint8_t type) {
+    sensor_msgs::msg::PointField f;
+    f.name(name);
+    f.offset(offset);
+    f.datatype(type);
+    f.count(1);
+    return f;
+}
+
 // A cloud laid out as intensity(uint16) z(double) pad y(float) x(float): any order and type.
 TEST(CloudConvert, AnyFieldOrderAndTypes) {
     sensor_msgs::msg::PointCloud2 msg;
-    auto field = [](const char* name, uint32_t offset, uint8_t type) {
-        sensor_msgs::msg::PointField f;
-        f.name(name);
-        f.offset(offset);
-        f.datatype(type);
-        f.count(1);
-        return f;
-    };
-    msg.fields({field("intensity", 0, 4), field("z", 2, 8), field("y", 14, 7), field("x", 18, 7)});
+    msg.fields({Field("intensity", 0, 4), Field("z", 2, 8), Field("y", 14, 7), Field("x", 18, 7)});
     msg.point_step(24);
     msg.height(2);
     msg.width(3);
@@ -240,6 +241,55 @@ TEST(CloudConvert, AnyFieldOrderAndTypes) {
     EXPECT_EQ((*back)[4].y, -2.f);
     EXPECT_EQ((*back)[4].z, 1.5f);
     EXPECT_EQ((*back)[4].intensity, 101.f);
+}
+
+// All FLOAT32 (CloudFromMsg's fast path) at odd, unaligned offsets over two padded rows, and
+// the same values with z as FLOAT64 (the general path): the same points, a NaN skipped by both.
+TEST(CloudConvert, FloatFastPathMatchesTheGeneralPath) {
+    auto make = [](bool z_double) {
+        sensor_msgs::msg::PointCloud2 msg;
+        msg.fields({Field("y", 1, 7), Field("x", 5, 7), Field("intensity", 9, 7),
+                    Field("z", 13, z_double ? 8 : 7)});
+        msg.point_step(21);
+        msg.height(2);
+        msg.width(4);
+        msg.row_step(4 * 21 + 3);
+        msg.data().assign(2 * msg.row_step(), 0xAB);
+        for (int r = 0; r < 2; ++r) {
+            for (int c = 0; c < 4; ++c) {
+                uint8_t* p = msg.data().data() + r * msg.row_step() + c * 21;
+                const float x = 1.f + c, y = -3.f * r, i = 0.25f * c;
+                const float z =
+                    (r == 1 && c == 2) ? std::numeric_limits<float>::quiet_NaN() : 0.5f * (r + c);
+                std::memcpy(p + 1, &y, 4);
+                std::memcpy(p + 5, &x, 4);
+                std::memcpy(p + 9, &i, 4);
+                if (z_double) {
+                    const double zd = z;
+                    std::memcpy(p + 13, &zd, 8);
+                } else {
+                    std::memcpy(p + 13, &z, 4);
+                }
+            }
+        }
+        return msg;
+    };
+    auto fast = CloudFromMsg(make(false));
+    auto general = CloudFromMsg(make(true));
+    ASSERT_TRUE(fast.ok()) << fast.status().ToString();
+    ASSERT_TRUE(general.ok()) << general.status().ToString();
+    ASSERT_EQ(fast->size(), 7u);
+    ASSERT_EQ(general->size(), 7u);
+    for (size_t k = 0; k < 7; ++k) {
+        EXPECT_EQ((*fast)[k].x, (*general)[k].x);
+        EXPECT_EQ((*fast)[k].y, (*general)[k].y);
+        EXPECT_EQ((*fast)[k].z, (*general)[k].z);
+        EXPECT_EQ((*fast)[k].intensity, (*general)[k].intensity);
+    }
+    EXPECT_EQ((*fast)[6].x, 4.f);  // row 1, column 3: after the skipped NaN
+    EXPECT_EQ((*fast)[6].y, -3.f);
+    EXPECT_EQ((*fast)[6].z, 2.f);
+    EXPECT_EQ((*fast)[6].intensity, 0.75f);
 }
 
 TEST(CloudConvert, NonFinitePointsAreSkipped) {
