@@ -7,7 +7,8 @@
 // version's places and index, sharing the old ones as server/MapManager.cpp does) against a full
 // copy of the places (what every add cost before versions shared them).
 //   bench_map [--places 10000,100000,1000000] [--queries 500] [--geometry-bytes 2048]
-//             [--index ivf|kmeans|kdtree|linear] [--probes 8] [--lists 0] [--checks 512]
+//             [--index ivf|kmeans|kdtree|linear] [--probes 8] [--lists 0] [--ivf-cells fp32|bf16]
+//             [--checks 512]
 //             [--dir /tmp] [--fingerprint F --keep] [--map REAL.map --query-map QUERIES.map]
 // --fingerprint writes maps a server running the model with that fingerprint accepts (coral
 // model-info prints it), and --keep leaves them in --dir, so that the same maps can be LOADed by
@@ -122,6 +123,8 @@ int main(int argc, char** argv) {
             config.kind = argv[++i];
         } else if (a == "--probes" && has_value) {
             config.ivf_probes = std::atoi(argv[++i]);
+        } else if (a == "--ivf-cells" && has_value) {
+            config.ivf_cells = argv[++i];
         } else if (a == "--lists" && has_value) {
             config.ivf_lists = std::atoi(argv[++i]);
         } else if (a == "--checks" && has_value) {
@@ -185,10 +188,11 @@ int main(int argc, char** argv) {
         real ? "each real place's own geometry"
              : std::to_string(geometry_bytes) + " bytes of geometry per place";
     std::printf(
-        "index %s (probes %d, lists %d, checks %d), %s, %zu queries, %d-D; load = wall time, "
-        "query = thread CPU; GLIBC_TUNABLES=%s\n",
-        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.checks, geometry.c_str(),
-        real ? real_queries.size() : num_queries, dim, tunables ? tunables : "(unset)");
+        "index %s (probes %d, lists %d, cells %s, checks %d), %s, %zu queries, %d-D; load = wall "
+        "time, query = thread CPU; GLIBC_TUNABLES=%s\n",
+        config.kind.c_str(), config.ivf_probes, config.ivf_lists, config.ivf_cells.c_str(),
+        config.checks, geometry.c_str(), real ? real_queries.size() : num_queries, dim,
+        tunables ? tunables : "(unset)");
     std::printf("%-8s %8s %9s %9s %9s %10s %9s %10s %9s %10s %10s %8s %9s\n", "places", "save_s",
                 "map_MB", "build_s", "index_MB", "load_map_s", "index_s", "to_swap_s", "KB/place",
                 "query_ms", "top1_agree", "add_ms", "copy_ms");

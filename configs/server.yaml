@@ -27,6 +27,8 @@ index:
   auto_flann_min_places: 20000   # linear | ivf | kmeans | kdtree (docs/map.md)
   ivf_lists: 0                   # inverted-file cells; 0 = 2 sqrt(places)
   ivf_probes: 8                  # cells scanned per query
+  ivf_cells: bf16                # fp32 | bf16: the cells' descriptors in bfloat16, half the bytes a
+                                 # query reads (docs/map.md; key absent: fp32)
   checks: 1024                   # FLANN kmeans / kdtree only
 elevation:                       # common/elevation (docs/elevation.md); the image window (rows, cols,
   image: {}                      # cell_size_m, forward) always comes from the model file

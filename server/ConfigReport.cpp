@@ -80,6 +80,7 @@ void Index(YAML::Emitter& out, const IndexConfig& c) {
     Key(out, "checks", c.checks);
     Key(out, "ivf_lists", c.ivf_lists);
     Key(out, "ivf_probes", c.ivf_probes);
+    Key(out, "ivf_cells", c.ivf_cells);
     out << YAML::EndMap;
 }
 

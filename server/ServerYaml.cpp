@@ -91,7 +91,7 @@ void ReadSecurity(const YAML::Node& n, SecuritySection& c) {
 void ReadIndex(const YAML::Node& n, IndexConfig& c) {
     CheckKeys(n, "index",
               {"kind", "auto_flann_min_places", "kmeans_branching", "kmeans_iterations", "checks",
-               "ivf_lists", "ivf_probes"});
+               "ivf_lists", "ivf_probes", "ivf_cells"});
     Read(n, "kind", "index", c.kind);
     Read(n, "auto_flann_min_places", "index", c.auto_flann_min_places);
     Read(n, "kmeans_branching", "index", c.kmeans_branching);
@@ -99,6 +99,7 @@ void ReadIndex(const YAML::Node& n, IndexConfig& c) {
     Read(n, "checks", "index", c.checks);
     Read(n, "ivf_lists", "index", c.ivf_lists);
     Read(n, "ivf_probes", "index", c.ivf_probes);
+    Read(n, "ivf_cells", "index", c.ivf_cells);
 }
 
 void ReadQueue(const YAML::Node& n, QueueConfig& c) {

@@ -7,6 +7,9 @@
 #include <numeric>
 #include <random>
 #include <string>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace coral {
 namespace {
@@ -36,6 +39,49 @@ class Cursor {
     const char* p_;
     size_t left_;
 };
+
+uint16_t ToBf16(float f) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, 4);
+    if ((bits & 0x7fffffffu) > 0x7f800000u) return static_cast<uint16_t>((bits >> 16) | 0x40);
+    bits += 0x7fffu + ((bits >> 16) & 1u);  // round to nearest, ties to even
+    return static_cast<uint16_t>(bits >> 16);
+}
+
+float FromBf16(uint16_t h) {
+    const uint32_t bits = uint32_t{h} << 16;
+    float f;
+    std::memcpy(&f, &bits, 4);
+    return f;
+}
+
+// x . q with x in bfloat16: a bfloat16 widened to float is its 16 bits under 16 zero bits, which
+// SSE2 (every x86-64) does with one unpack per four values.
+float DotBf16(const uint16_t* x, const float* q, int dim) {
+    int j = 0;
+    float sum = 0.f;
+#if defined(__SSE2__)
+    const __m128i zero = _mm_setzero_si128();
+    __m128 acc[4] = {_mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps()};
+    for (; j + 16 <= dim; j += 16) {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + j));
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(x + j + 8));
+        acc[0] = _mm_add_ps(
+            acc[0], _mm_mul_ps(_mm_castsi128_ps(_mm_unpacklo_epi16(zero, a)), _mm_loadu_ps(q + j)));
+        acc[1] = _mm_add_ps(acc[1], _mm_mul_ps(_mm_castsi128_ps(_mm_unpackhi_epi16(zero, a)),
+                                               _mm_loadu_ps(q + j + 4)));
+        acc[2] = _mm_add_ps(acc[2], _mm_mul_ps(_mm_castsi128_ps(_mm_unpacklo_epi16(zero, b)),
+                                               _mm_loadu_ps(q + j + 8)));
+        acc[3] = _mm_add_ps(acc[3], _mm_mul_ps(_mm_castsi128_ps(_mm_unpackhi_epi16(zero, b)),
+                                               _mm_loadu_ps(q + j + 12)));
+    }
+    float lanes[4];
+    _mm_storeu_ps(lanes, _mm_add_ps(_mm_add_ps(acc[0], acc[1]), _mm_add_ps(acc[2], acc[3])));
+    sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+#endif
+    for (; j < dim; ++j) sum += FromBf16(x[j]) * q[j];
+    return sum;
+}
 
 }  // namespace
 
@@ -79,15 +125,43 @@ void InvertedFile::Reserve(int cell, size_t more) {
     if (more == 0) return;
     Cell& c = Writable(cell);
     c.ids.reserve(c.ids.size() + more);
-    c.vectors.reserve(c.vectors.size() + more * dim_);
+    if (format_ == CellFormat::kBf16)
+        c.bf16.reserve(c.bf16.size() + more * dim_);
+    else
+        c.vectors.reserve(c.vectors.size() + more * dim_);
     c.sq_norms.reserve(c.sq_norms.size() + more);
 }
 
 void InvertedFile::Append(int cell, int id, const float* row) {
     Cell& c = Writable(cell);
     c.ids.push_back(id);
+    if (format_ == CellFormat::kBf16) {
+        float sq = 0.f;
+        for (int j = 0; j < dim_; ++j) {
+            c.bf16.push_back(ToBf16(row[j]));
+            const float v = FromBf16(c.bf16.back());
+            sq += v * v;
+        }
+        c.sq_norms.push_back(sq);
+        return;
+    }
     c.vectors.insert(c.vectors.end(), row, row + dim_);
     c.sq_norms.push_back(Eigen::Map<const Eigen::VectorXf>(row, dim_).squaredNorm());
+}
+
+void InvertedFile::ScanCell(const Cell& cell, const float* query, float q2,
+                            std::vector<InvertedFileHit>& hits) const {
+    const size_t size = cell.ids.size();
+    auto hit = [&](size_t i, float dot) {
+        hits.push_back({cell.ids[i], std::max(0.f, cell.sq_norms[i] - 2.f * dot + q2)});
+    };
+    if (format_ == CellFormat::kBf16) {
+        for (size_t i = 0; i < size; ++i) hit(i, DotBf16(cell.bf16.data() + i * dim_, query, dim_));
+        return;
+    }
+    const Eigen::Map<const RowMatrix> v(cell.vectors.data(), size, dim_);
+    const Eigen::VectorXf dots = v * Eigen::Map<const Eigen::VectorXf>(query, dim_);
+    for (size_t i = 0; i < size; ++i) hit(i, dots[i]);
 }
 
 Status InvertedFile::Build(const float* data, size_t n, int dim, const InvertedFileConfig& config) {
@@ -100,6 +174,7 @@ Status InvertedFile::Build(const float* data, size_t n, int dim, const InvertedF
             "inverted file: lists must be >= 0, probes and train_per_list >= 1, iterations >= 0");
     dim_ = dim;
     n_ = 0;
+    format_ = config.cells;
     const size_t wanted = config.lists > 0 ? static_cast<size_t>(config.lists)
                                            : static_cast<size_t>(std::lround(2 * std::sqrt(n)));
     const size_t lists = std::clamp<size_t>(wanted, 1, n);
@@ -169,12 +244,7 @@ std::vector<InvertedFileHit> InvertedFile::Search(const float* query, int k, int
             if (i == ranked) std::sort(cells.begin() + ranked, cells.end(), closer);
         }
         const Cell& cell = *cells_[cells[i]];
-        const size_t size = cell.ids.size();
-        if (size == 0) continue;
-        const Eigen::Map<const RowMatrix> v(cell.vectors.data(), size, dim_);
-        const Eigen::VectorXf dots = v * q;
-        for (size_t i = 0; i < size; ++i)
-            hits.push_back({cell.ids[i], std::max(0.f, cell.sq_norms[i] - 2.f * dots[i] + q2)});
+        if (!cell.ids.empty()) ScanCell(cell, query, q2, hits);
     }
     const size_t keep = std::min(hits.size(), static_cast<size_t>(k));
     std::partial_sort(hits.begin(), hits.begin() + keep, hits.end(),
@@ -203,7 +273,7 @@ std::vector<char> InvertedFile::Serialize() const {
 }
 
 Status InvertedFile::Deserialize(const char* bytes, size_t size, const RowOf& row, size_t n,
-                                 int dim) {
+                                 int dim, CellFormat cells) {
     Cursor in(bytes, size);
     uint32_t lists = 0, stored_dim = 0;
     uint64_t stored_n = 0;
@@ -229,6 +299,7 @@ Status InvertedFile::Deserialize(const char* bytes, size_t size, const RowOf& ro
     if (!centres.allFinite()) return Status::BadInput("inverted file: a cell centre is not finite");
     dim_ = dim;
     n_ = n;
+    format_ = cells;
     SetCentres(std::move(centres));
     ResetCells(lists);
     std::vector<uint8_t> seen(n, 0);

@@ -19,12 +19,18 @@
 
 namespace coral {
 
+// How a cell keeps its places' descriptors: as they are, or as bfloat16 (the upper 16 bits of
+// each float, rounded to nearest even: 8 significant bits), which halves the cells' memory and
+// what a query reads; distances are then those of the rounded descriptors.
+enum class CellFormat { kFp32, kBf16 };
+
 struct InvertedFileConfig {
     int lists = 0;            // cells; 0: round(2 sqrt(places)) (2,000 at 1M places)
     int probes = 8;           // cells scanned per query
     int train_per_list = 32;  // k-means trains on this many sampled places per cell
     int iterations = 8;       // Lloyd iterations
     unsigned seed = 1;        // sample and initial centres
+    CellFormat cells = CellFormat::kFp32;
 };
 
 struct InvertedFileHit {
@@ -47,17 +53,20 @@ class InvertedFile {
     // in exactly one cell.
     std::vector<char> Serialize() const;
     using RowOf = std::function<const float*(size_t)>;
-    Status Deserialize(const char* bytes, size_t size, const RowOf& row, size_t n, int dim);
+    Status Deserialize(const char* bytes, size_t size, const RowOf& row, size_t n, int dim,
+                       CellFormat cells = CellFormat::kFp32);
 
     size_t size() const { return n_; }
     int lists() const { return static_cast<int>(cells_.size()); }
+    CellFormat cell_format() const { return format_; }
 
   private:
     using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     struct Cell {
         std::vector<int> ids;
-        std::vector<float> vectors;  // ids.size() x dim, row-major
-        std::vector<float> sq_norms;
+        std::vector<float> vectors;   // ids.size() x dim, row-major (CellFormat::kFp32)
+        std::vector<uint16_t> bf16;   // the same as bfloat16 (CellFormat::kBf16)
+        std::vector<float> sq_norms;  // of the descriptors as stored
     };
     // The cell, copied first when another copy of the index shares it.
     Cell& Writable(int cell);
@@ -68,8 +77,13 @@ class InvertedFile {
     // Nearest centre of each of the rows (one matrix product per chunk).
     std::vector<int> Nearest(const float* rows, size_t count) const;
 
+    // Squared distances from the query to every place of the cell, appended to hits.
+    void ScanCell(const Cell& cell, const float* query, float q2,
+                  std::vector<InvertedFileHit>& hits) const;
+
     int dim_ = 0;
     size_t n_ = 0;
+    CellFormat format_ = CellFormat::kFp32;
     RowMatrix centres_;
     Eigen::VectorXf centre_sq_norms_;
     std::vector<std::shared_ptr<Cell>> cells_;  // shared between copies; written only alone

@@ -55,6 +55,10 @@ std::vector<Match> TopK(const float* dist2, size_t n, int k) {
     return out;
 }
 
+CellFormat CellFormatOf(const IndexConfig& c) {
+    return c.ivf_cells == "bf16" ? CellFormat::kBf16 : CellFormat::kFp32;
+}
+
 }  // namespace
 
 Status IndexConfig::Validate() const {
@@ -71,6 +75,8 @@ Status IndexConfig::Validate() const {
     if (ivf_lists < 0)
         return Status::BadInput("index.ivf_lists must be >= 0 (0: sqrt of the places)");
     if (ivf_probes < 1) return Status::BadInput("index.ivf_probes must be >= 1");
+    if (ivf_cells != "fp32" && ivf_cells != "bf16")
+        return Status::BadInput("index.ivf_cells '" + ivf_cells + "' (use fp32 or bf16)");
     return Status::Ok();
 }
 
@@ -152,6 +158,7 @@ struct PlaceIndex::Impl {
         InvertedFileConfig c;
         c.lists = config.ivf_lists;
         c.probes = config.ivf_probes;
+        c.cells = CellFormatOf(config);
         c.seed = config.seed;
         return c;
     }
@@ -372,7 +379,8 @@ Status PlaceIndex::Impl::LoadFile(const std::string& path, uint64_t max_bytes, s
     if (kind == "ivf") {
         auto index = std::make_unique<InvertedFile>();
         const auto row = [&get](size_t i) { return get(i).data(); };
-        if (Status s = index->Deserialize(bytes.data() + sizeof(h), h.blob_size, row, count, dim);
+        if (Status s = index->Deserialize(bytes.data() + sizeof(h), h.blob_size, row, count, dim,
+                                          CellFormatOf(m.config));
             !s.ok())
             return Status::BadInput(where + s.message());
         m.flann.reset();

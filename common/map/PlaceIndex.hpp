@@ -23,7 +23,10 @@ struct IndexConfig {
     int checks = 512;    // FLANN leaves checked per query
     int ivf_lists = 0;   // inverted-file cells; 0: round(sqrt(places))
     int ivf_probes = 8;  // inverted-file cells scanned per query
-    unsigned seed = 1;   // FLANN's random centre / split choice, the inverted file's sample
+    // fp32 | bf16: the cells' copy of the descriptors as they are, or in bfloat16 (half the
+    // memory a query reads, 0.5 KiB less per place at 256-D; distances of the rounded values).
+    std::string ivf_cells = "fp32";
+    unsigned seed = 1;  // FLANN's random centre / split choice, the inverted file's sample
 
     // A kind this build knows and values the index can be built with; the message names the key.
     Status Validate() const;

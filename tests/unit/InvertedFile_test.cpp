@@ -152,3 +152,76 @@ TEST(InvertedFile, BadConfigIsRefused) {
     EXPECT_FALSE(InvertedFile().Build(rows.data(), 0, 32, {}).ok());
     EXPECT_TRUE(InvertedFile().Build(rows.data(), 2, 32, {}).ok());
 }
+
+namespace {
+
+// bfloat16 as defined (the float's upper 16 bits, rounded to nearest even), back as a float.
+float RoundToBf16(float f) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, 4);
+    bits += 0x7fffu + ((bits >> 16) & 1u);
+    bits &= 0xffff0000u;
+    std::memcpy(&f, &bits, 4);
+    return f;
+}
+
+}  // namespace
+
+// bfloat16 cells (index.ivf_cells: bf16): with every cell probed, the hits are exact search over
+// the rounded descriptors, at a dimension that is not a multiple of the 16-wide loop; they keep
+// the format through Add and a serialized round trip, and mostly agree with fp32 cells.
+TEST(InvertedFile, Bf16CellsAreExactSearchOverTheRoundedDescriptors) {
+    SyntheticRouteConfig route;
+    route.dim = 37;
+    const auto db = MakeRouteDescriptors(1500, route);
+    const auto rows = Rows(db);
+    InvertedFileConfig c;
+    c.lists = 20;
+    InvertedFile fp32, bf16;
+    ASSERT_TRUE(fp32.Build(rows.data(), db.size(), route.dim, c).ok());
+    c.cells = CellFormat::kBf16;
+    ASSERT_TRUE(bf16.Build(rows.data(), db.size(), route.dim, c).ok());
+    EXPECT_EQ(bf16.cell_format(), CellFormat::kBf16);
+    SyntheticRouteConfig other = route;
+    other.seed = 5;
+    const auto extra = MakeRouteDescriptors(40, other);
+    const auto extra_rows = Rows(extra);
+    fp32.Add(extra_rows.data(), extra.size());
+    bf16.Add(extra_rows.data(), extra.size());
+    std::vector<Descriptor> all = db;
+    all.insert(all.end(), extra.begin(), extra.end());
+    const auto all_rows = Rows(all);
+
+    InvertedFile back;
+    const std::vector<char> bytes = bf16.Serialize();
+    const auto row = [&](size_t i) { return all_rows.data() + i * route.dim; };
+    ASSERT_TRUE(
+        back.Deserialize(bytes.data(), bytes.size(), row, all.size(), route.dim, CellFormat::kBf16)
+            .ok());
+
+    int same_top1 = 0;
+    const auto queries = MakeNoisyQueries(all, 40, route);
+    for (const auto& q : queries) {
+        std::vector<std::pair<float, int>> exact;  // over the rounded descriptors
+        for (size_t i = 0; i < all.size(); ++i) {
+            float d = 0;
+            for (int j = 0; j < route.dim; ++j) {
+                const float e = RoundToBf16(all[i][j]) - q[j];
+                d += e * e;
+            }
+            exact.push_back({d, static_cast<int>(i)});
+        }
+        std::sort(exact.begin(), exact.end());
+        for (const InvertedFile* index : {&bf16, &back}) {
+            const auto hits = index->Search(q.data(), 3, c.lists);
+            ASSERT_EQ(hits.size(), 3u);
+            for (int i = 0; i < 3; ++i) {
+                EXPECT_EQ(hits[i].id, exact[i].second);
+                EXPECT_NEAR(hits[i].dist2, exact[i].first, 1e-4f);
+            }
+        }
+        same_top1 +=
+            bf16.Search(q.data(), 1, c.lists)[0].id == fp32.Search(q.data(), 1, c.lists)[0].id;
+    }
+    EXPECT_GE(same_top1, 36) << "of 40 queries";
+}

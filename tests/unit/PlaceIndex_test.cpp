@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -21,9 +22,11 @@ using namespace coral;
 
 namespace {
 
+// A kind, or "ivf-bf16": the inverted file with bfloat16 cells.
 IndexConfig Kind(const std::string& kind) {
     IndexConfig c;
-    c.kind = kind;
+    c.kind = kind == "ivf-bf16" ? "ivf" : kind;
+    if (kind == "ivf-bf16") c.ivf_cells = "bf16";
     return c;
 }
 
@@ -178,11 +181,14 @@ TEST_P(SavedIndex, LoadsWithoutRebuildAndRejectsOtherDescriptors) {
     PlaceIndex loaded(Kind(GetParam()));
     const Status s = loaded.Load(file, db, 64);
     ASSERT_TRUE(s.ok()) << s.ToString();
-    EXPECT_EQ(loaded.kind(), GetParam());
+    EXPECT_EQ(loaded.kind(), Kind(GetParam()).kind);
     for (const auto& q : queries) {
         const auto a = built.Query(q, 5), b = loaded.Query(q, 5);
         ASSERT_EQ(a.size(), b.size());
-        for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].place, b[i].place);
+        for (size_t i = 0; i < a.size(); ++i) {
+            EXPECT_EQ(a[i].place, b[i].place);
+            EXPECT_EQ(a[i].distance, b[i].distance);  // bf16 cells loaded as bf16 again
+        }
     }
 
     auto other = db;
@@ -207,7 +213,13 @@ TEST_P(SavedIndex, LoadsWithoutRebuildAndRejectsOtherDescriptors) {
     EXPECT_NE(corrupt.message().find("checksum"), std::string::npos) << corrupt.message();
 }
 
-INSTANTIATE_TEST_SUITE_P(Kinds, SavedIndex, ::testing::Values("ivf", "kmeans", "kdtree"));
+INSTANTIATE_TEST_SUITE_P(Kinds, SavedIndex,
+                         ::testing::Values("ivf", "ivf-bf16", "kmeans", "kdtree"),
+                         [](const auto& info) {
+                             std::string name = info.param;
+                             std::replace(name.begin(), name.end(), '-', '_');
+                             return name;
+                         });
 
 TEST(PlaceIndex, LoadOrBuildSavesBesideTheMapAndReusesIt) {
     TempDir dir;

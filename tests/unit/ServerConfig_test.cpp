@@ -140,11 +140,13 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
 }
 
 TEST(ServerConfig, IndexKeysAreReadAndBadValuesNamed) {
-    auto c = LoadServerConfig(Write("index: {kind: ivf, ivf_lists: 500, ivf_probes: 12}\n"));
+    auto c = LoadServerConfig(
+        Write("index: {kind: ivf, ivf_lists: 500, ivf_probes: 12, ivf_cells: bf16}\n"));
     ASSERT_TRUE(c.ok()) << c.status().ToString();
     EXPECT_EQ(c->index.kind, "ivf");
     EXPECT_EQ(c->index.ivf_lists, 500);
     EXPECT_EQ(c->index.ivf_probes, 12);
+    EXPECT_EQ(c->index.ivf_cells, "bf16");
     c = LoadServerConfig(Write("index: {ivf_probe: 3}\n"));
     ASSERT_FALSE(c.ok());
     EXPECT_NE(c.status().message().find("index.ivf_probe"), std::string::npos);
@@ -152,6 +154,7 @@ TEST(ServerConfig, IndexKeysAreReadAndBadValuesNamed) {
         {"index: {kind: hnsw}\n", "index.kind 'hnsw'"},
         {"index: {ivf_probes: 0}\n", "index.ivf_probes"},
         {"index: {ivf_lists: -1}\n", "index.ivf_lists"},
+        {"index: {ivf_cells: int8}\n", "index.ivf_cells 'int8'"},
         {"index: {checks: 0}\n", "index.checks"},
         {"index: {kmeans_branching: 1}\n", "index.kmeans_branching"},
     };
