@@ -92,7 +92,7 @@ void Recognizer::Wake() {
     {
         // Also while parked_ looks empty: the park loop may hold its jobs outside the lock,
         // checking them, and a wake-up dropped then left a request whose scan had just landed
-        // parked until its sync_wait_ms (the 8-robot bench's queue p99 of 400 - 490 ms).
+        // parked until the loop's next nap ended (up to sync_wait_ms, 500 ms shipped).
         std::lock_guard<std::mutex> lock(park_mutex_);
         woken_ = true;
     }

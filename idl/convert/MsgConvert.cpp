@@ -304,7 +304,7 @@ Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
     const CloudLayout::Field fx = layout->x, fy = layout->y, fz = layout->z, fi = layout->i;
     const bool has_i = fi.offset >= 0;
     // The common layout (all FLOAT32, as CloudToMsg and the usual LiDAR drivers write) without a
-    // datatype switch per value: 2.5x faster on a 120,000-point scan (0.39 against 1.0 ms).
+    // datatype switch per value: 2.4x faster on a 120,000-point scan (0.42 against 1.0 ms).
     if (fx.type == kFloat32 && fy.type == kFloat32 && fz.type == kFloat32 &&
         (!has_i || fi.type == kFloat32)) {
         return ReadPoints(msg, [&](const uint8_t* p, LidarPoint& pt) {
