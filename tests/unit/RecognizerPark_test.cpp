@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "server/Recognizer.hpp"
+#include "tests/integration/InProcessDoubles.hpp"
 #include "tests/unit/ServerDoubles.hpp"
 
 namespace coral::server {
@@ -49,20 +50,6 @@ class GatedSource : public testing::PoseOnlySource {
     Gate& gate_;
 };
 
-class OneDescriptorModel : public DescriptorModel {
-  public:
-    OneDescriptorModel() { info_.descriptor_dim = 4; }
-    const ModelInfo& info() const override { return info_; }
-    Result<std::vector<Descriptor>> Embed(
-        const std::vector<const PlaceObservation*>& batch) const override {
-        return std::vector<Descriptor>(batch.size(), Descriptor{1.f, 0.f, 0.f, 0.f});
-    }
-    Status Save(const std::string&) const override { return Status::Internal("a test double"); }
-
-  private:
-    ModelInfo info_;
-};
-
 IndexConfig Linear() {
     IndexConfig c;
     c.kind = "linear";
@@ -90,7 +77,7 @@ TEST(RecognizerPark, AScanLandingWhileTheParkLoopChecksWakesItsRequestAtOnce) {
     std::mutex mutex;
     std::condition_variable replied;
     std::map<uint64_t, SteadyClock::time_point> replies;
-    Recognizer recognizer(config, std::make_shared<OneDescriptorModel>(), sessions, maps,
+    Recognizer recognizer(config, std::make_shared<testing::FakeModel>(0ms), sessions, maps,
                           [&](const RecognizeJob& job, const RecognizeOutcome& outcome) {
                               EXPECT_TRUE(outcome.status.ok()) << outcome.status.ToString();
                               std::lock_guard<std::mutex> lock(mutex);
