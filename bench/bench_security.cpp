@@ -6,8 +6,6 @@
 // so the samples cross the transport as between processes. Prints figures (no assertions).
 //   scripts/make-keystore --dir /tmp/coral-ks robot-1
 //   bench_security --keystore /tmp/coral-ks [--frames 200] [--rate 10] [--transport shm+udp]
-#include <fastrtps/attributes/LibrarySettingsAttributes.h>
-#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -142,9 +140,6 @@ int Main(int argc, char** argv) {
         return 2;
     }
     std::printf("%s\n", net::SgemmLine(net::MeasureSgemm(1)).c_str());
-    eprosima::fastrtps::LibrarySettingsAttributes settings;
-    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
     transport.udp_interfaces = {"127.0.0.1"};
     auto identity = [&](const char* name) {
         dds::SecurityConfig s;

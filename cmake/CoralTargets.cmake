@@ -18,10 +18,13 @@ endfunction()
 function(coral_add_test file)
   cmake_parse_arguments(ARG "" "" "DEPS;LABELS" ${ARGN})
   get_filename_component(name ${file} NAME_WE)
-  add_executable(${name} ${file})
+  # tests/support/CrashTrace.cpp: a fatal signal prints a backtrace (named frames: the
+  # executable's own symbols are exported).
+  add_executable(${name} ${file} ${PROJECT_SOURCE_DIR}/tests/support/CrashTrace.cpp)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main Threads::Threads)
   coral_set_warnings(${name})
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests
+                                           ENABLE_EXPORTS ON)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
                        ENVIRONMENT "CORAL_BIN_DIR=${PROJECT_BINARY_DIR}/bin")
 endfunction()

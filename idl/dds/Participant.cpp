@@ -1,11 +1,42 @@
 #include "idl/dds/Participant.hpp"
 
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
 namespace coral::dds {
 
 using namespace eprosima::fastdds::dds;
 
+namespace {
+
+// Fast DDS 2.9 delivers between participants of one process by direct calls (intraprocess
+// delivery), and a writer keeps a pointer to each such reader. When one of two participants in a
+// process is deleted, the other's discovery writers can still call into its freed readers: the
+// process crashes (seen: two coral::Client objects in one test, a call to address 0 from
+// StatefulWriter::intraprocess_gap). With delivery off, participants of one process talk
+// through the transports (shared memory, loopback UDP) like those of separate processes. Set
+// once, after the XML profiles Fast DDS loads (they may set it too), before any participant.
+void TurnOffIntraprocessDelivery() {
+    static const bool done = [] {
+        DomainParticipantFactory::get_instance()->load_profiles();
+        eprosima::fastrtps::LibrarySettingsAttributes settings =
+            eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
+        settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+        eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+        return true;
+    }();
+    (void)done;
+}
+
+}  // namespace
+
+bool IntraprocessDeliveryIsOff() {
+    return eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings()
+               .intraprocess_delivery == eprosima::fastrtps::INTRAPROCESS_OFF;
+}
+
 Participant::Participant(int domain, const std::string& name, const TransportConfig& transport,
                          const SecurityConfig& security) {
+    TurnOffIntraprocessDelivery();
     participant_ = DomainParticipantFactory::get_instance()->create_participant(
         domain, MakeParticipantQos(name, transport, security));
     if (!participant_)

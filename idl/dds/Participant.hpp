@@ -159,6 +159,10 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 // partition: such endpoints match only other default-partition endpoints.
 using Partitions = std::vector<std::string>;
 
+// Whether Fast DDS's intraprocess delivery is off, as every Participant sets it on creation
+// (Participant.cpp says why); for tests.
+bool IntraprocessDeliveryIsOff();
+
 class Participant {
   public:
     // Endpoint groups: group 0 is a Publisher and Subscriber in the default partition; AddGroup

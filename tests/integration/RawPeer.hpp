@@ -60,15 +60,21 @@ class RawPeer {
                 cv_.notify_all();
             });
     }
+    // The endpoints matched, and a request answered: the server's reply writer may match this
+    // reader later than this reader matches it (discovery runs both ways on its own), and a
+    // reply written before then is lost. The probe names no robot, so the server answers it
+    // BAD_INPUT at once and stores nothing.
     bool WaitMatched(std::chrono::milliseconds timeout) {
         const auto until = std::chrono::steady_clock::now() + timeout;
         while (std::chrono::steady_clock::now() < until) {
             if (scan_->MatchedReaders() > 0 && camera_->MatchedReaders() > 0 &&
                 request_->MatchedReaders() > 0 && reply_->MatchedWriters() > 0)
-                return true;
+                break;
             std::this_thread::sleep_for(10ms);
         }
-        return false;
+        msg::RecognizeRequest probe;
+        probe.k(1);
+        return Probe(*request_, probe, replies_, until);
     }
     // A map request as given (client id and request id set here) and its reply.
     std::optional<msg::MapReply> AskMap(msg::MapRequest r, std::chrono::seconds timeout) {
@@ -87,6 +93,9 @@ class RawPeer {
             while (std::chrono::steady_clock::now() < until &&
                    (map_request_->MatchedReaders() == 0 || map_reply_->MatchedWriters() == 0))
                 std::this_thread::sleep_for(10ms);
+            msg::MapRequest probe;  // a LOAD without a path: BAD_INPUT at once, nothing loaded
+            probe.op(msg::MAP_LOAD);
+            if (!Probe(*map_request_, probe, map_replies_, until)) return std::nullopt;
         }
         return Send(*map_request_, std::move(r), map_replies_, timeout);
     }
@@ -108,11 +117,25 @@ class RawPeer {
     }
 
   private:
+    // Sends `r` every 200 ms until one is answered (or `until`); forgets the answers.
+    template <typename Writer, typename Request, typename Reply>
+    bool Probe(Writer& writer, const Request& r, std::map<uint64_t, Reply>& replies,
+               std::chrono::steady_clock::time_point until) {
+        while (std::chrono::steady_clock::now() < until) {
+            if (Send(writer, r, replies, 200ms)) {
+                std::lock_guard<std::mutex> lock(mutex_);
+                replies.clear();
+                return true;
+            }
+        }
+        return false;
+    }
+
     // Stamps the peer's client id and the next request id, writes, and waits for the reply the
     // reader callback files under that id.
     template <typename Writer, typename Request, typename Reply>
     std::optional<Reply> Send(Writer& writer, Request r, std::map<uint64_t, Reply>& replies,
-                              std::chrono::seconds timeout) {
+                              std::chrono::milliseconds timeout) {
         r.client_id("raw-peer");
         r.request_id(++next_id_);
         const uint64_t id = next_id_;

@@ -4,8 +4,6 @@
 // admin identity (DDS permissions first, the server's MapAuthorizer behind them); samples around
 // the 64 KB boundary of Fast DDS 2.9's encryption bug (FACTS.md section 10) and of 1 MB arrive
 // intact on encrypted topics. Skipped with a message where openssl is missing.
-#include <fastrtps/attributes/LibrarySettingsAttributes.h>
-#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <atomic>
 
@@ -200,13 +198,11 @@ TEST_F(Security, RobotMapRequestsAreRefusedAndTheAdminsSucceed) {
 }
 
 // Sample sizes around 64 KB and 1 MB between a robot and the server identity on the encrypted
-// camera topic, over each transport, intra-process delivery off so samples cross the transport.
+// camera topic, over each transport (dds::Participant turns intra-process delivery off, so
+// samples cross the transport).
 class SecurityLargeSample : public ::testing::TestWithParam<dds::TransportKind> {
   protected:
     static void SetUpTestSuite() {
-        eprosima::fastrtps::LibrarySettingsAttributes settings;
-        settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-        eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
         if (!HaveOpenssl()) return;
         dir_ = fs::temp_directory_path() / ("coral_security_sizes_" + std::to_string(::getpid()));
         fs::remove_all(dir_);

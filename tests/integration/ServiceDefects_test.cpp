@@ -282,6 +282,10 @@ TEST_F(ServiceDefects, AFloodDoesNotMakeARealRobotsRequestStale) {
             peer_->Write(bad);
             peer_->Write(ScanMsg("flood" + std::to_string(i % 3), 1000 + i, At(0, 0), nan_cloud));
             peer_->Write(ScanMsg("flood" + std::to_string(i % 3), 1000 + i, At(0, 0)));
+            // Two queued scans a millisecond against 2 ms to integrate one: the lanes stay
+            // full. Unpaced, the flood's backlog in the transport (participants of one process
+            // talk through it, docs/reliability.md) held the real robot's scan past its wait.
+            std::this_thread::sleep_for(1ms);
         }
     });
     for (int i = 0; i < 15; ++i) ExpectServes("real", i, 1000 + i);

@@ -1,11 +1,8 @@
 // Megabyte samples over DDS: a 2 MB PointCloud2 and a 640x480 RGB image (0.9 MB), 20 of each,
 // arrive intact between a writer and a reader in one process, with the server's QoS, over
-// shared memory only, UDP only and both. Intra-process delivery is switched off so that the
-// samples really cross the transport under test.
+// shared memory only, UDP only and both. dds::Participant switches intra-process delivery off,
+// so the samples really cross the transport under test.
 #include <gtest/gtest.h>
-
-#include <fastrtps/attributes/LibrarySettingsAttributes.h>
-#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <unistd.h>
 #include <chrono>
@@ -23,12 +20,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr int kSamples = 20;
-
-void DisableIntraprocess() {
-    eprosima::fastrtps::LibrarySettingsAttributes settings;
-    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
-}
 
 // Deterministic payload per sample so corruption or reordering is detected.
 void FillPattern(std::vector<uint8_t>& data, int sample) {
@@ -73,8 +64,6 @@ void PrintTo(const TransportCase& c, std::ostream* os) { *os << c.name; }
 
 class DdsLargeSample : public ::testing::TestWithParam<TransportCase> {
   protected:
-    static void SetUpTestSuite() { DisableIntraprocess(); }
-
     int Domain() const {
         // Distinct per process and case so parallel test runs never cross-talk.
         return 100 + static_cast<int>(GetParam().kind) * 10 + (getpid() % 10);
@@ -87,6 +76,7 @@ class DdsLargeSample : public ::testing::TestWithParam<TransportCase> {
         transport.kind = GetParam().kind;
         dds::Participant sender(Domain(), "sender", transport);
         dds::Participant receiver(Domain(), "receiver", transport);
+        ASSERT_TRUE(dds::IntraprocessDeliveryIsOff());
         Inbox<typename PubSub::type> inbox;
         auto reader = receiver.CreateReader<PubSub>(
             topic, dds::ReliableReaderQos(5),
