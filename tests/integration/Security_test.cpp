@@ -12,6 +12,7 @@
 #include "idl/dds/Participant.hpp"
 #include "idl/dds/Topics.hpp"
 #include "tests/integration/ServiceFixture.hpp"
+#include "tests/support/WaitUntil.hpp"
 
 namespace coral::testing {
 namespace {
@@ -49,16 +50,6 @@ ClientConfig SecureClient(const fs::path& keystore, const std::string& name) {
     ClientConfig c = LoopbackClient(kDomain);
     c.security = Identity(keystore, name);
     return c;
-}
-
-template <typename Pred>
-bool WaitUntil(Pred pred, std::chrono::milliseconds timeout) {
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-        if (pred()) return true;
-        std::this_thread::sleep_for(10ms);
-    }
-    return pred();
 }
 
 class Security : public ::testing::Test {

@@ -14,11 +14,13 @@
 #include "idl/convert/MsgConvert.hpp"
 #include "idl/dds/Participant.hpp"
 #include "ros2PubSubTypes.h"
+#include "tests/support/WaitUntil.hpp"
 
 namespace coral {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using testing::WaitUntil;
 constexpr int kSamples = 20;
 
 // Deterministic payload per sample so corruption or reordering is detected.
@@ -45,16 +47,6 @@ struct Inbox {
         return cv.wait_for(lock, timeout, [&] { return received.size() >= n; });
     }
 };
-
-template <typename Pred>
-bool WaitUntil(Pred pred, std::chrono::seconds timeout) {
-    const auto end = Clock::now() + timeout;
-    while (Clock::now() < end) {
-        if (pred()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return pred();
-}
 
 struct TransportCase {
     const char* name;

@@ -14,30 +14,17 @@
 #include "coralPubSubTypes.h"
 #include "idl/dds/DdsConfig.hpp"
 #include "idl/dds/Participant.hpp"
+#include "tests/integration/RawPeer.hpp"
+#include "tests/support/WaitUntil.hpp"
 
 namespace coral {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using StatusType = msg::ServerStatusPubSubType;
-
-template <typename Pred>
-bool WaitUntil(Pred pred, std::chrono::seconds timeout) {
-    const auto end = Clock::now() + timeout;
-    while (Clock::now() < end) {
-        if (pred()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    return pred();
-}
+using testing::Loopback;
+using testing::WaitUntil;
 
 int Domain() { return 150 + getpid() % 50; }  // parallel test runs never cross-talk
-
-dds::TransportConfig Loopback() {
-    dds::TransportConfig t;
-    t.udp_interfaces = {"127.0.0.1"};
-    return t;
-}
 
 // One participant with a writer and a reader on the shared topic; counts what it hears.
 struct Peer {
