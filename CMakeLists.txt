@@ -25,6 +25,7 @@ find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 find_package(PCL REQUIRED COMPONENTS common)
 find_package(Torch REQUIRED)
+find_package(dnnl CONFIG REQUIRED)  # oneDNN, the library libtorch runs its CPU convolutions on
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -1,9 +1,11 @@
 # coral_net: the CORAL-VLAD network (libtorch), its preprocessing and the one-file model format.
-file(GLOB CORAL_NET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# onednn/: the convolutions of inference called on oneDNN directly (docs/net.md).
+file(GLOB CORAL_NET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/onednn/*.cpp)
 set(CORAL_NET_DEPS coral_core)
 if(TARGET coral_elevation)
   list(APPEND CORAL_NET_DEPS coral_elevation)
 endif()
 coral_add_library(coral_net SOURCES ${CORAL_NET_SOURCES}
                   PUBLIC_DEPS ${CORAL_NET_DEPS} ${TORCH_LIBRARIES} opencv_core opencv_imgproc
-                  PRIVATE_DEPS yaml-cpp)
+                  PRIVATE_DEPS yaml-cpp DNNL::dnnl)

@@ -2,6 +2,8 @@
 
 #include <optional>
 
+#include "common/net/BevGather.hpp"
+
 namespace coral::net {
 namespace F = torch::nn::functional;
 
@@ -131,19 +133,24 @@ namespace {
 torch::Tensor FromStream(const torch::Tensor& t) { return t.to(torch::kFloat).contiguous(); }
 }  // namespace
 
+torch::Tensor CoralVladImpl::Project(const torch::Tensor& visual_features,
+                                     const NetInput& in) const {
+    // NHWC BEV features with channels_last streams: the fused groups' pooling is ~9x faster on
+    // them, and the oneDNN convolutions take NHWC. (Before the convolutions ran on oneDNN, large
+    // maps stayed NCHW: paper batch 8 was then faster so; now NHWC is, 51.8 against 74.8 ms per
+    // descriptor, bench/README.md.)
+    const bool nhwc = streams.channels_last;
+    if (!visual_features.requires_grad() && !in.grid.requires_grad())
+        return GatherToBev(visual_features, in.grid, in.mask, nhwc);  // inference
+    torch::Tensor bev = ProjectToBev(FromStream(visual_features), in.grid, in.mask);
+    return nhwc ? bev.contiguous(torch::MemoryFormat::ChannelsLast) : bev;
+}
+
 torch::Tensor CoralVladImpl::Features(const NetInput& in) {
     if (config.variant == FusionVariant::kVisOnly) return FromStream(visual(ToStream(in.image)));
     torch::Tensor bev, mask;
     if (config.variant != FusionVariant::kEleOnly) {
-        bev = ProjectToBev(FromStream(visual(ToStream(in.image))), in.grid, in.mask);
-        // NHWC BEV features for the fused groups' pooling too: libtorch's avg_pool2d is ~9x
-        // faster on them (the turned copies below keep the layout). Only for small maps: the
-        // transposing copy itself is slow on large ones (measured, bf16, 1 thread: lite batch 1,
-        // 0.2 M values, 9.3 ms with it vs 10.7 - 12.1 without; paper batch 8, 1.6 M values per
-        // sample, 221 - 266 ms with it vs 124 without).
-        constexpr int64_t kMaxNhwcBevValues = 1 << 20;
-        if (streams.channels_last && bev.numel() <= kMaxNhwcBevValues)
-            bev = bev.contiguous(torch::MemoryFormat::ChannelsLast);
+        bev = Project(visual(ToStream(in.image)), in);
         mask = in.mask;
     }
     const int turns = config.structural_turns;

@@ -57,6 +57,10 @@ struct CoralVladImpl : torch::nn::Module {
     // features return to fp32 for the projection (grid sample), the pooled BEV features enter the
     // fusion convolutions in it, and NetVLAD and the MLP run in fp32 on the structural output.
     torch::Tensor ToStream(const torch::Tensor& t) const;
+    // The projection layer on the visual stream's output: the BEV features the structural
+    // stream fuses, fp32, NHWC with channels_last streams. Without a gradient to keep
+    // (inference) through GatherToBev, else ProjectToBev.
+    torch::Tensor Project(const torch::Tensor& visual_features, const NetInput& input) const;
     StreamFormat streams;
     NetConfig config;
     VisualStream visual{nullptr};

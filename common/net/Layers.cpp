@@ -16,6 +16,9 @@ torch::Tensor ReluInPlace(torch::Tensor y) {
     return torch::relu_(y);
 }
 
+// ConvBn's padding: kernel / 2 on both axes, as its constructor sets it.
+int64_t PaddingOf(const torch::nn::detail::ConvNdOptions<2>& o) { return o.kernel_size()->at(0) / 2; }
+
 void CountConv(const torch::nn::Conv2d& conv, const torch::Tensor& out) {
     if (!g_scope) return;
     const auto& w = conv->weight;  // [out, in, kh, kw]
@@ -37,8 +40,21 @@ ConvBnImpl::ConvBnImpl(int in, int out, int kernel, int stride, bool relu_) : re
     bn = register_module("bn", torch::nn::BatchNorm2d(out));
 }
 
-torch::Tensor ConvBnImpl::forward(const torch::Tensor& x) {
-    if (folded_weight.defined() && !is_training()) {
+torch::Tensor ConvBnImpl::forward(const torch::Tensor& x) { return Apply(x, nullptr, relu); }
+
+torch::Tensor ConvBnImpl::ForwardPlus(const torch::Tensor& x, torch::Tensor acc, bool relu_after) {
+    return Apply(x, &acc, relu_after);
+}
+
+torch::Tensor ConvBnImpl::Apply(const torch::Tensor& x, torch::Tensor* acc, bool relu_out) {
+    if (folded_weight.defined() && !is_training()) {  // inference
+        if (onednn) {
+            torch::Tensor y = onednn->Run(x, acc, relu_out);
+            if (y.defined()) {
+                CountConv(conv, y);
+                return y;
+            }
+        }
         const auto& o = conv->options;
         const bool low = low_weight.defined() && x.scalar_type() == low_weight.scalar_type();
         torch::Tensor y = F::conv2d(x, low ? low_weight : folded_weight,
@@ -47,12 +63,14 @@ torch::Tensor ConvBnImpl::forward(const torch::Tensor& x) {
                                         .stride(o.stride())
                                         .padding(o.padding()));
         CountConv(conv, y);
-        return relu ? ReluInPlace(y) : y;
+        if (acc) y.add_(*acc);
+        return relu_out ? ReluInPlace(y) : y;
     }
     torch::Tensor y = conv(x);
     CountConv(conv, y);
     y = bn(y);
-    return relu ? torch::relu(y) : y;
+    if (acc) y = y + *acc;
+    return relu_out ? torch::relu(y) : y;
 }
 
 void ConvBnImpl::FoldBatchNorm() {
@@ -64,7 +82,10 @@ void ConvBnImpl::FoldBatchNorm() {
 }
 
 void ConvBnImpl::train(bool on) {
-    if (on) folded_weight = folded_bias = low_weight = low_bias = torch::Tensor();
+    if (on) {
+        folded_weight = folded_bias = low_weight = low_bias = torch::Tensor();
+        onednn.reset();
+    }
     torch::nn::Module::train(on);
 }
 
@@ -73,7 +94,8 @@ void FoldBatchNorms(torch::nn::Module& module) {
         if (auto* cb = dynamic_cast<ConvBnImpl*>(m.get())) cb->FoldBatchNorm();
 }
 
-void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last) {
+void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last,
+                        bool onednn) {
     const auto format =
         channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
     torch::NoGradGuard no_grad;
@@ -82,6 +104,11 @@ void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool
         if (!cb) continue;
         TORCH_CHECK(cb->folded_weight.defined(), "ConvertFoldedConvs needs FoldBatchNorms first");
         cb->folded_weight = cb->folded_weight.contiguous(format);
+        const auto& o = cb->conv->options;
+        cb->onednn = channels_last && onednn ? std::make_shared<const OnednnConv>(
+                                                   cb->folded_weight, cb->folded_bias,
+                                                   o.stride()->at(0), PaddingOf(o), cb->relu)
+                                             : nullptr;
         if (dtype == torch::kFloat) {
             cb->low_weight = cb->low_bias = torch::Tensor();
         } else {
@@ -99,6 +126,11 @@ BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
+    if (b->onednn && !is_training()) {
+        // The residual sum and ReLU inside b's kernel, written into a fresh skip tensor.
+        torch::Tensor skip = shortcut ? shortcut(x) : x.clone(torch::MemoryFormat::ChannelsLast);
+        return b->ForwardPlus(a(x), skip, /*relu_after=*/true);
+    }
     torch::Tensor skip = shortcut ? shortcut(x) : x;
     if (x.scalar_type() == torch::kBFloat16) return ReluInPlace(b(a(x)).add_(skip));  // inference
     return torch::relu(b(a(x)) + skip);
@@ -121,11 +153,12 @@ torch::Tensor FpnImpl::forward(const std::vector<torch::Tensor>& features) {
     const int n = static_cast<int>(features.size());
     torch::Tensor top = laterals[n - 1]->as<ConvBnImpl>()->forward(features[n - 1]);
     for (int i = n - 2; i >= 0; --i) {
-        torch::Tensor lateral = laterals[i]->as<ConvBnImpl>()->forward(features[i]);
-        top = lateral +
-              F::interpolate(top, F::InterpolateFuncOptions()
-                                      .size(std::vector<int64_t>{lateral.size(2), lateral.size(3)})
-                                      .mode(torch::kNearest));
+        // The lateral's output has the size of its input (a 1x1 convolution, stride 1).
+        torch::Tensor up = F::interpolate(
+            top, F::InterpolateFuncOptions()
+                     .size(std::vector<int64_t>{features[i].size(2), features[i].size(3)})
+                     .mode(torch::kNearest));
+        top = laterals[i]->as<ConvBnImpl>()->ForwardPlus(features[i], up, /*relu_after=*/false);
     }
     return smooth(top);
 }

@@ -3,7 +3,10 @@
 // common/net and tools/train; DescriptorModel.hpp keeps torch out of everyone else's way.
 #include <torch/torch.h>
 
+#include <memory>
 #include <vector>
+
+#include "common/net/onednn/OnednnConv.hpp"
 
 namespace coral::net {
 
@@ -25,11 +28,17 @@ class FlopScope {
 struct ConvBnImpl : torch::nn::Module {
     ConvBnImpl(int in, int out, int kernel, int stride, bool relu);
     torch::Tensor forward(const torch::Tensor& x);
+    // forward(x) + acc, then the ReLU if `relu_after` (this ConvBn's own ReLU flag is not used).
+    // Inference on oneDNN writes the sum into `acc` (which must be a fresh tensor of the
+    // output's shape); elsewhere acc is left alone.
+    torch::Tensor ForwardPlus(const torch::Tensor& x, torch::Tensor acc, bool relu_after);
     // Inference: the batch norm's running statistics folded into the convolution (w' = w g / s,
     // b' = beta - mean g / s with s = sqrt(var + eps)), one convolution with a bias instead of
     // two passes. Used in eval mode only; train(true) drops it (the statistics change again).
     void FoldBatchNorm();
     void train(bool on = true) override;
+    // forward (acc null) or ForwardPlus.
+    torch::Tensor Apply(const torch::Tensor& x, torch::Tensor* acc, bool relu_out);
     torch::nn::Conv2d conv{nullptr};
     torch::nn::BatchNorm2d bn{nullptr};
     bool relu;
@@ -37,6 +46,9 @@ struct ConvBnImpl : torch::nn::Module {
     // The fold in a lower precision (ConvertFoldedConvs), used for inputs of that dtype; fp32
     // inputs still use the fp32 fold.
     torch::Tensor low_weight, low_bias;
+    // With channels_last (ConvertFoldedConvs): the fp32 fold on oneDNN, for NHWC inputs of
+    // either precision (bf16 weights converted from it); null otherwise.
+    std::shared_ptr<const OnednnConv> onednn;
 };
 TORCH_MODULE(ConvBn);
 
@@ -47,8 +59,10 @@ void FoldBatchNorms(torch::nn::Module& module);
 // After FoldBatchNorms: every folded ConvBn below `module` also holds its fold in `dtype` (bf16:
 // oneDNN's bf16 kernels) and runs in it for inputs of that dtype; with channels_last the weights
 // (the fp32 fold too) are laid out NHWC, oneDNN's native order, so NHWC activations need no
-// reorder around each convolution.
-void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last);
+// reorder around each convolution, and (with `onednn`) the convolutions run on oneDNN directly
+// (onednn/OnednnConv.hpp) instead of through libtorch's convolution.
+void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last,
+                        bool onednn = true);
 
 // ResNet basic block: two 3x3 convs with an identity (or 1x1 projection) shortcut.
 struct BasicBlockImpl : torch::nn::Module {

@@ -21,7 +21,10 @@ class TorchDescriptorModel final : public DescriptorModel {
     }
     // Before the model is shared: converts the folded weights once and measures the agreement.
     Status SetPrecision(const std::string& precision) {
-        if (Status s = net::SetPrecision(*net_, precision, precision != "fp32"); !s.ok()) return s;
+        // NHWC at both precisions: fp32 too runs 0.75x the time of NCHW (lite, batch 1) and a
+        // little faster on the paper preset (bench/README.md).
+        if (Status s = net::SetPrecision(*net_, precision, /*channels_last=*/true); !s.ok())
+            return s;
         info_.precision = precision;
         try {
             info_.precision_cosine = net::PrecisionAgreement(*net_);

@@ -145,17 +145,16 @@ int Run(const Options& o) {
     }
     net->eval();
     if (o.fold) coral::net::FoldBatchNorms(*net);
-    if (o.precision != "fp32" || o.memory_format != "auto") {
-        const bool channels_last =
-            o.memory_format == "auto" ? o.precision != "fp32" : o.memory_format == "nhwc";
-        coral::Status s = o.fold ? coral::net::SetPrecision(*net, o.precision, channels_last)
-                                 : coral::Status::BadInput(
-                                       "--precision and --memory-format "
-                                       "need folded batch norms (no --no-fold)");
-        if (!s.ok()) {
+    if (o.fold) {
+        const bool channels_last = o.memory_format != "nchw";  // auto: NHWC, as DescriptorModel
+        if (coral::Status s = coral::net::SetPrecision(*net, o.precision, channels_last); !s.ok()) {
             std::cerr << "coral bench-model: " << s.ToString() << "\n";
             return 2;
         }
+    } else if (o.precision != "fp32" || o.memory_format != "auto") {
+        std::cerr << "coral bench-model: --precision and --memory-format need folded batch norms "
+                     "(no --no-fold)\n";
+        return 2;
     }
     const double agreement = coral::net::PrecisionAgreement(*net);
     const coral::net::SgemmRate sgemm = coral::net::MeasureSgemm(at::get_num_threads());
@@ -254,7 +253,7 @@ coral::tools::Registration reg{
             ->capture_default_str();
         sub->add_option("--memory-format", opts->memory_format,
                         "Layout of the streams' weights and activations: auto (as the server: "
-                        "NHWC for bf16, NCHW for fp32), nchw or nhwc")
+                        "NHWC), nchw or nhwc")
             ->check(CLI::IsMember({"auto", "nchw", "nhwc"}))
             ->capture_default_str();
         sub->add_option("--agreement-dataset", opts->agreement_dataset,

@@ -29,14 +29,14 @@ std::vector<StageTime> ProfileStages(net::CoralVladImpl& net, const net::NetInpu
     std::vector<StageTime> out;
     torch::Tensor visual;
     if (net.visual) {
-        // In the streams' format (Features casts the image on entry, the features back to fp32).
+        // In the streams' format (Features casts the image on entry; Project takes the output as
+        // is).
         const torch::Tensor image = net.ToStream(in.image);
-        visual = net.visual->forward(image).to(torch::kFloat).contiguous();
+        visual = net.visual->forward(image);
         out.push_back({"visual stream", TimeMs([&] { net.visual->forward(image); }, seconds)});
     }
     if (net.visual && net.structural) {
-        out.push_back({"projection (grid sample)",
-                       TimeMs([&] { net::ProjectToBev(visual, in.grid, in.mask); }, seconds)});
+        out.push_back({"projection", TimeMs([&] { net.Project(visual, in); }, seconds)});
     }
     const torch::Tensor features = net.Features(in);
     if (net.structural) {

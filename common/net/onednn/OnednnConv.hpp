@@ -1,0 +1,54 @@
+#pragma once
+// A folded convolution of inference run on oneDNN directly (issue 15). libtorch 1.13 reaches the
+// same oneDNN kernels, but on every call it builds the primitive's descriptors and reorders the
+// weights to the kernel's blocked layout: 35 - 40 us per call, more than the arithmetic of most
+// of the lite network's 60 small convolutions (a 96-channel 3x3 on 4 x 4 cells: 12 us in oneDNN,
+// 48 us through libtorch). Here the primitive and its reordered weights are made once per input
+// shape and reused; the ReLU and a residual sum run inside the kernel (post-ops).
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <tuple>
+
+namespace coral::net {
+
+class OnednnConv {
+  public:
+    // weight [O, I, kh, kw] and bias [O] in fp32 (a batch norm's fold); square stride/padding.
+    OnednnConv(const torch::Tensor& weight, const torch::Tensor& bias, int64_t stride,
+               int64_t padding, bool relu);
+    ~OnednnConv();
+    OnednnConv(const OnednnConv&) = delete;
+    OnednnConv& operator=(const OnednnConv&) = delete;
+
+    // Whether Run takes `x`: 4-D, dense NHWC (channels_last), fp32 or bf16, I channels.
+    bool Accepts(const torch::Tensor& x) const;
+    // conv(x) + bias, then the ReLU if made with relu; NHWC, x's dtype. With `accumulate` (the
+    // output's shape, dtype and layout; written in place and returned): conv(x) + bias +
+    // accumulate, then the ReLU if relu_after_sum (as a ResNet block ends) whatever the
+    // constructor's relu says. Undefined when x or accumulate does not fit or oneDNN has no
+    // kernel for this shape: the caller falls back to libtorch.
+    torch::Tensor Run(const torch::Tensor& x, torch::Tensor* accumulate = nullptr,
+                      bool relu_after_sum = false) const;
+
+    // The kernel oneDNN chose for x (for tests and bench output), "" when none.
+    std::string KernelFor(const torch::Tensor& x) const;
+
+  private:
+    struct Plan;
+    enum Post { kPlain, kSum, kSumRelu };                         // the post-ops
+    using Key = std::tuple<int64_t, int64_t, int64_t, int, int>;  // N, H, W, dtype, Post
+    std::shared_ptr<const Plan> PlanFor(const torch::Tensor& x, int post) const;
+
+    torch::Tensor weight_, bias_;  // fp32, contiguous OIHW / O
+    int64_t stride_, padding_;
+    bool relu_;
+    mutable std::mutex mutex_;
+    mutable std::map<Key, std::shared_ptr<const Plan>> plans_;  // null: no kernel, fall back
+};
+
+}  // namespace coral::net
