@@ -13,7 +13,8 @@ bool CpuHasAvx512Bf16() {
 #endif
 }
 
-Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last) {
+Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last,
+                    bool onednn) {
     if (precision != "fp32" && precision != "bf16")
         return Status::BadInput("model precision must be fp32 or bf16, not '" + precision + "'");
     if (net.is_training()) return Status::BadInput("model precision needs eval mode");
@@ -23,7 +24,7 @@ Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool chann
             "one has none and would emulate it slower than fp32: use fp32");
     const torch::ScalarType dtype = precision == "bf16" ? torch::kBFloat16 : torch::kFloat;
     try {
-        ConvertFoldedConvs(net, dtype, channels_last);
+        ConvertFoldedConvs(net, dtype, channels_last, onednn);
     } catch (const std::exception& e) {
         return Status::BadInput(std::string("model precision ") + precision + ": " + e.what());
     }

@@ -15,7 +15,9 @@ bool CpuHasAvx512Bf16();
 // "fp32" or "bf16" (channels_last: NHWC weights and activations) on a network in eval mode with
 // its batch norms folded (FoldBatchNorms). fp32 undoes an earlier bf16. Refuses another name and
 // bf16 without AVX512-BF16, naming the reason.
-Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last);
+// With channels_last and `onednn` the folded convolutions run on oneDNN directly (Layers.hpp).
+Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last,
+                    bool onednn = true);
 
 // The least cosine over rows of two [B, D] descriptor batches.
 double MinRowCosine(const torch::Tensor& a, const torch::Tensor& b);

@@ -33,7 +33,8 @@ struct Options {
     std::string model;
     std::string trace;
     std::string precision = "fp32";
-    std::string memory_format = "auto";  // auto (as DescriptorModel), nchw, nhwc
+    std::string memory_format = "auto";   // auto (as DescriptorModel), nchw, nhwc
+    std::string convolutions = "onednn";  // onednn (as DescriptorModel) or libtorch
     std::string agreement_dataset;
     bool profile = false;
     bool fold = true;
@@ -147,15 +148,19 @@ int Run(const Options& o) {
     if (o.fold) coral::net::FoldBatchNorms(*net);
     if (o.fold) {
         const bool channels_last = o.memory_format != "nchw";  // auto: NHWC, as DescriptorModel
-        if (coral::Status s = coral::net::SetPrecision(*net, o.precision, channels_last); !s.ok()) {
+        if (coral::Status s = coral::net::SetPrecision(*net, o.precision, channels_last,
+                                                       o.convolutions == "onednn");
+            !s.ok()) {
             std::cerr << "coral bench-model: " << s.ToString() << "\n";
             return 2;
         }
-    } else if (o.precision != "fp32" || o.memory_format != "auto") {
-        std::cerr << "coral bench-model: --precision and --memory-format need folded batch norms "
-                     "(no --no-fold)\n";
+    } else if (o.precision != "fp32" || o.memory_format != "auto" || o.convolutions != "onednn") {
+        std::cerr << "coral bench-model: --precision, --memory-format and --convolutions need "
+                     "folded batch norms (no --no-fold)\n";
         return 2;
     }
+    const std::string convolutions =
+        o.fold && net->streams.channels_last && o.convolutions == "onednn" ? "onednn" : "libtorch";
     const double agreement = coral::net::PrecisionAgreement(*net);
     const coral::net::SgemmRate sgemm = coral::net::MeasureSgemm(at::get_num_threads());
     const int64_t params = coral::net::CountParameters(*net);
@@ -183,6 +188,7 @@ int Run(const Options& o) {
                         {"folded", o.fold},
                         {"precision", o.precision},
                         {"channels_last", net->streams.channels_last},
+                        {"convolutions", convolutions},
                         {"synthetic_check_cosine", agreement},
                         {"threads", at::get_num_threads()},
                         {"parameters", params},
@@ -200,7 +206,8 @@ int Run(const Options& o) {
         std::cout << "preset " << config->preset << " (" << coral::ToString(config->variant)
                   << "), batch " << o.batch << ", " << at::get_num_threads()
                   << " libtorch threads, " << coral::BlasThreads() << " OpenBLAS, " << o.precision
-                  << (net->streams.channels_last ? " NHWC" : " NCHW") << " streams (cosine to fp32 "
+                  << (net->streams.channels_last ? " NHWC" : " NCHW")
+                  << " streams, convolutions on " << convolutions << " (cosine to fp32 "
                   << agreement << ")\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
@@ -255,6 +262,12 @@ coral::tools::Registration reg{
                         "Layout of the streams' weights and activations: auto (as the server: "
                         "NHWC), nchw or nhwc")
             ->check(CLI::IsMember({"auto", "nchw", "nhwc"}))
+            ->capture_default_str();
+        sub->add_option("--convolutions", opts->convolutions,
+                        "What runs the folded convolutions of NHWC streams: onednn (as the "
+                        "server: oneDNN primitives made once per shape) or libtorch (its "
+                        "convolution, for comparison)")
+            ->check(CLI::IsMember({"onednn", "libtorch"}))
             ->capture_default_str();
         sub->add_option("--agreement-dataset", opts->agreement_dataset,
                         "With --model: embed the frames of this dataset (every 2 m of each run) "

@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 
 #include <dnnl.hpp>
+#include <cstdint>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -19,6 +20,15 @@ dnnl::engine& Engine() {
 dnnl::stream& ThreadStream() {
     thread_local dnnl::stream stream(Engine());
     return stream;
+}
+
+// The scratchpad of this thread's calls (oneDNN's user mode): one call at a time per thread, so
+// one buffer per thread, grown to the largest asked for. A fresh buffer per call was slower on
+// large maps (paper preset, batch 8: page faults on every call).
+void* ThreadScratch(size_t bytes) {
+    thread_local std::vector<uint8_t> buffer;
+    if (buffer.size() < bytes) buffer.resize(bytes);
+    return buffer.data();
 }
 
 dnnl::memory::data_type DataType(torch::ScalarType t) {
@@ -80,7 +90,7 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
             ops.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f);
         dnnl::primitive_attr attr;
         attr.set_post_ops(ops);
-        attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);  // thread-safe: ours per call
+        attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);  // thread-safe: ThreadScratch
         const dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference,
                                                    dnnl::algorithm::convolution_direct, src,
                                                    weights_any, bias_desc, dst, {stride_, stride_},
@@ -138,13 +148,9 @@ torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
                                                {DNNL_ARG_WEIGHTS, plan->weights},
                                                {DNNL_ARG_BIAS, plan->bias},
                                                {DNNL_ARG_DST, dst}};
-    torch::Tensor scratch;
-    if (plan->scratchpad.get_size() > 0) {
-        scratch = torch::empty({static_cast<int64_t>(plan->scratchpad.get_size())},
-                               torch::TensorOptions().dtype(torch::kUInt8));
+    if (const size_t bytes = plan->scratchpad.get_size(); bytes > 0)
         args.emplace(DNNL_ARG_SCRATCHPAD,
-                     dnnl::memory(plan->scratchpad, Engine(), scratch.data_ptr()));
-    }
+                     dnnl::memory(plan->scratchpad, Engine(), ThreadScratch(bytes)));
     dnnl::stream& s = ThreadStream();
     plan->conv.execute(s, args);
     s.wait();
