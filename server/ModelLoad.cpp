@@ -1,6 +1,7 @@
 #include "server/ModelLoad.hpp"
 
 #include <spdlog/spdlog.h>
+#include <algorithm>
 
 #include <sstream>
 
@@ -37,6 +38,8 @@ Result<std::shared_ptr<DescriptorModel>> LoadServerModel(const ServerConfig& con
     ModelLoadOptions options;
     options.threads = config.model_threads;
     options.precision = config.model_precision;
+    // The batches the recognition workers embed (1 .. max_batch) start warm.
+    options.warm_batches = std::max(1, config.queue.max_batch);
     auto loaded = DescriptorModel::Load(config.model_path, options);
     if (!loaded.ok()) {
         const std::string with = config.model_precision == "fp32"

@@ -45,6 +45,10 @@ struct ModelLoadOptions {
     // fp32, or bf16: the visual and structural streams' convolutions in bfloat16 (NetVLAD and the
     // MLP stay fp32); needs a CPU with AVX512-BF16, refused elsewhere.
     std::string precision = "fp32";
+    // At load, embed synthetic inputs at every batch size 1..warm_batches once, so that the
+    // first requests of each size do not pay for making the network's oneDNN primitives
+    // (20 - 50 ms per size for the lite network, bench-model's first pass). 0 = none.
+    int warm_batches = 0;
 };
 
 class DescriptorModel {

@@ -2,6 +2,7 @@
 #include <torch/torch.h>
 
 #include "common/core/Blas.hpp"
+#include "common/net/BenchInput.hpp"
 #include "common/net/CoralVlad.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
@@ -35,6 +36,17 @@ class TorchDescriptorModel final : public DescriptorModel {
         return Status::Ok();
     }
     const ModelInfo& info() const override { return info_; }
+
+    Status WarmUp(int max_batch) {
+        try {
+            c10::InferenceMode guard;
+            for (int b = 1; b <= max_batch; ++b)
+                net_->forward(net::RandomInput(net_->config, b, /*seed=*/b));
+        } catch (const std::exception& e) {
+            return Status::Internal(std::string("network forward failed: ") + e.what());
+        }
+        return Status::Ok();
+    }
 
     Result<std::vector<Descriptor>> Embed(
         const std::vector<const PlaceObservation*>& batch) const override {
@@ -85,6 +97,7 @@ Result<std::shared_ptr<DescriptorModel>> Make(net::CoralVlad net, ModelInfo info
                                               const ModelLoadOptions& options) {
     auto model = std::make_shared<TorchDescriptorModel>(std::move(net), std::move(info));
     if (Status s = model->SetPrecision(options.precision); !s.ok()) return s;
+    if (Status s = model->WarmUp(options.warm_batches); !s.ok()) return s;
     return std::shared_ptr<DescriptorModel>(std::move(model));
 }
 }  // namespace

@@ -9,9 +9,12 @@
 
 #include "common/net/BenchInput.hpp"
 #include "common/net/CoralVlad.hpp"
+#include "common/net/DescriptorModel.hpp"
 #include "common/net/NetConfig.hpp"
+#include "common/net/NetYaml.hpp"
 #include "common/net/Precision.hpp"
 #include "common/net/onednn/OnednnConv.hpp"
+#include "tests/unit/NetTestUtil.hpp"
 
 namespace coral {
 namespace {
@@ -135,6 +138,28 @@ TEST(OnednnConv, NetworkGivesTheSameDescriptors) {
     const torch::Tensor got = fast->forward(input);
     EXPECT_GT(net::MinRowCosine(got, want), 0.99999);
     EXPECT_LT(MaxDiff(got, want), 1e-4);
+}
+
+// ModelLoadOptions::warm_batches runs the network at batch sizes 1..N at load: the descriptors
+// of a warmed model are those of a cold one, and batches of every size still embed.
+TEST(OnednnConv, WarmUpLeavesDescriptorsAlone) {
+    const NetConfig config = test::TinyNetConfig();
+    const std::string yaml = NetConfigToYamlText(config);
+    ModelLoadOptions warm;
+    warm.warm_batches = 3;
+    auto cold_model = DescriptorModel::CreateUntrained(yaml, 5);
+    auto warm_model = DescriptorModel::CreateUntrained(yaml, 5, warm);
+    ASSERT_TRUE(cold_model.ok() && warm_model.ok());
+    std::vector<PlaceObservation> obs;
+    for (uint64_t i = 0; i < 4; ++i) obs.push_back(test::TinyObservation(config, 20 + i));
+    std::vector<const PlaceObservation*> batch;
+    for (const auto& o : obs) batch.push_back(&o);
+    auto a = (*cold_model)->Embed(batch);
+    auto b = (*warm_model)->Embed(batch);
+    ASSERT_TRUE(a.ok() && b.ok());
+    ASSERT_EQ(a->size(), 4u);
+    for (size_t i = 0; i < a->size(); ++i)
+        for (size_t k = 0; k < (*a)[i].size(); ++k) EXPECT_NEAR((*a)[i][k], (*b)[i][k], 1e-5);
 }
 
 }  // namespace

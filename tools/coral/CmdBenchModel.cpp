@@ -7,6 +7,7 @@
 
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -166,9 +167,15 @@ int Run(const Options& o) {
     const int64_t params = coral::net::CountParameters(*net);
     c10::InferenceMode guard;
     double flops = 0;
+    double first_ms = 0;  // the first pass at batch 1: oneDNN makes its primitives in it
     {
+        const coral::net::NetInput one = coral::net::RandomInput(config.value(), 1, 1);
         coral::net::FlopScope scope;
-        net->forward(coral::net::RandomInput(config.value(), 1, 1));
+        const auto start = std::chrono::steady_clock::now();
+        net->forward(one);
+        first_ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count();
         flops = scope.flops();
     }
     const coral::net::NetInput input = coral::net::RandomInput(config.value(), o.batch, 2);
@@ -194,6 +201,7 @@ int Run(const Options& o) {
                         {"parameters", params},
                         {"gflops_per_descriptor", flops / 1e9},
                         {"ms_per_descriptor", ms},
+                        {"first_pass_ms", first_ms},
                         {"gflops_per_s", flops / 1e9 / (ms / 1000.0)},
                         {"iterations", iters},
                         {"share_of_sgemm", flops / 1e9 / (ms / 1000.0) / sgemm.gflops},
@@ -212,6 +220,7 @@ int Run(const Options& o) {
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
                   << "ms / descriptor:     " << ms << "\n"
+                  << "first pass (batch 1): " << first_ms << " ms\n"
                   << "GFLOP/s:             " << flops / 1e9 / (ms / 1000.0) << " ("
                   << flops / 1e9 / (ms / 1000.0) / sgemm.gflops << " of SGEMM)\n"
                   << coral::net::SgemmLine(sgemm) << "\n";
