@@ -2,8 +2,8 @@
 
 #include <ATen/Parallel.h>
 
-#include <dnnl.hpp>
 #include <cstdint>
+#include <dnnl.hpp>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -106,16 +106,26 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
             plan->scratchpad = pd.scratchpad_desc();
             plan->kernel = kernel;
             plan->out_shape = {n, out, ho, wo};
-            // The fp32 fold, reordered (and for bf16 converted) once to the kernel's layout.
-            const dnnl::memory::desc plain({out, weight_.size(1), kh, kw}, dt::f32, tag::oihw);
-            dnnl::memory from(plain, Engine(), weight_.data_ptr());
-            plan->weights = dnnl::memory(pd.weights_desc(), Engine());
-            dnnl::stream& s = ThreadStream();
-            dnnl::reorder(from, plan->weights).execute(s, from, plan->weights);
-            plan->bias = dnnl::memory(bias_desc, Engine());
-            dnnl::memory bias_from(bias_desc, Engine(), bias_.data_ptr());
-            dnnl::reorder(bias_from, plan->bias).execute(s, bias_from, plan->bias);
-            s.wait();
+            // The fp32 fold, reordered (and for bf16 converted) once to the kernel's layout;
+            // shapes whose kernels want the same layout share one copy (the paper preset's
+            // weights are 148 MB at fp32).
+            for (const auto& [other_key, other] : plans_)
+                if (other && other->weights.get_desc() == pd.weights_desc()) {
+                    plan->weights = other->weights;
+                    plan->bias = other->bias;
+                    break;
+                }
+            if (!plan->weights) {
+                const dnnl::memory::desc plain({out, weight_.size(1), kh, kw}, dt::f32, tag::oihw);
+                dnnl::memory from(plain, Engine(), weight_.data_ptr());
+                plan->weights = dnnl::memory(pd.weights_desc(), Engine());
+                dnnl::stream& s = ThreadStream();
+                dnnl::reorder(from, plan->weights).execute(s, from, plan->weights);
+                plan->bias = dnnl::memory(bias_desc, Engine());
+                dnnl::memory bias_from(bias_desc, Engine(), bias_.data_ptr());
+                dnnl::reorder(bias_from, plan->bias).execute(s, bias_from, plan->bias);
+                s.wait();
+            }
         }
     } catch (const dnnl::error&) {
         plan.reset();  // no kernel for this shape: libtorch runs it
