@@ -17,7 +17,9 @@ torch::Tensor ReluInPlace(torch::Tensor y) {
 }
 
 // ConvBn's padding: kernel / 2 on both axes, as its constructor sets it.
-int64_t PaddingOf(const torch::nn::detail::ConvNdOptions<2>& o) { return o.kernel_size()->at(0) / 2; }
+int64_t PaddingOf(const torch::nn::detail::ConvNdOptions<2>& o) {
+    return o.kernel_size()->at(0) / 2;
+}
 
 void CountConv(const torch::nn::Conv2d& conv, const torch::Tensor& out) {
     if (!g_scope) return;
