@@ -44,6 +44,9 @@ TEST_P(OnednnConvShapes, EqualsLibtorchWithReluAndResidual) {
     const int64_t pad = p.kernel / 2;
     const torch::Tensor want =
         F::conv2d(x.contiguous(), w, F::Conv2dFuncOptions().bias(b).stride(p.stride).padding(pad));
+    if (net::OnednnConv(w, b, p.stride, pad, false).KernelFor(x).empty())
+        GTEST_SKIP() << "oneDNN has only its reference kernel for this shape on this CPU (it "
+                        "stays on libtorch's convolution)";
     for (const bool relu : {false, true}) {
         net::OnednnConv conv(w, b, p.stride, pad, relu);
         EXPECT_EQ(conv.KernelFor(x).rfind("ref", 0), std::string::npos) << conv.KernelFor(x);
@@ -104,6 +107,7 @@ TEST(OnednnConv, RunsFromSeveralThreadsAtOnce) {
     net::OnednnConv conv(w, b, 1, 1, true);
     const torch::Tensor x = Nhwc(torch::randn({2, 16, 20, 20}));
     const torch::Tensor want = conv.Run(x);
+    if (!want.defined()) GTEST_SKIP() << "oneDNN has no optimised kernel for this shape here";
     std::vector<std::thread> threads;
     std::atomic<int> bad{0};
     for (int t = 0; t < 4; ++t)
