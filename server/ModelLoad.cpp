@@ -1,8 +1,8 @@
 #include "server/ModelLoad.hpp"
 
 #include <spdlog/spdlog.h>
-#include <algorithm>
 
+#include <algorithm>
 #include <sstream>
 
 #include "common/net/Precision.hpp"

@@ -54,7 +54,7 @@ struct CoralVladImpl : torch::nn::Module {
     torch::Tensor forward(const NetInput& input);   // [B, descriptor_dim], unit norm, fp32
     torch::Tensor Features(const NetInput& input);  // the map NetVLAD aggregates, fp32
     // A stream input in `streams` format. The streams run in it from their inputs on; the visual
-    // features return to fp32 for the projection (grid sample), the pooled BEV features enter the
+    // features return to fp32 in the projection (Project), the pooled BEV features enter the
     // fusion convolutions in it, and NetVLAD and the MLP run in fp32 on the structural output.
     torch::Tensor ToStream(const torch::Tensor& t) const;
     // The projection layer on the visual stream's output: the BEV features the structural

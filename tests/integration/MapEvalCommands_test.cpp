@@ -251,6 +251,12 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
     out = RunCoral("bench-model --preset lite --precision fp16");
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
+    out = RunCoral("bench-model --preset lite --convolutions mkl");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--convolutions"), std::string::npos) << out.text;
+    out = RunCoral("bench-model --preset lite --no-fold --convolutions libtorch");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("no --no-fold"), std::string::npos) << out.text;
     out = RunCoral("build-map --index hnsw --model " + Model() + " --dataset " + Dataset() +
                    " --out " + File("bad-index.map"));
     EXPECT_NE(out.rc, 0);

@@ -6,6 +6,7 @@
 
 #include "common/net/BevGather.hpp"
 #include "common/net/Layers.hpp"
+#include "tests/unit/NetTestUtil.hpp"
 
 namespace coral {
 namespace {
@@ -25,10 +26,6 @@ Case RandomCase(int64_t batch, int64_t channels, int64_t height, int64_t width, 
     return c;
 }
 
-double MaxDiff(const torch::Tensor& a, const torch::Tensor& b) {
-    return (a.to(torch::kDouble) - b.to(torch::kDouble)).abs().max().item<double>();
-}
-
 TEST(NetBevGather, EqualsGridSampleTimesTheMask) {
     for (const bool channels_last : {false, true}) {
         const Case c = RandomCase(3, 32, 17, 23, 40, 30, 7);
@@ -37,7 +34,7 @@ TEST(NetBevGather, EqualsGridSampleTimesTheMask) {
         ASSERT_EQ(got.sizes(), want.sizes());
         EXPECT_EQ(got.is_contiguous(torch::MemoryFormat::ChannelsLast), channels_last);
         EXPECT_EQ(got.scalar_type(), torch::kFloat);
-        EXPECT_LT(MaxDiff(got, want), 1e-5) << "channels_last " << channels_last;
+        EXPECT_LT(test::MaxAbsDiff(got, want), 1e-5) << "channels_last " << channels_last;
         // Some cells sample the image and some do not: the comparison above is not all zeros.
         EXPECT_GT(want.abs().sum().item<double>(), 0.0);
         EXPECT_GT((want == 0).sum().item<int64_t>(), 0);
@@ -48,17 +45,17 @@ TEST(NetBevGather, TakesNhwcAndBf16Features) {
     const Case c = RandomCase(2, 8, 9, 12, 16, 16, 3);
     const torch::Tensor want = net::ProjectToBev(c.visual, c.grid, c.mask);
     const torch::Tensor nhwc = c.visual.contiguous(torch::MemoryFormat::ChannelsLast);
-    EXPECT_LT(MaxDiff(net::GatherToBev(nhwc, c.grid, c.mask, true), want), 1e-5);
+    EXPECT_LT(test::MaxAbsDiff(net::GatherToBev(nhwc, c.grid, c.mask, true), want), 1e-5);
     const torch::Tensor bf16 = c.visual.to(torch::kBFloat16);
     const torch::Tensor want_bf16 = net::ProjectToBev(bf16, c.grid, c.mask);  // fp32 of bf16
-    EXPECT_LT(MaxDiff(net::GatherToBev(bf16, c.grid, c.mask, true), want_bf16), 1e-5);
+    EXPECT_LT(test::MaxAbsDiff(net::GatherToBev(bf16, c.grid, c.mask, true), want_bf16), 1e-5);
 }
 
 TEST(NetBevGather, FractionalMaskScalesTheSample) {
     const Case c = RandomCase(1, 4, 6, 6, 5, 5, 11);
     const torch::Tensor mask = torch::rand({1, 1, 5, 5});
-    EXPECT_LT(MaxDiff(net::GatherToBev(c.visual, c.grid, mask, false),
-                      net::ProjectToBev(c.visual, c.grid, mask)),
+    EXPECT_LT(test::MaxAbsDiff(net::GatherToBev(c.visual, c.grid, mask, false),
+                               net::ProjectToBev(c.visual, c.grid, mask)),
               1e-5);
 }
 

@@ -28,10 +28,6 @@ torch::Tensor Nhwc(const torch::Tensor& t) {
     return t.contiguous(torch::MemoryFormat::ChannelsLast);
 }
 
-double MaxDiff(const torch::Tensor& a, const torch::Tensor& b) {
-    return (a.to(torch::kDouble) - b.to(torch::kDouble)).abs().max().item<double>();
-}
-
 class OnednnConvShapes : public ::testing::TestWithParam<Shape> {};
 
 TEST_P(OnednnConvShapes, EqualsLibtorchWithReluAndResidual) {
@@ -54,8 +50,8 @@ TEST_P(OnednnConvShapes, EqualsLibtorchWithReluAndResidual) {
         ASSERT_TRUE(got.defined());
         ASSERT_EQ(got.sizes(), want.sizes());
         EXPECT_TRUE(got.is_contiguous(torch::MemoryFormat::ChannelsLast));
-        EXPECT_LT(MaxDiff(got, relu ? torch::relu(want) : want), 1e-4) << "relu " << relu;
-        EXPECT_LT(MaxDiff(conv.Run(x), got), 1e-6);  // the plan is reused
+        EXPECT_LT(test::MaxAbsDiff(got, relu ? torch::relu(want) : want), 1e-4) << "relu " << relu;
+        EXPECT_LT(test::MaxAbsDiff(conv.Run(x), got), 1e-6);  // the plan is reused
     }
     // The residual forms: + acc, then ReLU or not (acc is written in place).
     net::OnednnConv conv(w, b, p.stride, pad, /*relu=*/false);
@@ -66,7 +62,7 @@ TEST_P(OnednnConvShapes, EqualsLibtorchWithReluAndResidual) {
         ASSERT_TRUE(got.defined());
         EXPECT_EQ(got.data_ptr(), acc.data_ptr());
         const torch::Tensor sum = want + skip;
-        EXPECT_LT(MaxDiff(got, relu_after ? torch::relu(sum) : sum), 1e-4);
+        EXPECT_LT(test::MaxAbsDiff(got, relu_after ? torch::relu(sum) : sum), 1e-4);
     }
     // bf16: oneDNN's bf16 kernels on weights converted from the fp32 fold.
     if (net::CpuHasAvx512Bf16()) {
@@ -74,7 +70,7 @@ TEST_P(OnednnConvShapes, EqualsLibtorchWithReluAndResidual) {
         ASSERT_TRUE(got.defined());
         EXPECT_EQ(got.scalar_type(), torch::kBFloat16);
         const double scale = want.abs().max().item<double>();
-        EXPECT_LT(MaxDiff(got, want), 0.02 * scale);
+        EXPECT_LT(test::MaxAbsDiff(got, want), 0.02 * scale);
     }
 }
 
@@ -114,7 +110,7 @@ TEST(OnednnConv, RunsFromSeveralThreadsAtOnce) {
         threads.emplace_back([&] {
             c10::InferenceMode g;
             for (int i = 0; i < 50; ++i)
-                if (MaxDiff(conv.Run(x), want) > 1e-6) ++bad;
+                if (test::MaxAbsDiff(conv.Run(x), want) > 1e-6) ++bad;
         });
     for (auto& t : threads) t.join();
     EXPECT_EQ(bad.load(), 0);
@@ -141,7 +137,7 @@ TEST(OnednnConv, NetworkGivesTheSameDescriptors) {
     const torch::Tensor want = reference->forward(input);
     const torch::Tensor got = fast->forward(input);
     EXPECT_GT(net::MinRowCosine(got, want), 0.99999);
-    EXPECT_LT(MaxDiff(got, want), 1e-4);
+    EXPECT_LT(test::MaxAbsDiff(got, want), 1e-4);
 }
 
 // ModelLoadOptions::warm_batches runs the network at batch sizes 1..N at load: the descriptors

@@ -1,11 +1,17 @@
 #pragma once
 // Tiny network configs and observations for the Net*/Train* tests (fast on 2 cores).
+#include <torch/torch.h>
 #include <opencv2/core.hpp>
 
 #include "common/elevation/Observation.hpp"
 #include "common/net/NetConfig.hpp"
 
 namespace coral::test {
+
+// The largest element-wise difference of two tensors of any dtypes, in double.
+inline double MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
+    return (a.to(torch::kDouble) - b.to(torch::kDouble)).abs().max().item<double>();
+}
 
 inline NetConfig TinyNetConfig(FusionVariant variant = FusionVariant::kConFour) {
     NetConfig c;

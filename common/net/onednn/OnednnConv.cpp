@@ -47,7 +47,8 @@ struct OnednnConv::Plan {
 
 OnednnConv::OnednnConv(const torch::Tensor& weight, const torch::Tensor& bias, int64_t stride,
                        int64_t padding, bool relu)
-    : weight_(weight.detach().to(torch::kFloat).contiguous()),
+    // OHWI in memory: the channels_last fold itself (ConvertFoldedConvs), not a second copy.
+    : weight_(weight.detach().to(torch::kFloat).contiguous(torch::MemoryFormat::ChannelsLast)),
       bias_(bias.detach().to(torch::kFloat).contiguous()),
       stride_(stride),
       padding_(padding),
@@ -116,7 +117,7 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
                     break;
                 }
             if (!plan->weights) {
-                const dnnl::memory::desc plain({out, weight_.size(1), kh, kw}, dt::f32, tag::oihw);
+                const dnnl::memory::desc plain({out, weight_.size(1), kh, kw}, dt::f32, tag::ohwi);
                 dnnl::memory from(plain, Engine(), weight_.data_ptr());
                 plan->weights = dnnl::memory(pd.weights_desc(), Engine());
                 dnnl::stream& s = ThreadStream();

@@ -44,7 +44,7 @@ class OnednnConv {
     using Key = std::tuple<int64_t, int64_t, int64_t, int, int>;  // N, H, W, dtype, Post
     std::shared_ptr<const Plan> PlanFor(const torch::Tensor& x, int post) const;
 
-    torch::Tensor weight_, bias_;  // fp32, contiguous OIHW / O
+    torch::Tensor weight_, bias_;  // fp32; [O, I, kh, kw] laid out OHWI (channels_last) / [O]
     int64_t stride_, padding_;
     bool relu_;
     mutable std::mutex mutex_;
