@@ -9,6 +9,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# No fused multiply-adds: the x86-64-v3 clones of the hot loops (common/core/CpuClones.hpp)
+# then compute the same numbers as the baseline x86-64 code, on every CPU.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+endif()
 
 option(CORAL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CORAL_BUILD_BENCH "Build the benchmark programs" ON)

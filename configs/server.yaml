@@ -46,7 +46,7 @@ sessions:
   max_per_participant: 8         # robot ids one DDS participant may publish for
   probation_s: 10                # when full, a newcomer displaces a session that answered no query
   timeout_s: 60
-  ingest_threads: 1
+  ingest_threads: 2              # a robot's scans on one thread, its camera frames on the other
   ingest_queue_per_robot: 32     # a robot publishing faster than integration drops its own oldest
   ingest_queue_per_thread: 64
   max_future_s: 86400            # scans and frames stamped further ahead of the server's clock are refused

@@ -10,8 +10,8 @@ class ElevationSource : public ObservationSource {
   public:
     explicit ElevationSource(const ObservationConfig& config) : builder_(config) {}
 
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                   TimestampNs stamp, const PoseCovariance* covariance) override {
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                   const PoseCovariance* covariance) override {
         std::optional<PoseCovariance> cov;
         if (covariance) cov = *covariance;
         return builder_.AddScan(cloud, T_world_lidar, stamp, cov);
@@ -19,6 +19,9 @@ class ElevationSource : public ObservationSource {
     Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                      const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) override {
         return builder_.SetCamera(image, intrinsics, T_lidar_camera, stamp);
+    }
+    cv::Mat PrepareCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics) const override {
+        return builder_.PrepareCamera(image, intrinsics);
     }
     Result<PlaceObservation> Build() const override { return builder_.Build(); }
     void Reset() override { builder_.Reset(); }

@@ -32,9 +32,19 @@ IngestPool::Task IngestPool::PopOldest(Lane& lane, const std::string& robot) {
     return task;
 }
 
-bool IngestPool::Post(const std::string& robot_id, std::function<void()> run,
-                      std::function<void()> on_drop) {
-    Lane& lane = *lanes_[std::hash<std::string>{}(robot_id) % lanes_.size()];
+namespace {
+// A robot's queue for one stream; robot ids never hold a NUL (DDS strings end at one).
+std::string QueueKey(const std::string& robot_id, int stream) {
+    if (stream == 0) return robot_id;
+    return robot_id + '\0' + std::to_string(stream);
+}
+}  // namespace
+
+bool IngestPool::Post(const std::string& robot, std::function<void()> run,
+                      std::function<void()> on_drop, int stream) {
+    const size_t first = std::hash<std::string>{}(robot) % lanes_.size();
+    Lane& lane = *lanes_[(first + static_cast<size_t>(std::max(0, stream))) % lanes_.size()];
+    const std::string robot_id = QueueKey(robot, stream);
     std::vector<Task> dropped;
     {
         std::lock_guard<std::mutex> lock(lane.mutex);

@@ -26,8 +26,11 @@ class IngestPool {
     // Queues `run` for the robot's thread. When the robot's queue (or the lane) is full, the
     // oldest task of that robot (or of the lane's longest queue) is dropped and its `on_drop`
     // runs instead, on the calling thread; returns false in that case.
-    bool Post(const std::string& robot_id, std::function<void()> run,
-              std::function<void()> on_drop);
+    // `stream`: a robot's streams (0 scans, 1 camera frames) each keep their order and their
+    // own queue; with two or more threads, streams 0 and 1 of a robot run on different
+    // threads, so that a frame is made ready while the scan beside it is integrated.
+    bool Post(const std::string& robot_id, std::function<void()> run, std::function<void()> on_drop,
+              int stream = 0);
     // Stops the threads after the queued tasks have run.
     void Stop();
     int64_t dropped() const { return dropped_.load(); }
@@ -42,8 +45,9 @@ class IngestPool {
     struct Lane {
         std::mutex mutex;
         std::condition_variable ready;
-        std::map<std::string, std::deque<Task>> robots;  // non-empty queues only
-        std::deque<std::string> turn;                    // robots with work, in serving order
+        // Keyed by robot id and stream (QueueKey); non-empty queues only.
+        std::map<std::string, std::deque<Task>> robots;
+        std::deque<std::string> turn;  // queues with work, in serving order
         size_t total = 0;
         bool stop = false;
         std::thread thread;

@@ -16,10 +16,16 @@ class ObservationSource {
   public:
     virtual ~ObservationSource() = default;
     // Scans must come with increasing stamps; a rejected scan leaves the state unchanged.
-    virtual Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+    virtual Status AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
                            TimestampNs stamp, const PoseCovariance* covariance) = 0;
     virtual Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                              const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) = 0;
+    // The frame SetCamera will keep (the production source downscales it to the network's
+    // input size). Stateless: the session runs it outside its lock, beside a scan's integration.
+    virtual cv::Mat PrepareCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics) const {
+        (void)intrinsics;
+        return image;
+    }
     // NOT_READY while there is nothing to describe yet.
     virtual Result<PlaceObservation> Build() const = 0;
     // Forgets every scan and the camera frame (a robot that restarted its clock).

@@ -124,7 +124,7 @@ struct Server::Impl {
     // waiters learn of a refusal through MarkLost.
     void OnScan(const msg::ScanWithPose& m, Session& session, TimestampNs stamp) {
         auto scan = ScanFromMsg(m);
-        Status added = scan.ok() ? session.AddScan(scan->cloud, scan->T_world_lidar, scan->stamp,
+        Status added = scan.ok() ? session.AddScan(scan->points(), scan->T_world_lidar, scan->stamp,
                                                    scan->covariance ? &*scan->covariance : nullptr)
                                  : scan.status();
         if (!scan.ok()) session.MarkLost(true, stamp, scan.status());
@@ -217,7 +217,8 @@ struct Server::Impl {
                                   Status::Overloaded("the server's ingest queue for this robot "
                                                      "was full"));
                 recognizer->Wake();
-            });
+            },
+            is_scan ? 0 : 1);
     }
 
     void OnRecognizeRequest(const msg::RecognizeRequest& m, const dds::SampleInfo& info) {

@@ -14,11 +14,18 @@ Session::Session(std::string robot_id, std::string owner, std::unique_ptr<Observ
       owner_(std::move(owner)),
       last_seen_(created_) {}
 
-Status Session::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                        TimestampNs stamp, const PoseCovariance* covariance) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    Status status = AdmitStamp(stamp, stats_.last_scan_stamp, "scan");
+Status Session::AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                        const PoseCovariance* covariance) {
+    // The integration holds only the source's lock: the DDS threads read owner() and the
+    // stamps (mutex_) for every message of every robot, and must not wait for it.
+    std::lock_guard<std::mutex> source_lock(source_mutex_);
+    Status status;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        status = AdmitStamp(stamp, stats_.last_scan_stamp, "scan");
+    }
     if (status.ok()) status = source_->AddScan(cloud, T_world_lidar, stamp, covariance);
+    std::lock_guard<std::mutex> lock(mutex_);
     if (status.ok()) {
         ++stats_.scans;
         stats_.last_scan_stamp = std::max(stats_.last_scan_stamp, stamp);
@@ -33,9 +40,16 @@ Status Session::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_worl
 
 Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                           const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
+    // The downscale to the network's input outside the locks, beside a scan's integration.
+    const cv::Mat prepared = source_->PrepareCamera(image, intrinsics);
+    std::lock_guard<std::mutex> source_lock(source_mutex_);
+    Status status;
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        status = AdmitStamp(stamp, stats_.last_camera_stamp, "camera frame");
+    }
+    if (status.ok()) status = source_->SetCamera(prepared, intrinsics, T_lidar_camera, stamp);
     std::lock_guard<std::mutex> lock(mutex_);
-    Status status = AdmitStamp(stamp, stats_.last_camera_stamp, "camera frame");
-    if (status.ok()) status = source_->SetCamera(image, intrinsics, T_lidar_camera, stamp);
     if (status.ok()) {
         ++stats_.cameras;
         stats_.last_camera_stamp = std::max(stats_.last_camera_stamp, stamp);
@@ -124,8 +138,11 @@ void Session::MarkQueried() {
 }
 
 Result<PlaceObservation> Session::Build() const {
+    Result<PlaceObservation> obs = [&] {
+        std::lock_guard<std::mutex> source_lock(source_mutex_);
+        return source_->Build();
+    }();
     std::lock_guard<std::mutex> lock(mutex_);
-    Result<PlaceObservation> obs = source_->Build();
     if (!obs.ok() && !stats_.last_error.empty()) {
         return Status(obs.status().code(), obs.status().message() + " (" + stats_.last_error + ")");
     }

@@ -49,8 +49,8 @@ class Session {
             StampRules rules = {});
 
     const std::string& robot_id() const { return robot_id_; }
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                   TimestampNs stamp, const PoseCovariance* covariance);
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                   const PoseCovariance* covariance);
     Status SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                      const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
     // A scan (or camera frame) with this stamp will never be integrated: dropped by a full
@@ -79,13 +79,17 @@ class Session {
     };
     SyncCheck CheckOne(const char* what, TimestampNs min, TimestampNs integrated,
                        const Lost& lost) const;
-    // BAD_INPUT for a stamp the rules refuse; restarts the session on a jump back (mutex_ held).
+    // BAD_INPUT for a stamp the rules refuse; restarts the session on a jump back (both
+    // source_mutex_ and mutex_ held).
     Status AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what);
 
     const std::string robot_id_;
     const SteadyClock::time_point created_;
     std::unique_ptr<ObservationSource> source_;
     const StampRules rules_;
+    // Lock order: source_mutex_ (the observation source: integration, camera, Build) before
+    // mutex_ (everything else, never held while a scan is integrated).
+    mutable std::mutex source_mutex_;
     mutable std::mutex mutex_;
     std::string owner_;
     SessionStats stats_;

@@ -16,6 +16,25 @@ struct LidarPoint {
 };
 using LidarCloud = std::vector<LidarPoint>;
 
+// Points read in place, not owned: a LidarCloud, or a buffer laid out as LidarPoint (a scan
+// message's data, integrated without a copy). The points must outlive the view.
+class PointView {
+  public:
+    PointView() = default;
+    PointView(const LidarCloud& cloud) : data_(cloud.data()), size_(cloud.size()) {}  // NOLINT
+    PointView(const LidarPoint* data, size_t size) : data_(data), size_(size) {}
+    size_t size() const { return size_; }
+    bool empty() const { return size_ == 0; }
+    const LidarPoint& operator[](size_t i) const { return data_[i]; }
+    const LidarPoint& front() const { return data_[0]; }
+    const LidarPoint* begin() const { return data_; }
+    const LidarPoint* end() const { return data_ + size_; }
+
+  private:
+    const LidarPoint* data_ = nullptr;
+    size_t size_ = 0;
+};
+
 // Nanoseconds since the epoch of the data's clock.
 using TimestampNs = int64_t;
 

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/core/CpuClones.hpp"
 #include "common/elevation/SensorModel.hpp"
 
 namespace coral {
@@ -68,21 +69,12 @@ int ElevationMap::NumObservedCells() const {
     return n;
 }
 
-const ElevationCell* ElevationMap::CellAt(double x_world, double y_world) const {
-    const double inv = 1.0 / config_.cell_size_m;
-    const long lx = static_cast<long>(std::floor(x_world * inv)) - origin_x_;
-    const long ly = static_cast<long>(std::floor(y_world * inv)) - origin_y_;
-    if (lx < 0 || ly < 0 || lx >= config_.size_cells || ly >= config_.size_cells) return nullptr;
-    const ElevationCell& c = cells_[StorageIndex(static_cast<int>(lx), static_cast<int>(ly))];
-    return c.count > 0 ? &c : nullptr;
-}
-
 Eigen::Vector2d ElevationMap::CellCentreAt(double x_world, double y_world) const {
     const double r = config_.cell_size_m;
     return {(std::floor(x_world / r) + 0.5) * r, (std::floor(y_world / r) + 0.5) * r};
 }
 
-Status ElevationMap::CheckInput(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+Status ElevationMap::CheckInput(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
                                 TimestampNs stamp, const std::optional<PoseCovariance>& covariance,
                                 std::string& reset_reason) const {
     const Eigen::Matrix4d& M = T_world_lidar.matrix();
@@ -124,8 +116,7 @@ Status ElevationMap::CheckInput(const LidarCloud& cloud, const Eigen::Isometry3d
     return Status::Ok();
 }
 
-Result<ScanReport> ElevationMap::Integrate(const LidarCloud& cloud,
-                                           const Eigen::Isometry3d& T_world_lidar,
+Result<ScanReport> ElevationMap::Integrate(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
                                            TimestampNs stamp,
                                            const std::optional<PoseCovariance>& covariance) {
     ScanReport report;
@@ -149,7 +140,7 @@ Result<ScanReport> ElevationMap::Integrate(const LidarCloud& cloud,
     return report;
 }
 
-void ElevationMap::MotionUpdate(double distance_m, ScanReport& report) {
+CORAL_CPU_CLONES void ElevationMap::MotionUpdate(double distance_m, ScanReport& report) {
     const float add = static_cast<float>(distance_m * config_.motion_variance_per_m);
     if (!(add > 0.f)) return;
     const float max_var = static_cast<float>(config_.max_variance_m2);
@@ -201,9 +192,10 @@ void ElevationMap::Recentre(const Eigen::Vector3d& p_world) {
     }
 }
 
-void ElevationMap::Fuse(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                        TimestampNs stamp, const std::optional<PoseCovariance>& covariance,
-                        ScanReport& report) {
+CORAL_CPU_CLONES void ElevationMap::Fuse(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
+                                         TimestampNs stamp,
+                                         const std::optional<PoseCovariance>& covariance,
+                                         ScanReport& report) {
     const int n = config_.size_cells;
     const float res = static_cast<float>(config_.cell_size_m);
     const float inv_res = 1.f / res;

@@ -4,6 +4,7 @@
 // variance model (SensorModel.hpp) and the Mahalanobis-gated update of Eq. 2; ray tracing clears
 // cells left by moving objects; a motion update grows variance with travelled distance.
 #include <Eigen/Geometry>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -80,14 +81,23 @@ class ElevationMap {
     // given, is the pose's (x y z roll pitch yaw, small world-frame rotations). Rejects bad
     // input and non-increasing stamps with BAD_INPUT; resets the map on a pose jump or a stamp
     // far in the past (report.map_reset, report.reset_reason).
-    Result<ScanReport> Integrate(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+    Result<ScanReport> Integrate(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
                                  TimestampNs stamp,
                                  const std::optional<PoseCovariance>& covariance = std::nullopt);
 
     void Reset();
 
     // The cell containing world point (x, y); nullptr outside the grid or when empty.
-    const ElevationCell* CellAt(double x_world, double y_world) const;
+    // Inline: the window images look up every map cell under each window cell.
+    const ElevationCell* CellAt(double x_world, double y_world) const {
+        const double inv = 1.0 / config_.cell_size_m;
+        const long lx = static_cast<long>(std::floor(x_world * inv)) - origin_x_;
+        const long ly = static_cast<long>(std::floor(y_world * inv)) - origin_y_;
+        if (lx < 0 || ly < 0 || lx >= config_.size_cells || ly >= config_.size_cells)
+            return nullptr;
+        const ElevationCell& c = cells_[StorageIndex(static_cast<int>(lx), static_cast<int>(ly))];
+        return c.count > 0 ? &c : nullptr;
+    }
     // World x, y of the centre of the cell containing (x, y).
     Eigen::Vector2d CellCentreAt(double x_world, double y_world) const;
 
@@ -120,14 +130,15 @@ class ElevationMap {
         if (sy >= config_.size_cells) sy -= config_.size_cells;
         return sy * config_.size_cells + sx;
     }
-    Status CheckInput(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                      TimestampNs stamp, const std::optional<PoseCovariance>& covariance,
+    Status CheckInput(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                      const std::optional<PoseCovariance>& covariance,
                       std::string& reset_reason) const;
     void Recentre(const Eigen::Vector3d& p_world);
+    // The per-point and per-cell loops are built for two CPU levels (CORAL_CPU_CLONES on their
+    // definitions, common/core/CpuClones.hpp).
     void MotionUpdate(double distance_m, ScanReport& report);
-    void RayTrace(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                  ScanReport& report);
-    void Fuse(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+    void RayTrace(PointView cloud, const Eigen::Isometry3d& T_world_lidar, ScanReport& report);
+    void Fuse(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
               const std::optional<PoseCovariance>& covariance, ScanReport& report);
 
     ElevationMapConfig config_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace coral {
 
@@ -20,6 +21,11 @@ Status ObservationConfig::Validate() const {
     if (!st.ok()) return st;
     st = image.Validate();
     if (!st.ok()) return st;
+    if ((camera_width == 0) != (camera_height == 0) || camera_width < 0 || camera_height < 0 ||
+        camera_width > 4096 || camera_height > 4096)
+        return Status::BadInput(
+            "elevation config: camera_width and camera_height are both 0 (frames kept as sent) "
+            "or both in 1..4096");
     const double reach = WindowReach(image);
     const double map_half = 0.5 * map.size_cells * map.cell_size_m - map.cell_size_m;
     if (reach > map_half)
@@ -44,7 +50,7 @@ void ObservationConfig::GrowMapToWindow() {
 ObservationBuilder::ObservationBuilder(const ObservationConfig& config)
     : config_(config), map_((ThrowIfError(config.Validate()), config.map)) {}
 
-Status ObservationBuilder::AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
+Status ObservationBuilder::AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
                                    TimestampNs stamp,
                                    const std::optional<PoseCovariance>& covariance) {
     Result<ScanReport> report = map_.Integrate(cloud, T_world_lidar, stamp, covariance);
@@ -53,11 +59,29 @@ Status ObservationBuilder::AddScan(const LidarCloud& cloud, const Eigen::Isometr
     return Status::Ok();
 }
 
+bool ObservationBuilder::DownscalesCamera() const {
+    return config_.camera_width > 0 && config_.camera_height > 0;
+}
+
+cv::Mat ObservationBuilder::PrepareCamera(const cv::Mat& image_bgr,
+                                          const CameraIntrinsics& intrinsics) const {
+    if (!DownscalesCamera() || image_bgr.empty() || image_bgr.type() != CV_8UC3 ||
+        image_bgr.cols != intrinsics.width || image_bgr.rows != intrinsics.height)
+        return image_bgr;
+    const cv::Size size(config_.camera_width, config_.camera_height);
+    if (image_bgr.size() == size) return image_bgr;
+    cv::Mat out;
+    cv::resize(image_bgr, out, size, 0, 0, cv::INTER_AREA);
+    return out;
+}
+
 Status ObservationBuilder::SetCamera(const cv::Mat& image_bgr, const CameraIntrinsics& intrinsics,
                                      const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
     if (image_bgr.empty() || image_bgr.type() != CV_8UC3)
         return Status::BadInput("camera image must be a non-empty 8-bit 3-channel (BGR) image");
-    if (image_bgr.cols != intrinsics.width || image_bgr.rows != intrinsics.height)
+    const bool prepared = DownscalesCamera() && image_bgr.cols == config_.camera_width &&
+                          image_bgr.rows == config_.camera_height;
+    if (!prepared && (image_bgr.cols != intrinsics.width || image_bgr.rows != intrinsics.height))
         return Status::BadInput("camera image is " + std::to_string(image_bgr.cols) + "x" +
                                 std::to_string(image_bgr.rows) + " but the intrinsics say " +
                                 std::to_string(intrinsics.width) + "x" +
@@ -67,7 +91,7 @@ Status ObservationBuilder::SetCamera(const cv::Mat& image_bgr, const CameraIntri
         return Status::BadInput("camera intrinsics need finite K with fx, fy > 0");
     if (!T_lidar_camera.matrix().allFinite())
         return Status::BadInput("LiDAR-camera extrinsics have non-finite values");
-    image_ = image_bgr;
+    image_ = PrepareCamera(image_bgr, intrinsics);
     intrinsics_ = intrinsics;
     T_lidar_camera_ = T_lidar_camera;
     camera_stamp_ = stamp;

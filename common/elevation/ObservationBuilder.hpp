@@ -17,6 +17,10 @@ struct ObservationConfig {
     ElevationMapConfig map;
     ElevationImageConfig image;
     bool geometry = true;  // also build PlaceObservation::geometry (for registration)
+    // The network's camera input size: a frame is downscaled to it (INTER_AREA, as the network's
+    // preprocessing does) when it is set, so that a query does not pay for it. 0 = kept as sent.
+    int camera_width = 0;
+    int camera_height = 0;
 
     // Also checks that the map holds the image window at any heading.
     Status Validate() const;
@@ -33,12 +37,17 @@ class ObservationBuilder {
 
     // Fuses a scan (LiDAR frame) at T_world_lidar. BAD_INPUT for malformed input or a stamp not
     // after the last; a pose jump resets the map (see last_report().reset_reason).
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                   TimestampNs stamp,
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
                    const std::optional<PoseCovariance>& covariance = std::nullopt);
-    // Latest camera frame (BGR8, size must match the intrinsics). The image is shared, not copied.
+    // Latest camera frame (BGR8, size must match the intrinsics, or be the config's camera size
+    // when it came from PrepareCamera). Kept as it is (shared, not copied) unless the config
+    // asks for a camera size, which it is then downscaled to.
     Status SetCamera(const cv::Mat& image_bgr, const CameraIntrinsics& intrinsics,
                      const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp);
+    // The frame SetCamera would keep: downscaled to the config's camera size when it has the
+    // intrinsics' size and is BGR8, else returned as it is (SetCamera then judges it). Touches
+    // no state, so a caller may run it outside the lock that guards the builder.
+    cv::Mat PrepareCamera(const cv::Mat& image_bgr, const CameraIntrinsics& intrinsics) const;
     void ClearCamera();
     // Elevation image at the last scan's pose, the latest camera frame and the projection grid
     // (all masked without a camera). NOT_READY before the first scan.
@@ -52,6 +61,8 @@ class ObservationBuilder {
     TimestampNs camera_stamp() const { return camera_stamp_; }
 
   private:
+    bool DownscalesCamera() const;
+
     ObservationConfig config_;
     ElevationMap map_;
     ScanReport last_report_;

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/core/CpuClones.hpp"
 #include "common/elevation/ElevationMap.hpp"
 
 namespace coral {
@@ -35,8 +36,9 @@ inline float FastAtan2(float y, float x) {
 
 }  // namespace
 
-void ElevationMap::RayTrace(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                            ScanReport& report) {
+CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
+                                             const Eigen::Isometry3d& T_world_lidar,
+                                             ScanReport& report) {
     const int n = config_.size_cells;
     const float res = static_cast<float>(config_.cell_size_m);
     const float inv_res = 1.f / res;

@@ -55,6 +55,10 @@ ObservationConfig ObservationConfigForModel(ObservationConfig config, const Mode
     config.image.cols = info.elevation_cols;
     config.image.cell_size_m = info.elevation_cell_size_m;
     config.image.forward = info.elevation_forward;
+    // Frames are downscaled to the network's input once, when they arrive (the same INTER_AREA
+    // as the network's preprocessing, which then has nothing left to do).
+    config.camera_width = info.image_width;
+    config.camera_height = info.image_height;
     config.GrowMapToWindow();  // a wide model window needs a larger map than the default
     return config;
 }

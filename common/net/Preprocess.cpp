@@ -26,9 +26,10 @@ Result<PreparedSample> Prepare(const PlaceObservation& obs, const NetConfig& c) 
             return Status::BadInput("projection grid must be " + std::to_string(rows) + "x" +
                                     std::to_string(cols) + " with " + std::to_string(2 * cells) +
                                     " coordinates and " + std::to_string(cells) + " mask values");
-        cv::Mat resized;
-        cv::resize(obs.image, resized, cv::Size(c.image_width, c.image_height), 0, 0,
-                   cv::INTER_AREA);
+        // Already at the input size when the observation builder downscaled it on arrival.
+        const cv::Size size(c.image_width, c.image_height);
+        cv::Mat resized = obs.image;
+        if (obs.image.size() != size) cv::resize(obs.image, resized, size, 0, 0, cv::INTER_AREA);
         cv::cvtColor(resized, s.image_rgb, cv::COLOR_BGR2RGB);
         s.grid_xy = p.grid_xy;
         s.mask = p.mask;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "common/core/FastFloor.hpp"
 #include "common/registration/PhaseCorrelation.hpp"
 
 namespace coral {
@@ -43,7 +44,7 @@ const PolarTaps& TapsFor(int rows, int cols, const CoarseOptions& o) {
             const double phi = M_PI * a / t.angles;
             const double fu = rho * std::sin(phi), fv = rho * std::cos(phi) * rows / cols;
             const double u = fu < 0 ? fu + cols : fu, v = fv < 0 ? fv + rows : fv;
-            const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+            const int u0 = FloorTo(u), v0 = FloorTo(v);
             const double du = u - u0, dv = v - v0;
             const int us[2] = {wrap(u0, cols), wrap(u0 + 1, cols)};
             const int vs[2] = {wrap(v0, rows), wrap(v0 + 1, rows)};

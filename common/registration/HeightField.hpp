@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "common/core/FastFloor.hpp"
 #include "common/elevation/ElevationImage.hpp"
 
 namespace coral {
@@ -58,7 +59,7 @@ class HeightField {
 // Inline: the refinement's inner loops call these for every query cell of every iteration.
 inline bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
     const Eigen::Vector2d cr = ToCell(p);
-    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
+    const int c0 = FloorTo(cr.x()), r0 = FloorTo(cr.y());
     if (c0 < 0 || r0 < 0 || c0 + 1 >= heights_.cols || r0 + 1 >= heights_.rows) return false;
     if (!valid(r0, c0) || !valid(r0, c0 + 1) || !valid(r0 + 1, c0) || !valid(r0 + 1, c0 + 1))
         return false;
@@ -71,7 +72,7 @@ inline bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
 inline bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
                                             Eigen::Vector2d& grad) const {
     const Eigen::Vector2d cr = ToCell(p);
-    const int c0 = static_cast<int>(std::floor(cr.x())), r0 = static_cast<int>(std::floor(cr.y()));
+    const int c0 = FloorTo(cr.x()), r0 = FloorTo(cr.y());
     const int cols = heights_.cols;
     if (cells_.empty()) return false;
     if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;

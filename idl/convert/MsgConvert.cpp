@@ -1,6 +1,8 @@
 #include "idl/convert/MsgConvert.hpp"
 
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstring>
 
 namespace coral::msgconv {
@@ -320,6 +322,26 @@ Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg) {
         pt.z = static_cast<float>(ReadScalar(p + fz.offset, fz.type));
         pt.intensity = has_i ? static_cast<float>(ReadScalar(p + fi.offset, fi.type)) : 0.f;
     });
+}
+
+Result<std::optional<PointView>> CloudViewOfMsg(const sensor_msgs::msg::PointCloud2& msg) {
+    static_assert(sizeof(LidarPoint) == 16 && offsetof(LidarPoint, intensity) == 12,
+                  "LidarPoint must be 4 packed floats");
+    constexpr bool kLittleEndianHost = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
+    Result<CloudLayout> layout = CloudLayoutOf(msg);
+    if (!layout.ok()) return layout.status();
+    const CloudLayout::Field fx = layout->x, fy = layout->y, fz = layout->z, fi = layout->i;
+    const uint64_t points = uint64_t{msg.width()} * msg.height();
+    const uint8_t* data = msg.data().data();
+    const bool packed = msg.point_step() == sizeof(LidarPoint) &&
+                        (msg.height() <= 1 || msg.row_step() == msg.width() * sizeof(LidarPoint));
+    const bool fields = fx.offset == 0 && fx.type == kFloat32 && fy.offset == 4 &&
+                        fy.type == kFloat32 && fz.offset == 8 && fz.type == kFloat32 &&
+                        fi.offset == 12 && fi.type == kFloat32;
+    const bool aligned = reinterpret_cast<uintptr_t>(data) % alignof(LidarPoint) == 0;
+    if (!packed || !fields || !aligned || !kLittleEndianHost) return std::optional<PointView>{};
+    return std::optional<PointView>(
+        PointView(reinterpret_cast<const LidarPoint*>(data), static_cast<size_t>(points)));
 }
 
 void CloudToMsg(const LidarCloud& cloud, sensor_msgs::msg::PointCloud2& msg) {

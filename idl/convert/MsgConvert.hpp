@@ -3,6 +3,7 @@
 // CameraIntrinsics, Eigen poses). Every *FromMsg validates and names the first problem found;
 // this is the single place where untrusted message contents are checked.
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "common/core/Status.hpp"
@@ -36,6 +37,13 @@ int BytesPerPixel(const std::string& encoding);
 // ---- point clouds: x, y, z as FLOAT32 or FLOAT64 in any order and offset, point_step with
 // padding, optional intensity (any numeric type; missing = 0). Non-finite points are skipped.
 Result<LidarCloud> CloudFromMsg(const sensor_msgs::msg::PointCloud2& msg);
+// The cloud's points in place, without a copy, when its layout is LidarPoint's (x, y, z,
+// intensity FLOAT32 at offsets 0, 4, 8, 12, point_step 16, rows back to back, little-endian
+// host): a 120,000-point scan then costs no 1.9 MB copy. nullopt for any other layout
+// (CloudFromMsg converts those); BAD_INPUT as CloudFromMsg for a malformed one. Unlike
+// CloudFromMsg the view keeps non-finite points (the elevation map skips them). Valid while
+// `msg` lives and is not changed.
+Result<std::optional<PointView>> CloudViewOfMsg(const sensor_msgs::msg::PointCloud2& msg);
 // The layout checks of CloudFromMsg without reading points (fields, steps, data length, point
 // count). Cheap; run before queueing.
 Status CheckCloudMsg(const sensor_msgs::msg::PointCloud2& msg);

@@ -1,5 +1,7 @@
 #include "server/dds/Convert.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "idl/convert/MsgConvert.hpp"
@@ -78,10 +80,20 @@ Result<ScanInput> ScanFromMsg(const coral::msg::ScanWithPose& msg) {
         for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = msg.pose_covariance()[i];
         in.covariance = cov;
     }
-    auto cloud = msgconv::CloudFromMsg(msg.cloud());  // checks the layout (CheckCloudMsg)
-    if (!cloud.ok()) return cloud.status();
-    if (cloud->empty()) return Status::BadInput("scan has no finite points");
-    in.cloud = std::move(cloud).value();
+    // The usual layout is read in place; others are converted (both check it, CheckCloudMsg).
+    auto view = msgconv::CloudViewOfMsg(msg.cloud());
+    if (!view.ok()) return view.status();
+    in.in_message = *view;
+    if (!in.in_message) {
+        auto cloud = msgconv::CloudFromMsg(msg.cloud());
+        if (!cloud.ok()) return cloud.status();
+        in.converted = std::move(cloud).value();
+    }
+    const PointView points = in.points();
+    const bool any_finite = std::any_of(points.begin(), points.end(), [](const LidarPoint& p) {
+        return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    });
+    if (!any_finite) return Status::BadInput("scan has no finite points");
     return in;
 }
 

@@ -11,7 +11,11 @@ namespace coral::server {
 
 struct ScanInput {
     std::string robot_id;
-    LidarCloud cloud;
+    // The points to integrate: in the message's own buffer when its layout allows
+    // (msgconv::CloudViewOfMsg; valid while the message lives), else converted.
+    std::optional<PointView> in_message;
+    LidarCloud converted;
+    PointView points() const { return in_message ? *in_message : PointView(converted); }
     Eigen::Isometry3d T_world_lidar = Eigen::Isometry3d::Identity();
     TimestampNs stamp = 0;
     std::optional<PoseCovariance> covariance;

@@ -14,8 +14,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (scan.ok()) {
         fuzz::Expect(checked.ok(), "ScanFromMsg accepts what CheckScanMsg refuses");
         const auto& cloud = m.cloud();
-        fuzz::Expect(scan->cloud.size() <= uint64_t(cloud.width()) * cloud.height(),
+        const PointView points = scan->points();
+        fuzz::Expect(points.size() <= uint64_t(cloud.width()) * cloud.height(),
                      "more points converted than the cloud declares");
+        // Every point readable, whether in the message's buffer or converted (ASan checks).
+        float sum = 0.f;
+        for (const LidarPoint& p : points) sum += p.x + p.y + p.z + p.intensity;
+        volatile float sink = sum;
+        (void)sink;
     }
     return 0;
 }

@@ -47,7 +47,7 @@ constexpr int kDomain = 66;
 class HookedSource : public testing::PoseOnlySource {
   public:
     static inline std::atomic<int> delay_ms{0};
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T, TimestampNs stamp,
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T, TimestampNs stamp,
                    const PoseCovariance* cov) override {
         if (!cloud.empty() && cloud[0].x == 666.f) throw std::runtime_error("poisoned scan");
         if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms.load()));

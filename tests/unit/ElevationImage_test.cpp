@@ -49,7 +49,8 @@ TEST(ElevationImage, CutInTheGravityAlignedHeadingFrame) {
     const Eigen::Vector3d p_lidar = T.inverse() * p_world;
     ElevationMap map(NoRayConfig());
     ASSERT_TRUE(
-        map.Integrate({{float(p_lidar.x()), float(p_lidar.y()), float(p_lidar.z()), 0.f}}, T, 1)
+        map.Integrate(LidarCloud{{float(p_lidar.x()), float(p_lidar.y()), float(p_lidar.z()), 0.f}},
+                      T, 1)
             .ok());
     ElevationImageConfig cfg;
     cfg.fill_unobserved = false;
@@ -70,7 +71,8 @@ TEST(ElevationImage, MeanFillFromObservedNeighbours) {
     const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
     // Two returns: window cells (59, 40) at -1.0 m and (61, 40) at -0.5 m (x = 10.25, 9.25).
     ASSERT_TRUE(
-        map.Integrate({{10.25f, -0.25f, -1.0f, 0.f}, {9.25f, -0.25f, -0.5f, 0.f}}, I, 1).ok());
+        map.Integrate(LidarCloud{{10.25f, -0.25f, -1.0f, 0.f}, {9.25f, -0.25f, -0.5f, 0.f}}, I, 1)
+            .ok());
     ElevationImageConfig cfg;
     const ElevationImage img = BuildElevationImage(map, I, cfg);
     EXPECT_EQ(cv::countNonZero(img.valid), 15);  // 2 observed + 13 filled (3x5 block)
@@ -89,7 +91,8 @@ TEST(ElevationImage, CoarseWindowCellTakesTheHighestMapCellItCovers) {
     ElevationMap map(NoRayConfig());
     const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
     ASSERT_TRUE(
-        map.Integrate({{10.25f, -0.25f, -1.0f, 0.f}, {10.75f, -0.75f, -0.5f, 0.f}}, I, 1).ok());
+        map.Integrate(LidarCloud{{10.25f, -0.25f, -1.0f, 0.f}, {10.75f, -0.75f, -0.5f, 0.f}}, I, 1)
+            .ok());
     ElevationImageConfig cfg;
     cfg.cell_size_m = 1.0;
     cfg.fill_unobserved = false;

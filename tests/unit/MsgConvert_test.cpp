@@ -302,6 +302,51 @@ TEST(CloudConvert, NonFinitePointsAreSkipped) {
     EXPECT_EQ(back->size(), 4u);
 }
 
+TEST(CloudConvert, TheUsualLayoutIsViewedInPlace) {
+    auto cloud = MakeCloud(50);
+    cloud[3].z = std::numeric_limits<float>::quiet_NaN();
+    sensor_msgs::msg::PointCloud2 msg;
+    CloudToMsg(cloud, msg);
+    auto view = msgconv::CloudViewOfMsg(msg);
+    ASSERT_TRUE(view.ok()) << view.status().ToString();
+    ASSERT_TRUE(view->has_value());
+    const PointView points = **view;
+    ASSERT_EQ(points.size(), cloud.size());  // non-finite points stay (the map skips them)
+    EXPECT_EQ(static_cast<const void*>(points.begin()), msg.data().data());  // no copy
+    for (size_t i = 0; i < cloud.size(); ++i) {
+        if (i == 3) continue;
+        EXPECT_EQ(points[i].x, cloud[i].x);
+        EXPECT_EQ(points[i].y, cloud[i].y);
+        EXPECT_EQ(points[i].z, cloud[i].z);
+        EXPECT_EQ(points[i].intensity, cloud[i].intensity);
+    }
+}
+
+TEST(CloudConvert, OtherLayoutsAreNotViewedAndMalformedOnesAreRefused) {
+    // PCL's padded XYZI (point_step 32): converted, not viewed.
+    pcl::PointCloud<pcl::PointXYZI> pcl_cloud;
+    for (int i = 0; i < 10; ++i) pcl_cloud.push_back(pcl::PointXYZI(float(i)));
+    sensor_msgs::msg::PointCloud2 padded;
+    client::PackCloud(pcl_cloud, padded);
+    auto view = msgconv::CloudViewOfMsg(padded);
+    ASSERT_TRUE(view.ok());
+    EXPECT_FALSE(view->has_value());
+    // Fields in another order: not viewed either.
+    sensor_msgs::msg::PointCloud2 msg;
+    CloudToMsg(MakeCloud(4), msg);
+    auto fields = msg.fields();
+    std::swap(fields[0].name(), fields[1].name());
+    msg.fields(fields);
+    view = msgconv::CloudViewOfMsg(msg);
+    ASSERT_TRUE(view.ok());
+    EXPECT_FALSE(view->has_value());
+    // Data shorter than declared: the same refusal as the conversion.
+    CloudToMsg(MakeCloud(4), msg);
+    msg.data().resize(msg.data().size() - 1);
+    EXPECT_EQ(msgconv::CloudViewOfMsg(msg).status().code(), StatusCode::kBadInput);
+    EXPECT_EQ(CloudFromMsg(msg).status().code(), StatusCode::kBadInput);
+}
+
 TEST(CloudConvert, RejectsMissingXYZ) {
     sensor_msgs::msg::PointCloud2 msg;
     CloudToMsg(MakeCloud(3), msg);

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "tests/unit/SyntheticStreet.hpp"
@@ -54,6 +55,57 @@ TEST(ObservationBuilder, BuildsImageCameraAndGridFromTheSameState) {
     ASSERT_TRUE(no_cam.ok());
     EXPECT_TRUE(no_cam->image.empty());
     EXPECT_EQ(no_cam->projection.NumValid(), 0);
+}
+
+TEST(ObservationBuilder, DownscalesTheCameraToTheNetworkInputOnArrival) {
+    ObservationConfig config;
+    config.camera_width = 64;
+    config.camera_height = 48;
+    ObservationBuilder b{config};
+    const testing::Scene scene = testing::MakeStreet();
+    testing::LidarModel lidar;
+    lidar.azimuth_steps = 600;
+    std::mt19937 rng(6);
+    const Eigen::Isometry3d T = testing::StreetPose(scene, 0.0, 0.0, 0.0);
+    ASSERT_TRUE(b.AddScan(testing::ScanScene(scene, T, lidar, rng).cloud, T, 100).ok());
+    cv::Mat image(480, 640, CV_8UC3);
+    cv::randu(image, 0, 255);
+    ASSERT_TRUE(b.SetCamera(image, Camera(), ForwardCamera(), 100).ok());
+    auto obs = b.Build();
+    ASSERT_TRUE(obs.ok()) << obs.status().ToString();
+    // The same pixels as the network's own INTER_AREA resize of the full frame.
+    cv::Mat expected;
+    cv::resize(image, expected, cv::Size(64, 48), 0, 0, cv::INTER_AREA);
+    ASSERT_EQ(obs->image.size(), cv::Size(64, 48));
+    EXPECT_EQ(cv::norm(obs->image, expected, cv::NORM_INF), 0.0);
+    // The projection is of the full-size intrinsics (normalised coordinates: size-free).
+    ObservationBuilder full{ObservationConfig{}};
+    ASSERT_TRUE(full.AddScan(testing::ScanScene(scene, T, lidar, rng).cloud, T, 100).ok());
+    ASSERT_TRUE(full.SetCamera(image, Camera(), ForwardCamera(), 100).ok());
+    EXPECT_EQ(full.Build()->projection.grid_xy.size(), obs->projection.grid_xy.size());
+    EXPECT_EQ(obs->intrinsics.width, 640);
+    // PrepareCamera does the same outside the builder (the server's session runs it unlocked);
+    // its result is accepted as it is.
+    const cv::Mat prepared = b.PrepareCamera(image, Camera());
+    EXPECT_EQ(cv::norm(prepared, expected, cv::NORM_INF), 0.0);
+    ASSERT_TRUE(b.SetCamera(prepared, Camera(), ForwardCamera(), 101).ok());
+    EXPECT_EQ(b.Build()->image.data, prepared.data);  // not resized again
+    // A frame of neither size is still refused, naming both sizes.
+    const Status wrong = b.SetCamera(cv::Mat(100, 100, CV_8UC3), Camera(), ForwardCamera(), 102);
+    EXPECT_EQ(wrong.code(), StatusCode::kBadInput);
+    EXPECT_NE(wrong.message().find("640x480"), std::string::npos) << wrong.message();
+}
+
+TEST(ObservationBuilder, CameraSizeIsBothOrNeither) {
+    ObservationConfig config;
+    config.camera_width = 64;
+    EXPECT_EQ(config.Validate().code(), StatusCode::kBadInput);
+    config.camera_height = -1;
+    EXPECT_EQ(config.Validate().code(), StatusCode::kBadInput);
+    config.camera_height = 64;
+    EXPECT_TRUE(config.Validate().ok());
+    config.camera_width = config.camera_height = 5000;
+    EXPECT_EQ(config.Validate().code(), StatusCode::kBadInput);
 }
 
 TEST(ObservationBuilder, RejectsBadInputAndReportsResets) {

@@ -94,8 +94,8 @@ class RecognizerAdmission : public ::testing::Test {
         auto session = sessions_.Admit("r1", "p1");
         EXPECT_TRUE(session.ok());
         EXPECT_TRUE((*session)
-                        ->AddScan({LidarPoint{1.f, 2.f, 3.f, 0.f}}, Eigen::Isometry3d::Identity(),
-                                  100, nullptr)
+                        ->AddScan(LidarCloud{LidarPoint{1.f, 2.f, 3.f, 0.f}},
+                                  Eigen::Isometry3d::Identity(), 100, nullptr)
                         .ok());
     }
     ~RecognizerAdmission() override {

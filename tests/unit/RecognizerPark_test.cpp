@@ -35,7 +35,7 @@ struct Gate {
 class GatedSource : public testing::PoseOnlySource {
   public:
     explicit GatedSource(Gate& gate) : gate_(gate) {}
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T, TimestampNs stamp,
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T, TimestampNs stamp,
                    const PoseCovariance* covariance) override {
         if (!cloud.empty() && cloud.front().intensity == kGated) {
             std::unique_lock<std::mutex> lock(gate_.mutex);

@@ -7,8 +7,8 @@ namespace coral::testing {
 
 class PoseOnlySource : public server::ObservationSource {
   public:
-    Status AddScan(const LidarCloud& cloud, const Eigen::Isometry3d& T_world_lidar,
-                   TimestampNs stamp, const PoseCovariance*) override {
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar, TimestampNs stamp,
+                   const PoseCovariance*) override {
         if (stamp <= last_) return Status::BadInput("stamp not after the last");
         if (cloud.empty()) return Status::BadInput("empty cloud");
         last_ = stamp;

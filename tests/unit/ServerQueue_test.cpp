@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -225,6 +226,62 @@ TEST(BoundedQueue, PushAgainGoesPastTheCapacityButNotPastClose) {
     EXPECT_EQ(q.size(), 2u);
     q.Close();
     EXPECT_FALSE(q.PushAgain(c));
+}
+
+// A robot's camera frames (stream 1) run on another lane than its scans (stream 0), so a frame
+// is made ready while the scan beside it is integrated; each stream keeps its own order and its
+// own queue bound. The camera task must run while the robot's scan task is blocked: a pool that
+// put both on one lane never runs it (the wait below is a hang guard, not a timing).
+TEST(IngestPool, ARobotsCameraStreamRunsBesideItsScanStream) {
+    IngestPool pool(2, 4, 64);
+    auto gate = std::make_shared<std::promise<void>>();
+    std::shared_future<void> open = gate->get_future().share();
+    std::promise<void> camera_ran;
+    ASSERT_TRUE(pool.Post(
+        "r1", [open] { open.wait(); }, [] {}, 0));
+    ASSERT_TRUE(pool.Post(
+        "r1", [&] { camera_ran.set_value(); }, [] {}, 1));
+    EXPECT_EQ(camera_ran.get_future().wait_for(std::chrono::seconds(30)),
+              std::future_status::ready);
+    // The scan stream's bound is its own: 4 more scans queue behind the blocked one without
+    // dropping a camera frame, the 5th drops the oldest scan.
+    int dropped_scans = 0, dropped_frames = 0;
+    for (int i = 0; i < 5; ++i)
+        pool.Post(
+            "r1", [] {}, [&] { ++dropped_scans; }, 0);
+    for (int i = 0; i < 2; ++i)
+        pool.Post(
+            "r1", [] {}, [&] { ++dropped_frames; }, 1);
+    EXPECT_EQ(dropped_scans, 1);
+    EXPECT_EQ(dropped_frames, 0);
+    gate->set_value();
+    pool.Stop();
+}
+
+TEST(IngestPool, StreamsKeepTheirOrderOnOneLaneToo) {
+    std::mutex m;
+    std::vector<std::string> seen;
+    {
+        IngestPool pool(1, 1000, 1000);
+        for (int i = 0; i < 50; ++i) {
+            for (int stream : {0, 1}) {
+                pool.Post(
+                    "r1",
+                    [&, i, stream] {
+                        std::lock_guard<std::mutex> lock(m);
+                        seen.push_back(std::to_string(stream) + ":" + std::to_string(i));
+                    },
+                    [] {}, stream);
+            }
+        }
+        pool.Stop();
+    }
+    ASSERT_EQ(seen.size(), 100u);
+    int next[2] = {0, 0};
+    for (const std::string& s : seen) {
+        const int stream = s[0] - '0';
+        EXPECT_EQ(s.substr(2), std::to_string(next[stream]++)) << s;
+    }
 }
 
 }  // namespace

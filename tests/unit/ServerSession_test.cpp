@@ -4,7 +4,9 @@
 // sessions that never answered a query), remembered refusals and expiry.
 #include <gtest/gtest.h>
 
+#include <future>
 #include <thread>
+#include <utility>
 
 #include "server/SessionTable.hpp"
 #include "tests/unit/ServerDoubles.hpp"
@@ -133,6 +135,49 @@ TEST(Session, AFarFutureStampIsRefused) {
         << st.message();
     EXPECT_NE(st.message().find("sessions.max_future_s"), std::string::npos);
     EXPECT_TRUE(s.AddScan(OnePoint(), I, now + 60 * kSecond, nullptr).ok());  // within skew
+}
+
+// A source whose AddScan waits until the test opens it.
+class GatedSource : public FakeSource {
+  public:
+    GatedSource(std::shared_future<void> open, std::promise<void>* entered)
+        : open_(std::move(open)), entered_(entered) {}
+    Status AddScan(PointView cloud, const Eigen::Isometry3d& T, TimestampNs stamp,
+                   const PoseCovariance* covariance) override {
+        if (entered_) std::exchange(entered_, nullptr)->set_value();
+        open_.wait();
+        return FakeSource::AddScan(cloud, T, stamp, covariance);
+    }
+
+  private:
+    std::shared_future<void> open_;
+    std::promise<void>* entered_;
+};
+
+// The DDS threads ask every session for its owner and stamps (SessionTable::Admit, the
+// requests' sync checks) for every message of every robot: a scan being integrated must not
+// hold them up. They used to share the integration's lock, which stalled every robot's
+// messages and requests for the length of any robot's integration.
+TEST(Session, OwnerStampsAndStatsDoNotWaitForAnIntegration) {
+    std::promise<void> gate, entered;
+    std::shared_future<void> open = gate.get_future().share();
+    Session s("r1", "p1", std::make_unique<GatedSource>(open, &entered));
+    std::thread integration([&] {
+        EXPECT_TRUE(s.AddScan(OnePoint(), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
+    });
+    entered.get_future().wait();
+    auto reads = std::async(std::launch::async, [&] {
+        EXPECT_EQ(s.owner(), "p1");
+        EXPECT_EQ(s.stats().scans, 0);
+        EXPECT_FALSE(s.Check(100, 0).done);  // still pending
+        s.MarkQueried();
+    });
+    const bool answered = reads.wait_for(std::chrono::seconds(30)) == std::future_status::ready;
+    gate.set_value();
+    integration.join();
+    EXPECT_TRUE(answered) << "owner() / stats() / Check() waited for the integration";
+    EXPECT_TRUE(s.Check(100, 0).done);
+    EXPECT_EQ(s.stats().scans, 1);
 }
 
 TEST(SessionTable, LimitsRobotsAndExpiresIdleOnes) {
