@@ -12,6 +12,8 @@
 
 namespace coral::server {
 
+// AddScan and SetCamera touch disjoint state and may run at the same time (the session calls
+// them from its scan and camera threads); Build and Reset run alone.
 class ObservationSource {
   public:
     virtual ~ObservationSource() = default;

@@ -20,9 +20,15 @@ Status Session::AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
     // stamps (mutex_) for every message of every robot, and must not wait for it.
     std::lock_guard<std::mutex> source_lock(source_mutex_);
     Status status;
+    bool restart = false;
     {
         std::lock_guard<std::mutex> lock(mutex_);
-        status = AdmitStamp(stamp, stats_.last_scan_stamp, "scan");
+        status = AdmitStamp(stamp, stats_.last_scan_stamp, "scan", &restart);
+    }
+    if (restart) {  // the session starts over: the camera too (lock order: source, camera)
+        std::lock_guard<std::mutex> camera_lock(camera_mutex_);
+        std::lock_guard<std::mutex> lock(mutex_);
+        status = AdmitStamp(stamp, stats_.last_scan_stamp, "scan", nullptr);
     }
     if (status.ok()) status = source_->AddScan(cloud, T_world_lidar, stamp, covariance);
     std::lock_guard<std::mutex> lock(mutex_);
@@ -40,13 +46,24 @@ Status Session::AddScan(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
 
 Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics,
                           const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) {
-    // The downscale to the network's input outside the locks, beside a scan's integration.
+    // The downscale to the network's input outside the locks, and the frame set under the
+    // camera's lock alone: a scan being integrated beside it (the source's lock) does not hold
+    // it up (ObservationSource: AddScan and SetCamera touch disjoint state).
     const cv::Mat prepared = source_->PrepareCamera(image, intrinsics);
-    std::lock_guard<std::mutex> source_lock(source_mutex_);
+    std::unique_lock<std::mutex> source_lock(source_mutex_, std::defer_lock);
+    std::unique_lock<std::mutex> camera_lock(camera_mutex_);
     Status status;
+    bool restart = false;
     {
         std::lock_guard<std::mutex> lock(mutex_);
-        status = AdmitStamp(stamp, stats_.last_camera_stamp, "camera frame");
+        status = AdmitStamp(stamp, stats_.last_camera_stamp, "camera frame", &restart);
+    }
+    if (restart) {  // the session starts over: both locks, in their order, and judged again
+        camera_lock.unlock();
+        source_lock.lock();
+        camera_lock.lock();
+        std::lock_guard<std::mutex> lock(mutex_);
+        status = AdmitStamp(stamp, stats_.last_camera_stamp, "camera frame", nullptr);
     }
     if (status.ok()) status = source_->SetCamera(prepared, intrinsics, T_lidar_camera, stamp);
     std::lock_guard<std::mutex> lock(mutex_);
@@ -62,7 +79,8 @@ Status Session::SetCamera(const cv::Mat& image, const CameraIntrinsics& intrinsi
     return status;
 }
 
-Status Session::AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what) {
+Status Session::AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what,
+                           bool* needs_restart) {
     const double now_s =
         std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     const double ahead_s = static_cast<double>(stamp) * 1e-9 - now_s;
@@ -77,6 +95,10 @@ Status Session::AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* 
     if (previous == 0 || stamp > previous) return Status::Ok();
     const double back_s = static_cast<double>(previous - stamp) * 1e-9;
     if (back_s > rules_.restart_back_s) {
+        if (needs_restart) {  // the caller takes the locks a restart needs and asks again
+            *needs_restart = true;
+            return Status::Ok();
+        }
         // The robot restarted its clock: what was integrated belongs to another timeline.
         source_->Reset();
         stats_.last_scan_stamp = stats_.last_camera_stamp = 0;
@@ -139,7 +161,7 @@ void Session::MarkQueried() {
 
 Result<PlaceObservation> Session::Build() const {
     Result<PlaceObservation> obs = [&] {
-        std::lock_guard<std::mutex> source_lock(source_mutex_);
+        std::scoped_lock<std::mutex, std::mutex> source_lock(source_mutex_, camera_mutex_);
         return source_->Build();
     }();
     std::lock_guard<std::mutex> lock(mutex_);

@@ -79,17 +79,21 @@ class Session {
     };
     SyncCheck CheckOne(const char* what, TimestampNs min, TimestampNs integrated,
                        const Lost& lost) const;
-    // BAD_INPUT for a stamp the rules refuse; restarts the session on a jump back (both
-    // source_mutex_ and mutex_ held).
-    Status AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what);
+    // BAD_INPUT for a stamp the rules refuse. A jump back restarts the session: with
+    // needs_restart null (all three locks held) at once; otherwise *needs_restart is set and
+    // nothing changes (mutex_ held), so that the caller takes the locks and asks again.
+    Status AdmitStamp(TimestampNs stamp, TimestampNs previous, const char* what,
+                      bool* needs_restart);
 
     const std::string robot_id_;
     const SteadyClock::time_point created_;
     std::unique_ptr<ObservationSource> source_;
     const StampRules rules_;
-    // Lock order: source_mutex_ (the observation source: integration, camera, Build) before
-    // mutex_ (everything else, never held while a scan is integrated).
+    // Lock order: source_mutex_ (the observation source's scans: integration), camera_mutex_
+    // (its camera frame), mutex_ (everything else, never held while a scan is integrated).
+    // Build and a restart take all of them.
     mutable std::mutex source_mutex_;
+    mutable std::mutex camera_mutex_;
     mutable std::mutex mutex_;
     std::string owner_;
     SessionStats stats_;

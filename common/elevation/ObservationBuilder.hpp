@@ -31,6 +31,9 @@ struct ObservationConfig {
     void GrowMapToWindow();
 };
 
+// AddScan and SetCamera touch disjoint members (the map / the camera frame), so a caller may
+// run them at the same time on two threads (the server's session does); Build, Reset and
+// ClearCamera need both quiet.
 class ObservationBuilder {
   public:
     explicit ObservationBuilder(const ObservationConfig& config);  // throws on an invalid config

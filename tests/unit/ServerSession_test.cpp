@@ -158,7 +158,7 @@ class GatedSource : public FakeSource {
 // requests' sync checks) for every message of every robot: a scan being integrated must not
 // hold them up. They used to share the integration's lock, which stalled every robot's
 // messages and requests for the length of any robot's integration.
-TEST(Session, OwnerStampsAndStatsDoNotWaitForAnIntegration) {
+TEST(Session, OwnerStampsStatsAndFramesDoNotWaitForAnIntegration) {
     std::promise<void> gate, entered;
     std::shared_future<void> open = gate.get_future().share();
     Session s("r1", "p1", std::make_unique<GatedSource>(open, &entered));
@@ -171,11 +171,16 @@ TEST(Session, OwnerStampsAndStatsDoNotWaitForAnIntegration) {
         EXPECT_EQ(s.stats().scans, 0);
         EXPECT_FALSE(s.Check(100, 0).done);  // still pending
         s.MarkQueried();
+        // The robot's camera frame is set beside the integration, not after it.
+        EXPECT_TRUE(s.SetCamera(cv::Mat(2, 2, CV_8UC3), CameraIntrinsics{},
+                                Eigen::Isometry3d::Identity(), 100)
+                        .ok());
+        EXPECT_EQ(s.stats().cameras, 1);
     });
     const bool answered = reads.wait_for(std::chrono::seconds(30)) == std::future_status::ready;
     gate.set_value();
     integration.join();
-    EXPECT_TRUE(answered) << "owner() / stats() / Check() waited for the integration";
+    EXPECT_TRUE(answered) << "owner() / stats() / Check() / SetCamera() waited for the integration";
     EXPECT_TRUE(s.Check(100, 0).done);
     EXPECT_EQ(s.stats().scans, 1);
 }
