@@ -24,8 +24,8 @@ class ObservationSource {
                              const Eigen::Isometry3d& T_lidar_camera, TimestampNs stamp) = 0;
     // The frame SetCamera will keep (the production source downscales it to the network's
     // input size). Stateless: the session runs it outside its lock, beside a scan's integration.
-    virtual cv::Mat PrepareCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics) const {
-        (void)intrinsics;
+    virtual cv::Mat PrepareCamera(const cv::Mat& image,
+                                  const CameraIntrinsics& /*intrinsics*/) const {
         return image;
     }
     // NOT_READY while there is nothing to describe yet.

@@ -27,13 +27,12 @@ struct QueueConfig {
 };
 
 struct SessionConfig {
-    int max_robots = 16;          // sessions beyond this are refused (scans dropped, logged)
-    int max_per_participant = 8;  // robot ids one DDS participant may publish for
-    double probation_s = 10.0;    // a full table lets a newcomer displace a session that
-                                  // answered no query in this long (the quietest one)
-    double timeout_s = 60.0;      // a session with no scan or camera for this long expires
-    int ingest_threads =
-        2;  // threads integrating scans and frames (a robot's scans on one, its frames on the next)
+    int max_robots = 16;               // sessions beyond this are refused (scans dropped, logged)
+    int max_per_participant = 8;       // robot ids one DDS participant may publish for
+    double probation_s = 10.0;         // a full table lets a newcomer displace a session that
+                                       // answered no query in this long (the quietest one)
+    double timeout_s = 60.0;           // a session with no scan or camera for this long expires
+    int ingest_threads = 2;            // a robot's scans on one thread, its frames on the next
     int ingest_queue_per_robot = 32;   // pending scans+frames per robot; its oldest dropped
     int ingest_queue_per_thread = 64;  // pending per ingest thread; the longest queue drops
     double max_future_s = 86400.0;     // stamps further ahead of the server's clock are refused
