@@ -1,7 +1,11 @@
 #include "common/registration/HeightField.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/imgproc.hpp>
+
+#include "common/core/CpuClones.hpp"
 
 namespace coral {
 
@@ -42,19 +46,80 @@ Eigen::Vector2d HeightField::CellCentre(int r, int c) const {
 
 void HeightField::MakeGradients() {
     const int rows = heights_.rows, cols = heights_.cols;
-    cells_.assign(static_cast<size_t>(rows) * cols, Cell{});
+    const size_t n = static_cast<size_t>(rows) * cols;
+    grad_h_.assign(n, std::numeric_limits<float>::quiet_NaN());
+    grad_x_.assign(n, 0.f);
+    grad_y_.assign(n, 0.f);
     // x = -(row) s and y = -(col) s: d/dx = (h[r-1] - h[r+1]) / 2s, d/dy = (h[c-1] - h[c+1]) / 2s.
     for (int r = 1; r + 1 < rows; ++r)
         for (int c = 1; c + 1 < cols; ++c) {
             if (!valid(r, c) || !valid(r - 1, c) || !valid(r + 1, c) || !valid(r, c - 1) ||
                 !valid(r, c + 1))
                 continue;
-            Cell& cell = cells_[static_cast<size_t>(r) * cols + c];
-            cell.h = height(r, c);
-            cell.gx = static_cast<float>((height(r - 1, c) - height(r + 1, c)) / (2 * cell_));
-            cell.gy = static_cast<float>((height(r, c - 1) - height(r, c + 1)) / (2 * cell_));
-            cell.ok = true;
+            const size_t k = static_cast<size_t>(r) * cols + c;
+            grad_h_[k] = height(r, c);
+            grad_x_[k] = static_cast<float>((height(r - 1, c) - height(r + 1, c)) / (2 * cell_));
+            grad_y_[k] = static_cast<float>((height(r, c - 1) - height(r, c + 1)) / (2 * cell_));
         }
+}
+
+namespace {
+
+// HeightField::SampleWithGradients' loop: the operations of Rigid, ToCell and
+// SampleWithGradient in their order (no contraction: -ffp-contract=off), so that every clone
+// gives SampleWithGradient's numbers. Branch-free, so that it vectorises: the bounds are tested
+// on the fractional cell (c0 >= 0 and c0 + 1 < cols is col in [0, cols - 1)), where truncation
+// is FloorTo; a point outside reads cell 0, which is on the border and so always NaN, as is
+// every sum with a NaN term. Restrict parameters: GCC vectorises it only with them.
+struct Window {
+    double col0, row0, cell;
+    int cols, rows;
+};
+
+CORAL_CPU_CLONES void SampleGradientLoop(const double* __restrict qx, const double* __restrict qy,
+                                         size_t n, double c, double s, double tx, double ty,
+                                         const Window w, const float* __restrict H,
+                                         const float* __restrict X, const float* __restrict Y,
+                                         double* __restrict px, double* __restrict py,
+                                         float* __restrict h, float* __restrict gx,
+                                         float* __restrict gy) {
+    const int cols = w.cols;
+    const double col_end = w.cols - 1, row_end = w.rows - 1;
+    for (size_t i = 0; i < n; ++i) {
+        const double x = c * qx[i] - s * qy[i] + tx;
+        const double y = s * qx[i] + c * qy[i] + ty;
+        px[i] = x;
+        py[i] = y;
+        const double col_f = w.col0 - y / w.cell, row_f = w.row0 - x / w.cell;
+        const int in = (col_f >= 0.0) & (row_f >= 0.0) & (col_f < col_end) & (row_f < row_end);
+        const double col = in * col_f, row = in * row_f;  // a select, written so that it vectorises
+        const int c0 = static_cast<int>(col), r0 = static_cast<int>(row);
+        const int k = r0 * cols + c0;
+        const float u = static_cast<float>(col - c0), v = static_cast<float>(row - r0);
+        const float w00 = (1 - u) * (1 - v), w01 = u * (1 - v), w10 = (1 - u) * v, w11 = u * v;
+        h[i] = w00 * H[k] + w01 * H[k + 1] + w10 * H[k + cols] + w11 * H[k + cols + 1];
+        gx[i] = w00 * X[k] + w01 * X[k + 1] + w10 * X[k + cols] + w11 * X[k + cols + 1];
+        gy[i] = w00 * Y[k] + w01 * Y[k + 1] + w10 * Y[k + cols] + w11 * Y[k + cols + 1];
+    }
+}
+
+}  // namespace
+
+void HeightField::SampleWithGradients(const double* qx, const double* qy, size_t n, double c,
+                                      double s, double tx, double ty, double* px, double* py,
+                                      float* h, float* gx, float* gy) const {
+    // A translation beyond 1e12 m (or not finite) samples nothing; below it every product in
+    // the loop stays finite, which its select relies on.
+    if (grad_h_.empty() || !(std::abs(tx) < 1e12) || !(std::abs(ty) < 1e12)) {
+        for (size_t i = 0; i < n; ++i) {
+            px[i] = c * qx[i] - s * qy[i] + tx;
+            py[i] = s * qx[i] + c * qy[i] + ty;
+            h[i] = std::numeric_limits<float>::quiet_NaN();
+        }
+        return;
+    }
+    SampleGradientLoop(qx, qy, n, c, s, tx, ty, {col0_, row0_, cell_, heights_.cols, heights_.rows},
+                       grad_h_.data(), grad_x_.data(), grad_y_.data(), px, py, h, gx, gy);
 }
 
 cv::Mat HeightField::ZeroMeanHeights() const {

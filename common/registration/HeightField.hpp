@@ -26,6 +26,13 @@ class HeightField {
     // Height and d height / d(x, y) [m/m], bilinear over per-cell central differences (one
     // lookup of the four surrounding cells; false unless all four have both neighbours).
     bool SampleWithGradient(const Eigen::Vector2d& p, double& out, Eigen::Vector2d& grad) const;
+    // The same for n points at once, each first turned and moved: p_i = R(c, s) q_i + t, with
+    // R = [c -s; s c]. Writes p_i (px, py) and the sample (h NaN where SampleWithGradient fails),
+    // bit for bit what SampleWithGradient gives; branch-free so that the loop vectorises (the
+    // refinement's Gauss-Newton passes call it for all query cells of a pass).
+    void SampleWithGradients(const double* qx, const double* qy, size_t n, double c, double s,
+                             double tx, double ty, double* px, double* py, float* h, float* gx,
+                             float* gy) const;
 
     // Window-frame x, y of cell (r, c) and back to fractional cell coordinates (column, row).
     Eigen::Vector2d CellCentre(int r, int c) const;
@@ -42,15 +49,13 @@ class HeightField {
     cv::Mat ZeroMeanHeights() const;
 
   private:
-    struct Cell {
-        float h = 0.f, gx = 0.f, gy = 0.f;  // height [m] and its metric gradient [m/m]
-        bool ok = false;                    // valid with valid neighbours for the gradient
-    };
     void MakeGradients();
 
-    cv::Mat heights_;          // CV_32F, 0 where invalid
-    cv::Mat valid_;            // CV_8U 0/1
-    std::vector<Cell> cells_;  // row-major, for SampleWithGradient
+    cv::Mat heights_;  // CV_32F, 0 where invalid
+    cv::Mat valid_;    // CV_8U 0/1
+    // Row-major, for SampleWithGradient(s): height [m] (NaN unless the cell and its four
+    // neighbours are valid) and its metric gradient [m/m] (0 there).
+    std::vector<float> grad_h_, grad_x_, grad_y_;
     ElevationImageConfig config_;
     double cell_ = 1.0;
     double row0_ = 0.0, col0_ = 0.0;  // fractional cell (row, column) of the window origin
@@ -74,16 +79,19 @@ inline bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
     const Eigen::Vector2d cr = ToCell(p);
     const int c0 = FloorTo(cr.x()), r0 = FloorTo(cr.y());
     const int cols = heights_.cols;
-    if (cells_.empty()) return false;
+    if (grad_h_.empty()) return false;
     if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;
-    const Cell* a = &cells_[static_cast<size_t>(r0) * cols + c0];
-    const Cell* b = a + cols;
-    if (!a[0].ok || !a[1].ok || !b[0].ok || !b[1].ok) return false;
+    const size_t k = static_cast<size_t>(r0) * cols + c0;
+    const float* a = &grad_h_[k];
+    if (std::isnan(a[0]) || std::isnan(a[1]) || std::isnan(a[cols]) || std::isnan(a[cols + 1]))
+        return false;
     const float u = static_cast<float>(cr.x() - c0), v = static_cast<float>(cr.y() - r0);
     const float w00 = (1 - u) * (1 - v), w01 = u * (1 - v), w10 = (1 - u) * v, w11 = u * v;
-    h = w00 * a[0].h + w01 * a[1].h + w10 * b[0].h + w11 * b[1].h;
-    grad = {w00 * a[0].gx + w01 * a[1].gx + w10 * b[0].gx + w11 * b[1].gx,
-            w00 * a[0].gy + w01 * a[1].gy + w10 * b[0].gy + w11 * b[1].gy};
+    const float* x = &grad_x_[k];
+    const float* y = &grad_y_[k];
+    h = w00 * a[0] + w01 * a[1] + w10 * a[cols] + w11 * a[cols + 1];
+    grad = {w00 * x[0] + w01 * x[1] + w10 * x[cols] + w11 * x[cols + 1],
+            w00 * y[0] + w01 * y[1] + w10 * y[cols] + w11 * y[cols + 1]};
     return true;
 }
 

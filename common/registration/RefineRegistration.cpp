@@ -23,27 +23,47 @@ struct Rigid {
     Eigen::Vector2d t;
 };
 
+// Per-thread scratch of a pass: the query cells moved into the place window and their samples.
+struct PassSamples {
+    std::vector<double> px, py;
+    std::vector<float> h, gx, gy;
+    void Resize(size_t n) {
+        px.resize(n);
+        py.resize(n);
+        h.resize(n);
+        gx.resize(n);
+        gy.resize(n);
+    }
+};
+
 // One linearisation at (pose, z): J = [g . dp/dyaw, g_x, g_y, -1], r = h_place - h_query - z.
-Normal Linearise(const HeightField& place, const std::vector<Eigen::Vector3d>& cells,
-                 const Pose2& pose, double z, const RefineOptions& o) {
+Normal Linearise(const HeightField& place, const QueryCells& cells, const Pose2& pose, double z,
+                 const RefineOptions& o) {
     Normal n;
     const Rigid T(pose);
     const double inv_r2 = o.proximity_m > 0 ? 0.5 / (o.proximity_m * o.proximity_m) : 0.0;
+    // All samples first, in one vectorised pass (HeightField::SampleWithGradients), then the
+    // sums over those that exist.
+    thread_local PassSamples s;
+    const size_t count = cells.size();
+    s.Resize(count);
+    place.SampleWithGradients(cells.x.data(), cells.y.data(), count, T.c, T.s, T.t.x(), T.t.y(),
+                              s.px.data(), s.py.data(), s.h.data(), s.gx.data(), s.gy.data());
     // The upper triangle of J^T W J and J^T W r summed in scalars (a 4 x 4 outer product per
     // cell through Eigen costs more than the sampling).
     double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0,
            b0 = 0, b1 = 0, b2 = 0, b3 = 0;
-    for (const Eigen::Vector3d& q : cells) {
-        double h;
-        Eigen::Vector2d g;
-        const Eigen::Vector2d p = T(q.x(), q.y());
-        if (!place.SampleWithGradient(p, h, g)) continue;
-        const double res = h - q.z() - z;
-        const double dx = -T.s * q.x() - T.c * q.y(), dy = T.c * q.x() - T.s * q.y();
-        const double j0 = g.x() * dx + g.y() * dy, j1 = g.x(), j2 = g.y();  // j3 = -1
+    for (size_t i = 0; i < count; ++i) {
+        if (std::isnan(s.h[i])) continue;
+        const double qx = cells.x[i], qy = cells.y[i];
+        const double res = static_cast<double>(s.h[i]) - cells.z[i] - z;
+        const double dx = -T.s * qx - T.c * qy, dy = T.c * qx - T.s * qy;
+        const double gx = s.gx[i], gy = s.gy[i];
+        const double j0 = gx * dx + gy * dy, j1 = gx, j2 = gy;  // j3 = -1
         const double a = std::abs(res);
         double w = a <= o.huber_m ? 1.0 : o.huber_m / a;
-        if (inv_r2 > 0) w /= 1.0 + (q.x() * q.x() + q.y() * q.y() + p.squaredNorm()) * inv_r2;
+        if (inv_r2 > 0)
+            w /= 1.0 + (qx * qx + qy * qy + (s.px[i] * s.px[i] + s.py[i] * s.py[i])) * inv_r2;
         const double w0 = w * j0, w1 = w * j1, w2 = w * j2, wr = w * res;
         h00 += w0 * j0, h01 += w0 * j1, h02 += w0 * j2, h03 -= w0;
         h11 += w1 * j1, h12 += w1 * j2, h13 -= w1;
@@ -57,28 +77,29 @@ Normal Linearise(const HeightField& place, const std::vector<Eigen::Vector3d>& c
     return n;
 }
 
-double MedianOffset(const HeightField& place, const std::vector<Eigen::Vector3d>& cells,
-                    const Pose2& pose) {
+double MedianOffset(const HeightField& place, const QueryCells& cells, const Pose2& pose) {
     const Rigid T(pose);
     std::vector<double> d;
     d.reserve(cells.size());
-    for (const Eigen::Vector3d& q : cells) {
+    for (size_t i = 0; i < cells.size(); ++i) {
         double h;
-        if (place.Sample(T(q.x(), q.y()), h)) d.push_back(h - q.z());
+        if (place.Sample(T(cells.x[i], cells.y[i]), h)) d.push_back(h - cells.z[i]);
     }
     if (d.empty()) return 0.0;
     std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
     return d[d.size() / 2];
 }
 
-std::vector<Eigen::Vector3d> Cells(const HeightField& query, int step) {
-    std::vector<Eigen::Vector3d> out;
+QueryCells Cells(const HeightField& query, int step) {
+    QueryCells out;
     step = std::max(1, step);
     for (int r = 0; r < query.rows(); r += step)
         for (int c = 0; c < query.cols(); c += step)
             if (query.valid(r, c)) {
                 const Eigen::Vector2d p = query.CellCentre(r, c);
-                out.emplace_back(p.x(), p.y(), query.height(r, c));
+                out.x.push_back(p.x());
+                out.y.push_back(p.y());
+                out.z.push_back(query.height(r, c));
             }
     return out;
 }
@@ -87,8 +108,8 @@ constexpr int kMinCells = 20;
 
 // Gauss-Newton steps on one level from (pose, z); false when the system cannot be solved
 // (too few cells, or a step that is not finite), with pose and z at the last good step.
-bool Iterate(const HeightField& place, const std::vector<Eigen::Vector3d>& cells,
-             const RefineOptions& o, Pose2& pose, double& z, int& iterations) {
+bool Iterate(const HeightField& place, const QueryCells& cells, const RefineOptions& o, Pose2& pose,
+             double& z, int& iterations) {
     for (int it = 0; it < o.iterations; ++it) {
         const Normal n = Linearise(place, cells, pose, z, o);
         if (n.cells < kMinCells) return false;
@@ -121,8 +142,7 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
     out.z_m = MedianOffset(place_fine, query.coarse, initial);
     for (const HeightField* place : {&place_coarse, &place_fine}) {
         if (place == &place_fine && !fine_level) break;
-        const std::vector<Eigen::Vector3d>& cells =
-            place == &place_coarse ? query.coarse : query.fine;
+        const QueryCells& cells = place == &place_coarse ? query.coarse : query.fine;
         if (!Iterate(*place, cells, o, out.pose, out.z_m, out.iterations)) return out;
     }
     // Signals at the final pose; the conditioning only after the sharp level (candidates are
@@ -137,11 +157,12 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
     const Rigid T(out.pose);
     int inliers = 0;
     double sq = 0;
-    for (const Eigen::Vector3d& q : query.all) {
+    const QueryCells& all = query.all;
+    for (size_t i = 0; i < all.size(); ++i) {
         double h;
-        if (!place_fine.Sample(T(q.x(), q.y()), h)) continue;
+        if (!place_fine.Sample(T(all.x[i], all.y[i]), h)) continue;
         ++out.overlap_cells;
-        const double res = h - q.z() - out.z_m;
+        const double res = h - all.z[i] - out.z_m;
         if (std::abs(res) <= o.inlier_m) {
             ++inliers;
             sq += res * res;

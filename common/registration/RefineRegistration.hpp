@@ -39,11 +39,18 @@ struct RefineResult {
     bool ok = false;  // false when too few cells overlap for the system to be solved
 };
 
-// The query's valid cells as window-frame (x, y, height), made once per query: every cell (for
-// the signals), every cell_step-th and every coarse_cell_step-th row and column.
+// Window-frame x, y and height of query cells, one array each (the refinement's passes read
+// them as streams).
+struct QueryCells {
+    std::vector<double> x, y, z;
+    size_t size() const { return x.size(); }
+};
+
+// The query's valid cells, made once per query: every cell (for the signals), every
+// cell_step-th and every coarse_cell_step-th row and column.
 struct RefineQuery {
     RefineQuery(const HeightField& query, const RefineOptions& options = {});
-    std::vector<Eigen::Vector3d> all, fine, coarse;
+    QueryCells all, fine, coarse;
 };
 
 // `place_fine`, `place_coarse`: the place's heights at fine and coarse smoothing (HeightField with
