@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
+#include "common/core/CpuClones.hpp"
 #include "common/elevation/ElevationMap.hpp"
 
 namespace coral {
@@ -53,9 +55,13 @@ namespace {
 
 // A window cell's surface from the map cells under it: `sub` x `sub` sample points spread over
 // the cell; the highest (the network's input) or the mean of those that hit observed cells.
+// A row of window cells at a time, each sample point of all of them in one ElevationMap::
+// HeightsAt, each cell's samples summed in the order (i, j) as a loop over one cell would.
 template <bool kMean>
-ElevationImage SampleWindow(const ElevationMap& map, const Eigen::Isometry3d& T_world_lidar,
-                            const ElevationImageConfig& config, int sub) {
+[[gnu::always_inline]] inline ElevationImage SampleWindow(const ElevationMap& map,
+                                                          const Eigen::Isometry3d& T_world_lidar,
+                                                          const ElevationImageConfig& config,
+                                                          int sub) {
     ElevationImage out;
     out.config = config;
     const int rows = config.rows;
@@ -69,36 +75,65 @@ ElevationImage SampleWindow(const ElevationMap& map, const Eigen::Isometry3d& T_
 
     const double lidar_z = T_world_lidar.translation().z();
     const Eigen::Matrix2d R = T_world_window.linear().topLeftCorner<2, 2>();
-    const Eigen::Vector2d t = T_world_window.translation().head<2>();
+    const double r00 = R(0, 0), r01 = R(0, 1), r10 = R(1, 0), r11 = R(1, 1);
+    const double tx = T_world_window.translation().x(), ty = T_world_window.translation().y();
     const double step = config.cell_size_m / sub;
+    const size_t n = static_cast<size_t>(cols);
+    std::vector<double> centre_y(n), x(n), y(n), sum(n), best(n);
+    std::vector<float> height(n);
+    std::vector<int> hit(n), hits(n);
+    for (int c = 0; c < cols; ++c) centre_y[c] = WindowCellCentre(config, 0, c).y();
     for (int r = 0; r < rows; ++r) {
-        uint8_t* grey = out.grey.ptr<uint8_t>(r);
-        uint8_t* valid = out.valid.ptr<uint8_t>(r);
-        float* height = out.height_m.ptr<float>(r);
-        for (int c = 0; c < cols; ++c) {
-            const Eigen::Vector2d centre = WindowCellCentre(config, r, c);
-            double best = -std::numeric_limits<double>::infinity(), sum = 0.0;
-            int hits = 0;
-            for (int i = 0; i < sub; ++i) {
-                for (int j = 0; j < sub; ++j) {
-                    const Eigen::Vector2d offset((i - 0.5 * (sub - 1)) * step,
-                                                 (j - 0.5 * (sub - 1)) * step);
-                    const Eigen::Vector2d p_world = t + R * (centre + offset);
-                    const ElevationCell* cell = map.CellAt(p_world.x(), p_world.y());
-                    if (!cell) continue;
-                    ++hits;
-                    sum += cell->height_m;
-                    best = std::max(best, static_cast<double>(cell->height_m));
+        const double centre_x = WindowCellCentre(config, r, 0).x();
+        std::fill(sum.begin(), sum.end(), 0.0);
+        std::fill(best.begin(), best.end(), -std::numeric_limits<double>::infinity());
+        std::fill(hits.begin(), hits.end(), 0);
+        for (int i = 0; i < sub; ++i) {
+            for (int j = 0; j < sub; ++j) {
+                // t + R (centre + offset), as Eigen evaluates it (no contraction).
+                const double ox = (i - 0.5 * (sub - 1)) * step, oy = (j - 0.5 * (sub - 1)) * step;
+                const double vx = centre_x + ox;
+                for (size_t c = 0; c < n; ++c) {
+                    const double vy = centre_y[c] + oy;
+                    x[c] = tx + (r00 * vx + r01 * vy);
+                    y[c] = ty + (r10 * vx + r11 * vy);
+                }
+                map.HeightsAt(x.data(), y.data(), n, height.data(), hit.data());
+                for (size_t c = 0; c < n; ++c) {
+                    const double h = height[c];  // 0 where no hit
+                    sum[c] += hit[c] * h;
+                    hits[c] += hit[c];
+                    const double candidate = hit[c] ? h : -std::numeric_limits<double>::infinity();
+                    best[c] = best[c] < candidate ? candidate : best[c];
                 }
             }
-            if (hits == 0) continue;
-            const double h = (kMean ? sum / hits : best) - lidar_z;
-            height[c] = static_cast<float>(h);
+        }
+        uint8_t* grey = out.grey.ptr<uint8_t>(r);
+        uint8_t* valid = out.valid.ptr<uint8_t>(r);
+        float* row_height = out.height_m.ptr<float>(r);
+        for (int c = 0; c < cols; ++c) {
+            if (hits[c] == 0) continue;
+            const double h = (kMean ? sum[c] / hits[c] : best[c]) - lidar_z;
+            row_height[c] = static_cast<float>(h);
             grey[c] = config.HeightToGrey(h);
             valid[c] = 255;
         }
     }
     return out;
+}
+
+// Built for x86-64-v3 beside the baseline (common/core/CpuClones.hpp): std::floor in CellAt is
+// then one instruction instead of a call.
+CORAL_CPU_CLONES ElevationImage SampleHighest(const ElevationMap& map,
+                                              const Eigen::Isometry3d& T_world_lidar,
+                                              const ElevationImageConfig& config, int sub) {
+    return SampleWindow<false>(map, T_world_lidar, config, sub);
+}
+
+CORAL_CPU_CLONES ElevationImage SampleMean(const ElevationMap& map,
+                                           const Eigen::Isometry3d& T_world_lidar,
+                                           const ElevationImageConfig& config, int sub) {
+    return SampleWindow<true>(map, T_world_lidar, config, sub);
 }
 
 void FillUnobserved(ElevationImage& out) {
@@ -140,7 +175,7 @@ ElevationImage BuildElevationImage(const ElevationMap& map, const Eigen::Isometr
     // Sub-samples per window cell side: one per map cell the window cell spans.
     const int k =
         std::max(1, static_cast<int>(std::lround(config.cell_size_m / map.config().cell_size_m)));
-    ElevationImage out = SampleWindow<false>(map, T_world_lidar, config, k);
+    ElevationImage out = SampleHighest(map, T_world_lidar, config, k);
     if (config.fill_unobserved) FillUnobserved(out);
     return out;
 }
@@ -151,7 +186,7 @@ ElevationImage BuildGeometryImage(const ElevationMap& map, const Eigen::Isometry
     // moves its value smoothly as the window moves.
     const int k = std::max(
         2, static_cast<int>(std::lround(2 * config.cell_size_m / map.config().cell_size_m)));
-    ElevationImage out = SampleWindow<true>(map, T_world_lidar, config, k);
+    ElevationImage out = SampleMean(map, T_world_lidar, config, k);
     if (config.fill_unobserved) FillUnobserved(out);
     return out;
 }

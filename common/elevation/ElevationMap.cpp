@@ -74,6 +74,40 @@ Eigen::Vector2d ElevationMap::CellCentreAt(double x_world, double y_world) const
     return {(std::floor(x_world / r) + 0.5) * r, (std::floor(y_world / r) + 0.5) * r};
 }
 
+namespace {
+
+// ElevationMap::HeightsAt's loop, with restrict parameters (GCC vectorises it only with them,
+// and its floor only without trapping math, which common/elevation/CMakeLists.txt turns off).
+// CellAt's arithmetic: floor(x / cell) minus the origin is an integer, exact in doubles, so the
+// bounds test on it is CellAt's; a point outside reads cell 0 and is no hit.
+CORAL_CPU_CLONES void HeightsLoop(const double* __restrict x, const double* __restrict y, size_t n,
+                                  const ElevationCell* __restrict cells, int size, double inv,
+                                  double origin_x, double origin_y, int offset_x, int offset_y,
+                                  float* __restrict height, int* __restrict hit) {
+    const double end = size;
+    for (size_t i = 0; i < n; ++i) {
+        const double fx = std::floor(x[i] * inv) - origin_x;
+        const double fy = std::floor(y[i] * inv) - origin_y;
+        const int in = (fx >= 0.0) & (fy >= 0.0) & (fx < end) & (fy < end);
+        int sx = static_cast<int>(in * fx) + offset_x;  // a select, written so that it vectorises
+        int sy = static_cast<int>(in * fy) + offset_y;
+        sx -= (sx >= size) * size;
+        sy -= (sy >= size) * size;
+        const ElevationCell& c = cells[sy * size + sx];
+        height[i] = c.height_m;
+        hit[i] = in & (c.count > 0);
+    }
+}
+
+}  // namespace
+
+void ElevationMap::HeightsAt(const double* x_world, const double* y_world, size_t n, float* height,
+                             int* hit) const {
+    HeightsLoop(x_world, y_world, n, cells_.data(), config_.size_cells, 1.0 / config_.cell_size_m,
+                origin_x_, origin_y_, offset_x_, offset_y_, height, hit);
+    for (size_t i = 0; i < n; ++i) height[i] = hit[i] ? height[i] : 0.f;
+}
+
 Status ElevationMap::CheckInput(PointView cloud, const Eigen::Isometry3d& T_world_lidar,
                                 TimestampNs stamp, const std::optional<PoseCovariance>& covariance,
                                 std::string& reset_reason) const {

@@ -98,6 +98,11 @@ class ElevationMap {
         const ElevationCell& c = cells_[StorageIndex(static_cast<int>(lx), static_cast<int>(ly))];
         return c.count > 0 ? &c : nullptr;
     }
+    // CellAt for n world points in one vectorised pass: the height of each point's cell and
+    // hit 1, or hit 0 (and height 0) where CellAt gives nullptr. The window images call it for
+    // a row of window cells at a time.
+    void HeightsAt(const double* x_world, const double* y_world, size_t n, float* height,
+                   int* hit) const;
     // World x, y of the centre of the cell containing (x, y).
     Eigen::Vector2d CellCentreAt(double x_world, double y_world) const;
 
