@@ -85,6 +85,15 @@ int main(int argc, char** argv) {
     coral::LidarCloud a, b;
     Eigen::Isometry3d T_a = Eigen::Isometry3d::Identity(), T_b = Eigen::Isometry3d::Identity();
     std::string source;
+    // --column-major: the synthetic scan's points in azimuth-major order (every beam of one
+    // azimuth, then the next), as coral sim writes them and as many drivers do; the default is
+    // ring-major (each beam's whole turn in turn), as KITTI's files hold them.
+    bool column_major = false;
+    if (argc >= 2 && std::string(argv[1]) == "--column-major") {
+        column_major = true;
+        --argc;
+        ++argv;
+    }
     if (argc >= 2) {
         if (!ReadKittiBin(argv[1], a) || (argc >= 3 && !ReadKittiBin(argv[2], b))) {
             std::fprintf(stderr, "bench_elevation: cannot read %s\n", argv[argc >= 3 ? 2 : 1]);
@@ -105,6 +114,18 @@ int main(int argc, char** argv) {
         a = coral::testing::ScanScene(scene, T_a, lidar, rng).cloud;
         b = coral::testing::ScanScene(scene, T_b, lidar, rng).cloud;
         source = "synthetic street (64 beams x 2083 azimuths)";
+        if (column_major) {
+            auto by_azimuth = [](coral::LidarCloud& cloud) {
+                auto step = [](const coral::LidarPoint& p) {
+                    return std::lround((std::atan2(p.y, p.x) + M_PI) / (2 * M_PI) * 2083);
+                };
+                std::stable_sort(cloud.begin(), cloud.end(),
+                                 [&](const auto& l, const auto& r) { return step(l) < step(r); });
+            };
+            by_azimuth(a);
+            by_azimuth(b);
+            source += ", azimuth-major";
+        }
     }
     std::printf("scan: %s, %zu points\n", source.c_str(), b.size());
 

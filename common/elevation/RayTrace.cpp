@@ -58,8 +58,10 @@ CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
     // Pass 1 (vectorised): envelope slot (-1 = unused) and slope of every return's ray.
     const size_t count = cloud.size();
     ray_slot_.resize(count);
+    ray_bin_.resize(count);
     ray_slope_.resize(count);
     int* slot_out = ray_slot_.data();
+    int* bin_out = ray_bin_.data();  // the slot's bin, so that pass 2 needs no division
     float* slope_out = ray_slope_.data();
     const float max_sector = static_cast<float>(sectors - 1);
     for (size_t i = 0; i < count; ++i) {
@@ -76,6 +78,7 @@ CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
         const int bin = static_cast<int>(use ? bin_f : 0.f);
         const int sector = static_cast<int>(sector_f);
         slot_out[i] = use ? bin * sectors + sector : -1;
+        bin_out[i] = bin;
         slope_out[i] = q.z() / std::max(d, 1e-6f);
     }
     // Pass 2: lowest slope per (distance bin, sector) and the farthest bin per sector.
@@ -85,7 +88,7 @@ CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
         if (slot < 0) continue;
         float& e = envelope_[static_cast<size_t>(slot)];
         e = std::min(e, slope_out[i]);
-        const int bin = slot / sectors;
+        const int bin = bin_out[i];
         int& far = column_end_bin_[slot - bin * sectors];
         far = std::max(far, bin);
         max_end_bin = std::max(max_end_bin, bin);
