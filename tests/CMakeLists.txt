@@ -12,6 +12,7 @@ foreach(area IN ITEMS unit integration multihost)
   endforeach()
 endforeach()
 add_subdirectory(fuzz)
+add_subdirectory(clones)
 
 # The short version of scripts/soak (docs/reliability.md): 2 robots for 15 s, 8 robots sending 4
 # queries after every frame for 5 s (320 per second, beyond any machine's capacity for the
