@@ -103,6 +103,18 @@ CORAL_CPU_CLONES void HeightsLoop(const double* __restrict x, const double* __re
 
 void ElevationMap::HeightsAt(const double* x_world, const double* y_world, size_t n, float* height,
                              int* hit) const {
+    // The loop's select multiplies by 0, which keeps a NaN or an infinity: such points take
+    // CellAt one by one (no caller passes them; a window of a pose that is not finite would).
+    bool finite = true;
+    for (size_t i = 0; i < n; ++i) finite &= std::isfinite(x_world[i]) & std::isfinite(y_world[i]);
+    if (!finite) {
+        for (size_t i = 0; i < n; ++i) {
+            const ElevationCell* c = CellAt(x_world[i], y_world[i]);
+            height[i] = c ? c->height_m : 0.f;
+            hit[i] = c ? 1 : 0;
+        }
+        return;
+    }
     HeightsLoop(x_world, y_world, n, cells_.data(), config_.size_cells, 1.0 / config_.cell_size_m,
                 origin_x_, origin_y_, offset_x_, offset_y_, height, hit);
     for (size_t i = 0; i < n; ++i) height[i] = hit[i] ? height[i] : 0.f;

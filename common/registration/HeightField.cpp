@@ -108,9 +108,11 @@ CORAL_CPU_CLONES void SampleGradientLoop(const double* __restrict qx, const doub
 void HeightField::SampleWithGradients(const double* qx, const double* qy, size_t n, double c,
                                       double s, double tx, double ty, double* px, double* py,
                                       float* h, float* gx, float* gy) const {
-    // A translation beyond 1e12 m (or not finite) samples nothing; below it every product in
-    // the loop stays finite, which its select relies on.
-    if (grad_h_.empty() || !(std::abs(tx) < 1e12) || !(std::abs(ty) < 1e12)) {
+    // A translation beyond 1e12 m, a rotation that is not one, or anything not finite samples
+    // nothing; otherwise every product in the loop stays finite, which its select relies on
+    // (the query cells are window cells, a few hundred metres at most).
+    if (grad_h_.empty() || !(std::abs(tx) < 1e12) || !(std::abs(ty) < 1e12) ||
+        !(std::abs(c) <= 1.0) || !(std::abs(s) <= 1.0)) {
         for (size_t i = 0; i < n; ++i) {
             px[i] = c * qx[i] - s * qy[i] + tx;
             py[i] = s * qx[i] + c * qy[i] + ty;

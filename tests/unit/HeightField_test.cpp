@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "tests/unit/ElevationTown.hpp"
 
@@ -65,6 +66,15 @@ TEST(HeightField, BatchSamplesEqualPointwiseSamplesBitForBit) {
         }
         ExpectBatchEqualsPointwise(field, 1.0, 0.0, 1e9, 0.0, qx, qy);     // all outside
         ExpectBatchEqualsPointwise(field, 1.0, 0.0, 1e13, -1e13, qx, qy);  // beyond the guard
+        const double nan = std::nan("");
+        for (auto [c, s, tx] : {std::tuple{nan, 0.0, 0.0}, std::tuple{1.0, nan, 0.0},
+                                std::tuple{1.0, 0.0, nan}, std::tuple{2.0, 0.0, 0.0}}) {
+            std::vector<double> px(qx.size()), py(qx.size());
+            std::vector<float> h(qx.size()), gx(qx.size()), gy(qx.size());
+            field.SampleWithGradients(qx.data(), qy.data(), qx.size(), c, s, tx, 0.0, px.data(),
+                                      py.data(), h.data(), gx.data(), gy.data());
+            for (float v : h) ASSERT_TRUE(std::isnan(v)) << "c " << c << " s " << s;
+        }
     }
 }
 

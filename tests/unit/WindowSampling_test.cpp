@@ -6,7 +6,9 @@
 // map-cell and coarser window cells, several headings, a window reaching past the map.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 
 #include "common/elevation/ElevationImage.hpp"
@@ -122,6 +124,10 @@ TEST(WindowSampling, HeightsAtAnswersAsCellAt) {
         }
     x.push_back(1e12);  // far outside
     y.push_back(-1e12);
+    for (double bad : {std::nan(""), std::numeric_limits<double>::infinity(), -1e308 * 10}) {
+        x.push_back(bad);  // not finite: no cell, and nothing read outside the grid
+        y.push_back(0.25);
+    }
     std::vector<float> h(x.size());
     std::vector<int> hit(x.size());
     map.HeightsAt(x.data(), y.data(), x.size(), h.data(), hit.data());
