@@ -75,7 +75,9 @@ TEST(TrainSampling, BatchTuplesRespectTheDistanceRules) {
             for (auto p : t.positives) EXPECT_LT(g.Distance(a, b.samples[p]), 10.0);
             for (auto n : t.negatives) {
                 EXPECT_GT(g.Distance(a, b.samples[n]), 50.0);
-                if (t.other >= 0) EXPECT_GT(g.Distance(b.samples[t.other], b.samples[n]), 50.0);
+                if (t.other >= 0) {
+                    EXPECT_GT(g.Distance(b.samples[t.other], b.samples[n]), 50.0);
+                }
             }
             if (t.other >= 0) {
                 EXPECT_GT(g.Distance(a, b.samples[t.other]), 50.0);
