@@ -91,10 +91,13 @@ class ElevationMap {
     // Inline: the window images look up every map cell under each window cell.
     const ElevationCell* CellAt(double x_world, double y_world) const {
         const double inv = 1.0 / config_.cell_size_m;
-        const long lx = static_cast<long>(std::floor(x_world * inv)) - origin_x_;
-        const long ly = static_cast<long>(std::floor(y_world * inv)) - origin_y_;
-        if (lx < 0 || ly < 0 || lx >= config_.size_cells || ly >= config_.size_cells)
+        // In doubles (integers, exact below 2^53), so that a point far outside or not finite is
+        // refused before any integer cast.
+        const double fx = std::floor(x_world * inv) - origin_x_;
+        const double fy = std::floor(y_world * inv) - origin_y_;
+        if (!(fx >= 0.0 && fy >= 0.0 && fx < config_.size_cells && fy < config_.size_cells))
             return nullptr;
+        const long lx = static_cast<long>(fx), ly = static_cast<long>(fy);
         const ElevationCell& c = cells_[StorageIndex(static_cast<int>(lx), static_cast<int>(ly))];
         return c.count > 0 ? &c : nullptr;
     }

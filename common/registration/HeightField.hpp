@@ -49,6 +49,7 @@ class HeightField {
     cv::Mat ZeroMeanHeights() const;
 
   private:
+    bool Inside(const Eigen::Vector2d& cr) const;  // fractional (column, row) has 4 neighbours
     void MakeGradients();
 
     cv::Mat heights_;  // CV_32F, 0 where invalid
@@ -62,10 +63,17 @@ class HeightField {
 };
 
 // Inline: the refinement's inner loops call these for every query cell of every iteration.
+// The bounds are tested on the fractional cell first (c0 >= 0 and c0 + 1 < cols is x in
+// [0, cols - 1)), so that a point far outside (or not finite) never reaches the integer cast.
+inline bool HeightField::Inside(const Eigen::Vector2d& cr) const {
+    return cr.x() >= 0.0 && cr.y() >= 0.0 && cr.x() < heights_.cols - 1 &&
+           cr.y() < heights_.rows - 1;
+}
+
 inline bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
     const Eigen::Vector2d cr = ToCell(p);
+    if (!Inside(cr)) return false;
     const int c0 = FloorTo(cr.x()), r0 = FloorTo(cr.y());
-    if (c0 < 0 || r0 < 0 || c0 + 1 >= heights_.cols || r0 + 1 >= heights_.rows) return false;
     if (!valid(r0, c0) || !valid(r0, c0 + 1) || !valid(r0 + 1, c0) || !valid(r0 + 1, c0 + 1))
         return false;
     const double a = cr.x() - c0, b = cr.y() - r0;
@@ -77,10 +85,9 @@ inline bool HeightField::Sample(const Eigen::Vector2d& p, double& out) const {
 inline bool HeightField::SampleWithGradient(const Eigen::Vector2d& p, double& h,
                                             Eigen::Vector2d& grad) const {
     const Eigen::Vector2d cr = ToCell(p);
+    if (grad_h_.empty() || !Inside(cr)) return false;
     const int c0 = FloorTo(cr.x()), r0 = FloorTo(cr.y());
     const int cols = heights_.cols;
-    if (grad_h_.empty()) return false;
-    if (c0 < 0 || r0 < 0 || c0 + 1 >= cols || r0 + 1 >= heights_.rows) return false;
     const size_t k = static_cast<size_t>(r0) * cols + c0;
     const float* a = &grad_h_[k];
     if (std::isnan(a[0]) || std::isnan(a[1]) || std::isnan(a[cols]) || std::isnan(a[cols + 1]))
