@@ -101,7 +101,7 @@ template <bool kMean>
                 map.HeightsAt(x.data(), y.data(), n, height.data(), hit.data());
                 for (size_t c = 0; c < n; ++c) {
                     const double h = height[c];  // 0 where no hit
-                    sum[c] += hit[c] * h;
+                    sum[c] += h;
                     hits[c] += hit[c];
                     const double candidate = hit[c] ? h : -std::numeric_limits<double>::infinity();
                     best[c] = best[c] < candidate ? candidate : best[c];
@@ -122,8 +122,8 @@ template <bool kMean>
     return out;
 }
 
-// Built for x86-64-v3 beside the baseline (common/core/CpuClones.hpp): std::floor in CellAt is
-// then one instruction instead of a call.
+// Built for x86-64-v4 and v3 beside the baseline (common/core/CpuClones.hpp), so that the
+// per-row coordinate and sum loops of SampleWindow vectorise.
 CORAL_CPU_CLONES ElevationImage SampleHighest(const ElevationMap& map,
                                               const Eigen::Isometry3d& T_world_lidar,
                                               const ElevationImageConfig& config, int sub) {

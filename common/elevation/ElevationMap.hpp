@@ -88,7 +88,7 @@ class ElevationMap {
     void Reset();
 
     // The cell containing world point (x, y); nullptr outside the grid or when empty.
-    // Inline: the window images look up every map cell under each window cell.
+    // Inline: HeightsAt's answer for points that are not finite, and the tests' reference.
     const ElevationCell* CellAt(double x_world, double y_world) const {
         const double inv = 1.0 / config_.cell_size_m;
         // In doubles (integers, exact below 2^53), so that a point far outside or not finite is
