@@ -30,6 +30,13 @@ double ElevationImageConfig::GreyToHeight(uint8_t grey) const {
     return min_height_m + (grey - 1.0) * (max_height_m - min_height_m) / 254.0;
 }
 
+std::array<float, 256> ElevationImageConfig::GreyToHeightTable() const {
+    std::array<float, 256> t;
+    t[0] = std::numeric_limits<float>::quiet_NaN();
+    for (int v = 1; v < 256; ++v) t[v] = static_cast<float>(GreyToHeight(static_cast<uint8_t>(v)));
+    return t;
+}
+
 Eigen::Vector2d WindowCellCentre(const ElevationImageConfig& config, int r, int c) {
     const double res = config.cell_size_m;
     const double x =

@@ -2,6 +2,7 @@
 // The elevation image (paper Sec. III-A): a window cut from the elevation map in the robot's
 // gravity-aligned heading frame, heights relative to the LiDAR scaled to grey 0..255.
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 
@@ -24,6 +25,9 @@ struct ElevationImageConfig {
     // Grey 1..255 for a height relative to the LiDAR (clamped), and back (cell centre value).
     uint8_t HeightToGrey(double height_m) const;
     double GreyToHeight(uint8_t grey) const;
+    // float(GreyToHeight(v)) for every grey level v, NaN for 0 (no data): one lookup per cell
+    // for the registration's height fields.
+    std::array<float, 256> GreyToHeightTable() const;
 };
 
 struct ElevationImage {

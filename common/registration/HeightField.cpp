@@ -1,6 +1,7 @@
 #include "common/registration/HeightField.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -18,15 +19,19 @@ HeightField::HeightField(const ElevationImage& image, double smooth_cells, bool 
     // From the grey image (0 = no data), what a map stores for each place: heights clamped to
     // the window's range and quantised alike on both sides of a registration.
     const cv::Mat& g = image.grey;
-    heights_ = cv::Mat::zeros(g.rows, g.cols, CV_32F);
-    valid_ = cv::Mat::zeros(g.rows, g.cols, CV_8U);
-    for (int r = 0; r < g.rows; ++r)
+    heights_.create(g.rows, g.cols, CV_32F);
+    valid_.create(g.rows, g.cols, CV_8U);
+    std::array<float, 256> height_of = config_.GreyToHeightTable();
+    height_of[0] = 0.f;  // 0 where invalid
+    for (int r = 0; r < g.rows; ++r) {
+        const uint8_t* grey = g.ptr<uint8_t>(r);
+        float* h = heights_.ptr<float>(r);
+        uint8_t* ok = valid_.ptr<uint8_t>(r);
         for (int c = 0; c < g.cols; ++c) {
-            const uint8_t v = g.at<uint8_t>(r, c);
-            if (v == 0) continue;
-            heights_.at<float>(r, c) = static_cast<float>(config_.GreyToHeight(v));
-            valid_.at<uint8_t>(r, c) = 1;
+            h[c] = height_of[grey[c]];
+            ok[c] = grey[c] != 0;
         }
+    }
     if (smooth_cells > 0) {
         cv::Mat weight, blurred, w;
         valid_.convertTo(weight, CV_32F);
@@ -38,6 +43,15 @@ HeightField::HeightField(const ElevationImage& image, double smooth_cells, bool 
                     heights_.at<float>(r, c) = blurred.at<float>(r, c) / w.at<float>(r, c);
     }
     if (gradients) MakeGradients();
+    const size_t cells = static_cast<size_t>(g.rows) * g.cols;
+    sample_h_.assign(cells + g.cols + 2, std::numeric_limits<float>::quiet_NaN());
+    for (int r = 0; r < g.rows; ++r) {
+        const float* h = heights_.ptr<float>(r);
+        const uint8_t* ok = valid_.ptr<uint8_t>(r);
+        float* out = &sample_h_[static_cast<size_t>(r) * g.cols];
+        for (int c = 0; c < g.cols; ++c)
+            if (ok[c]) out[c] = h[c];
+    }
 }
 
 Eigen::Vector2d HeightField::CellCentre(int r, int c) const {
@@ -103,7 +117,45 @@ CORAL_CPU_CLONES void SampleGradientLoop(const double* __restrict qx, const doub
     }
 }
 
+// HeightField::SampleHeights' loop: Rigid, ToCell and Sample in their order, in doubles. A point
+// outside reads the NaN block after the cells (its index chosen by integer arithmetic, which
+// vectorises), as does every sum with an invalid cell.
+CORAL_CPU_CLONES void SampleHeightLoop(const double* __restrict qx, const double* __restrict qy,
+                                       size_t n, double c, double s, double tx, double ty,
+                                       const Window w, const float* __restrict H,
+                                       double* __restrict h) {
+    const int cols = w.cols, outside = w.rows * w.cols;
+    const double col_end = w.cols - 1, row_end = w.rows - 1;
+    for (size_t i = 0; i < n; ++i) {
+        const double x = c * qx[i] - s * qy[i] + tx;
+        const double y = s * qx[i] + c * qy[i] + ty;
+        const double col_f = w.col0 - y / w.cell, row_f = w.row0 - x / w.cell;
+        const int in = (col_f >= 0.0) & (row_f >= 0.0) & (col_f < col_end) & (row_f < row_end);
+        const double col = in * col_f, row = in * row_f;
+        const int c0 = static_cast<int>(col), r0 = static_cast<int>(row);
+        const int k = in * (r0 * cols + c0) + (1 - in) * outside;
+        const double a = col - c0, b = row - r0;
+        h[i] = (1 - a) * (1 - b) * H[k] + a * (1 - b) * H[k + 1] + (1 - a) * b * H[k + cols] +
+               a * b * H[k + cols + 1];
+    }
+}
+
 }  // namespace
+
+void HeightField::SampleHeights(const double* qx, const double* qy, size_t n, double c, double s,
+                                double tx, double ty, double* h) const {
+    // As SampleWithGradients: outside its guard, point by point.
+    if (!(std::abs(tx) < 1e12) || !(std::abs(ty) < 1e12) || !(std::abs(c) <= 1.0) ||
+        !(std::abs(s) <= 1.0)) {
+        for (size_t i = 0; i < n; ++i) {
+            const Eigen::Vector2d p(c * qx[i] - s * qy[i] + tx, s * qx[i] + c * qy[i] + ty);
+            if (!Sample(p, h[i])) h[i] = std::numeric_limits<double>::quiet_NaN();
+        }
+        return;
+    }
+    SampleHeightLoop(qx, qy, n, c, s, tx, ty, {col0_, row0_, cell_, heights_.cols, heights_.rows},
+                     sample_h_.data(), h);
+}
 
 void HeightField::SampleWithGradients(const double* qx, const double* qy, size_t n, double c,
                                       double s, double tx, double ty, double* px, double* py,

@@ -34,6 +34,12 @@ class HeightField {
                              double tx, double ty, double* px, double* py, float* h, float* gx,
                              float* gy) const;
 
+    // Sample for n points at once, each first turned and moved as above: h_i is what Sample
+    // gives at p_i, bit for bit, or NaN where it fails (the refinement's overlap and median
+    // passes over all query cells).
+    void SampleHeights(const double* qx, const double* qy, size_t n, double c, double s, double tx,
+                       double ty, double* h) const;
+
     // Window-frame x, y of cell (r, c) and back to fractional cell coordinates (column, row).
     Eigen::Vector2d CellCentre(int r, int c) const;
     Eigen::Vector2d ToCell(const Eigen::Vector2d& p) const {
@@ -57,6 +63,9 @@ class HeightField {
     // Row-major, for SampleWithGradient(s): height [m] (NaN unless the cell and its four
     // neighbours are valid) and its metric gradient [m/m] (0 there).
     std::vector<float> grad_h_, grad_x_, grad_y_;
+    // Row-major heights, NaN where invalid, then cols + 2 NaN (where SampleHeights' loop reads
+    // for a point outside), for SampleHeights.
+    std::vector<float> sample_h_;
     ElevationImageConfig config_;
     double cell_ = 1.0;
     double row0_ = 0.0, col0_ = 0.0;  // fractional cell (row, column) of the window origin

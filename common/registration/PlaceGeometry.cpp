@@ -73,11 +73,13 @@ Result<ElevationImage> DecodePlaceGeometry(const std::vector<uint8_t>& bytes,
     e.config = ConfigOf(window);
     e.grey = grey;
     e.valid = grey > 0;
-    e.height_m = cv::Mat(grey.rows, grey.cols, CV_32F, cv::Scalar(std::nanf("")));
-    for (int r = 0; r < grey.rows; ++r)
-        for (int c = 0; c < grey.cols; ++c)
-            if (const uint8_t v = grey.at<uint8_t>(r, c))
-                e.height_m.at<float>(r, c) = static_cast<float>(e.config.GreyToHeight(v));
+    const std::array<float, 256> height_of = e.config.GreyToHeightTable();  // 0: NaN
+    e.height_m.create(grey.rows, grey.cols, CV_32F);
+    for (int r = 0; r < grey.rows; ++r) {
+        const uint8_t* g = grey.ptr<uint8_t>(r);
+        float* h = e.height_m.ptr<float>(r);
+        for (int c = 0; c < grey.cols; ++c) h[c] = height_of[g[c]];
+    }
     e.T_lidar_window = T_world_lidar.inverse() * HeadingFrame(T_world_lidar);
     return e;
 }

@@ -16,9 +16,6 @@ struct Normal {
 // A pose's rotation and translation, its sine and cosine computed once per pass.
 struct Rigid {
     explicit Rigid(const Pose2& p) : c(std::cos(p.yaw_rad)), s(std::sin(p.yaw_rad)), t(p.t) {}
-    Eigen::Vector2d operator()(double x, double y) const {
-        return {c * x - s * y + t.x(), s * x + c * y + t.y()};
-    }
     double c, s;
     Eigen::Vector2d t;
 };
@@ -77,14 +74,23 @@ Normal Linearise(const HeightField& place, const QueryCells& cells, const Pose2&
     return n;
 }
 
+// The place's heights at the query cells moved by T (HeightField::SampleHeights, NaN where
+// there is none), in per-thread scratch.
+const std::vector<double>& HeightsAt(const HeightField& place, const QueryCells& cells,
+                                     const Rigid& T) {
+    thread_local std::vector<double> h;
+    h.resize(cells.size());
+    place.SampleHeights(cells.x.data(), cells.y.data(), cells.size(), T.c, T.s, T.t.x(), T.t.y(),
+                        h.data());
+    return h;
+}
+
 double MedianOffset(const HeightField& place, const QueryCells& cells, const Pose2& pose) {
-    const Rigid T(pose);
+    const std::vector<double>& h = HeightsAt(place, cells, Rigid(pose));
     std::vector<double> d;
     d.reserve(cells.size());
-    for (size_t i = 0; i < cells.size(); ++i) {
-        double h;
-        if (place.Sample(T(cells.x[i], cells.y[i]), h)) d.push_back(h - cells.z[i]);
-    }
+    for (size_t i = 0; i < cells.size(); ++i)
+        if (!std::isnan(h[i])) d.push_back(h[i] - cells.z[i]);
     if (d.empty()) return 0.0;
     std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
     return d[d.size() / 2];
@@ -154,15 +160,14 @@ RefineResult RefinePose(const HeightField& place_coarse, const HeightField& plac
         const double lmax = eig.eigenvalues()[1];
         out.translation_conditioning = lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0;
     }
-    const Rigid T(out.pose);
     int inliers = 0;
     double sq = 0;
     const QueryCells& all = query.all;
+    const std::vector<double>& h = HeightsAt(place_fine, all, Rigid(out.pose));
     for (size_t i = 0; i < all.size(); ++i) {
-        double h;
-        if (!place_fine.Sample(T(all.x[i], all.y[i]), h)) continue;
+        if (std::isnan(h[i])) continue;
         ++out.overlap_cells;
-        const double res = h - all.z[i] - out.z_m;
+        const double res = h[i] - all.z[i] - out.z_m;
         if (std::abs(res) <= o.inlier_m) {
             ++inliers;
             sq += res * res;

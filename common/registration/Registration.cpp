@@ -51,9 +51,11 @@ Result<RegistrationResult> RegisterElevation(const PlaceFields& place, const Que
     // Candidates compared after the smoothed level (a street looks much the same turned by 180
     // degrees, so the coarse peak alone may pick the wrong one), then the best refined fully.
     int chosen = -1;
+    RefineOptions compare = o.refine;
+    compare.iterations = o.candidate_iterations;
     for (size_t i = 0; i < candidates.size() && static_cast<int>(i) < o.refine_candidates; ++i) {
         const RefineResult r =
-            RefinePose(place.coarse, place.fine, query.cells, candidates[i].pose, o.refine, false);
+            RefinePose(place.coarse, place.fine, query.cells, candidates[i].pose, compare, false);
         if (Score(r) <= best_score) continue;
         best_score = Score(r);
         best.coarse = candidates[i];

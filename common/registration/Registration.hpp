@@ -15,6 +15,11 @@ struct RegistrationOptions {
     RefineOptions refine;
     int refine_candidates = 4;  // coarse candidates refined on the smoothed level; the best is
                                 // then refined on the sharp one
+    // Gauss-Newton steps per candidate on the smoothed level when comparing them (the chosen
+    // one then gets refine.iterations per level). 3: the same verified matches, precision,
+    // re-ranked recall and pose errors as 6 on tour4 (docs/eval.md), 0.1 ms less
+    // per registration.
+    int candidate_iterations = 3;
     // The reported pose: PolishPose with this proximity radius [m] from the refined pose (0 =
     // the refined pose as it is). The verification signals come from the refinement before.
     double pose_proximity_m = 12.0;

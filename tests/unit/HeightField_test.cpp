@@ -41,6 +41,21 @@ void ExpectBatchEqualsPointwise(const HeightField& field, double c, double s, do
     if (std::abs(tx) < 100 && std::abs(ty) < 100) {
         EXPECT_GT(found, static_cast<int>(n) / 10);
     }
+    // SampleHeights against Sample, at the same points.
+    std::vector<double> hs(n);
+    field.SampleHeights(qx.data(), qy.data(), n, c, s, tx, ty, hs.data());
+    int heights = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const Eigen::Vector2d p(c * qx[i] - s * qy[i] + tx, s * qx[i] + c * qy[i] + ty);
+        double ph;
+        if (!field.Sample(p, ph)) {
+            EXPECT_TRUE(std::isnan(hs[i])) << "point " << p.transpose() << " got " << hs[i];
+            continue;
+        }
+        ++heights;
+        EXPECT_EQ(hs[i], ph) << "point " << p.transpose();
+    }
+    EXPECT_GE(heights, found);  // Sample needs the four cells, SampleWithGradient their neighbours
 }
 
 TEST(HeightField, BatchSamplesEqualPointwiseSamplesBitForBit) {
@@ -74,6 +89,18 @@ TEST(HeightField, BatchSamplesEqualPointwiseSamplesBitForBit) {
             field.SampleWithGradients(qx.data(), qy.data(), qx.size(), c, s, tx, 0.0, px.data(),
                                       py.data(), h.data(), gx.data(), gy.data());
             for (float v : h) ASSERT_TRUE(std::isnan(v)) << "c " << c << " s " << s;
+            // SampleHeights takes such a pose point by point, as Sample does.
+            std::vector<double> hs(qx.size());
+            field.SampleHeights(qx.data(), qy.data(), qx.size(), c, s, tx, 0.0, hs.data());
+            for (size_t i = 0; i < qx.size(); ++i) {
+                double ph;
+                const bool ok =
+                    field.Sample({c * qx[i] - s * qy[i] + tx, s * qx[i] + c * qy[i]}, ph);
+                ASSERT_EQ(ok, !std::isnan(hs[i])) << "c " << c << " s " << s;
+                if (ok) {
+                    ASSERT_EQ(hs[i], ph);
+                }
+            }
         }
     }
 }
@@ -87,6 +114,27 @@ TEST(HeightField, BatchSamplesAreNaNWithoutGradients) {
     field.SampleWithGradients(q.data(), q.data(), 3, 1.0, 0.0, 0.0, 0.0, px.data(), py.data(),
                               h.data(), gx.data(), gy.data());
     for (float v : h) EXPECT_TRUE(std::isnan(v));
+}
+
+// The heights are the grey levels' (through GreyToHeightTable), 0 and invalid where a cell has
+// no data; the stored geometry decodes to the same heights.
+TEST(HeightField, HeightsAreTheGreyLevelsHeights) {
+    const ElevationImage image = test::HandMade(test::Town(7), Eigen::Isometry3d::Identity());
+    const HeightField field(image, 0.0, false);
+    int valid = 0;
+    for (int r = 0; r < image.grey.rows; ++r)
+        for (int c = 0; c < image.grey.cols; ++c) {
+            const uint8_t g = image.grey.at<uint8_t>(r, c);
+            ASSERT_EQ(field.valid(r, c), g != 0);
+            EXPECT_EQ(field.height(r, c),
+                      g ? static_cast<float>(image.config.GreyToHeight(g)) : 0.f);
+            valid += g != 0;
+        }
+    EXPECT_GT(valid, image.grey.rows * image.grey.cols / 10);
+    const std::array<float, 256> table = image.config.GreyToHeightTable();
+    EXPECT_TRUE(std::isnan(table[0]));
+    for (int v = 1; v < 256; ++v)
+        EXPECT_EQ(table[v], static_cast<float>(image.config.GreyToHeight(static_cast<uint8_t>(v))));
 }
 
 }  // namespace

@@ -115,6 +115,17 @@ TEST(PlaceGeometry, StoredGeometryRegistersLikeTheImageItCameFrom) {
     ASSERT_TRUE(back.ok()) << back.status().ToString();
     EXPECT_EQ(cv::norm(back->grey, image.grey, cv::NORM_INF), 0.0);
     EXPECT_TRUE(back->T_lidar_window.isApprox(image.T_lidar_window));
+    for (int r = 0; r < back->grey.rows; ++r)  // heights of the grey levels, NaN without data
+        for (int c = 0; c < back->grey.cols; ++c) {
+            const uint8_t g = back->grey.at<uint8_t>(r, c);
+            const float h = back->height_m.at<float>(r, c);
+            EXPECT_EQ(back->valid.at<uint8_t>(r, c) != 0, g != 0);
+            if (g) {
+                EXPECT_EQ(h, static_cast<float>(back->config.GreyToHeight(g)));
+            } else {
+                EXPECT_TRUE(std::isnan(h));
+            }
+        }
     Result<RegistrationResult> a = RegisterElevation(image, HandMade(town, query));
     Result<RegistrationResult> b = RegisterElevation(*back, HandMade(town, query));
     ASSERT_TRUE(a.ok() && b.ok());
