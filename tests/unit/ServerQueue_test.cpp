@@ -50,6 +50,45 @@ TEST(BoundedQueue, CloseReturnsQueuedItemsAndWakesConsumers) {
     EXPECT_FALSE(q.TryPush(two));
 }
 
+// An item wakes the consumer that began waiting last, so that under light load one worker (and
+// its core's caches) serves every request.
+TEST(BoundedQueue, AnItemWakesTheConsumerThatWaitedLast) {
+    BoundedQueue<int> q(8);
+    auto wait_for_waiting = [&](size_t n) {
+        const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+        while (q.waiting() != n && std::chrono::steady_clock::now() < until)
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        return q.waiting() == n;
+    };
+    std::mutex mutex;
+    std::vector<std::pair<char, int>> got;  // (consumer, item)
+    auto consume = [&](char name) {
+        for (;;) {
+            std::vector<int> batch = q.PopBatch(1);
+            if (batch.empty()) return;
+            std::lock_guard<std::mutex> lock(mutex);
+            got.push_back({name, batch[0]});
+        }
+    };
+    std::thread a(consume, 'a');
+    ASSERT_TRUE(wait_for_waiting(1));
+    std::thread b(consume, 'b');
+    ASSERT_TRUE(wait_for_waiting(2));
+    for (int item = 1; item <= 3; ++item) {  // b waited last, and after each item again
+        ASSERT_TRUE(q.TryPush(item));
+        ASSERT_TRUE(wait_for_waiting(2));
+    }
+    int again = 4;
+    ASSERT_TRUE(q.PushAgain(again));
+    ASSERT_TRUE(wait_for_waiting(2));
+    q.Close();
+    a.join();
+    b.join();
+    const std::vector<std::pair<char, int>> want = {{'b', 1}, {'b', 2}, {'b', 3}, {'b', 4}};
+    EXPECT_EQ(got, want);
+    EXPECT_EQ(q.waiting(), 0u);
+}
+
 TEST(IngestPool, KeepsOrderPerRobot) {
     std::mutex m;
     std::map<std::string, std::vector<int>> seen;
