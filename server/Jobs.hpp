@@ -26,7 +26,8 @@ struct RecognizeJob {
     // Read-your-writes: the longest the request may wait (parked, not holding a worker) for
     // the robot's named scan / frame; set when a worker first sees it.
     SteadyClock::time_point sync_until{};
-    bool answered = false;  // set by the worker once the reply went out
+    bool answered = false;    // set by the worker once the reply went out
+    uint64_t wake_count = 0;  // the recognizer's wake-ups when its data was last looked at
 };
 
 struct MatchResult {

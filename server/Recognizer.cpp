@@ -74,10 +74,12 @@ void Recognizer::Stop() {
     if (parker_.joinable()) parker_.join();
     std::vector<RecognizeJob> rest = queue_.Close();
     for (auto& worker : workers_) worker.join();
-    // Parked jobs re-queued by a worker after Close are answered here too.
+    // Parked jobs re-queued by a worker after Close are answered here too, once no Wake
+    // holds any outside the lock.
     std::vector<RecognizeJob> parked;
     {
-        std::lock_guard<std::mutex> lock(park_mutex_);
+        std::unique_lock<std::mutex> lock(park_mutex_);
+        park_cv_.wait(lock, [&] { return checking_ == 0; });
         parked.swap(parked_);
     }
     for (auto& job : parked) rest.push_back(std::move(job));
@@ -89,54 +91,26 @@ void Recognizer::Stop() {
 }
 
 void Recognizer::Wake() {
-    {
-        // Also while parked_ looks empty: the park loop may hold its jobs outside the lock,
-        // checking them, and a wake-up dropped then left a request whose scan had just landed
-        // parked until the loop's next nap ended (up to sync_wait_ms, 500 ms shipped).
-        std::lock_guard<std::mutex> lock(park_mutex_);
-        woken_ = true;
-    }
-    park_cv_.notify_one();
-}
-
-size_t Recognizer::parked() const {
-    std::lock_guard<std::mutex> lock(park_mutex_);
-    return parked_.size() + checking_;
-}
-
-void Recognizer::Park(RecognizeJob& job) {
-    {
-        std::lock_guard<std::mutex> lock(park_mutex_);
-        if (!park_stop_ && parked_.size() + checking_ < queue_.capacity()) {
-            parked_.push_back(std::move(job));
-            woken_ = true;  // look once more: the data may have arrived meanwhile
-            park_cv_.notify_one();
-            return;
-        }
-    }
-    RecognizeOutcome outcome;
-    outcome.status = park_stop_ ? Status::Internal("server is shutting down")
-                                : Status::Overloaded(
-                                      "too many requests are waiting for their "
-                                      "robots' scans; retry later");
-    Answer(job, std::move(outcome));
-}
-
-void Recognizer::ParkLoop() {
+    // The parked requests are looked at here, on the thread whose data just landed (an ingest
+    // thread), and the ready ones queued for a worker at once: one thread hand-over fewer than
+    // through the park loop (a wake-up is costly on this VM, bench/README.md). The count tells
+    // a checker holding jobs outside the lock that it must look again: a wake-up missed then
+    // left a request whose scan had just landed parked until its sync_wait_ms ended.
     std::unique_lock<std::mutex> lock(park_mutex_);
-    while (!park_stop_) {
-        auto next = now_() + std::chrono::seconds(1);
-        for (const auto& job : parked_) next = std::min(next, job.sync_until);
-        park_cv_.wait_for(lock, next - now_(), [&] { return park_stop_ || woken_; });
-        if (park_stop_) break;
-        woken_ = false;
-        // Back to the queue: what is no longer pending and what waited long enough (the
-        // worker then answers it). The check takes session locks, never the park lock's users;
-        // a Wake meanwhile sets woken_ again, so the loop looks once more at once.
+    ++wake_count_;
+    if (!park_stop_) RecheckParked(lock);
+}
+
+void Recognizer::RecheckParked(std::unique_lock<std::mutex>& lock) {
+    while (!parked_.empty()) {
+        const uint64_t seen = wake_count_;
         std::vector<RecognizeJob> jobs;
         jobs.swap(parked_);
-        checking_ = jobs.size();
+        const size_t n = jobs.size();
+        checking_ += n;
         lock.unlock();
+        // Back to the queue: what is no longer pending and what waited long enough (the
+        // worker then answers it). The check takes session locks, never the park lock.
         std::vector<RecognizeJob> keep;
         const auto now = now_();
         for (auto& job : jobs) {
@@ -150,8 +124,53 @@ void Recognizer::ParkLoop() {
             }
         }
         lock.lock();
-        checking_ = 0;
+        checking_ -= n;
         for (auto& job : keep) parked_.push_back(std::move(job));
+        if (checking_ == 0) park_cv_.notify_all();  // Stop waits for the checkers
+        if (wake_count_ == seen || park_stop_) break;
+    }
+}
+
+size_t Recognizer::parked() const {
+    std::lock_guard<std::mutex> lock(park_mutex_);
+    return parked_.size() + checking_;
+}
+
+void Recognizer::Park(RecognizeJob& job) {
+    {
+        std::lock_guard<std::mutex> lock(park_mutex_);
+        if (!park_stop_ && parked_.size() + checking_ < queue_.capacity()) {
+            // Data landed since the job was looked at: to a worker again rather than parked.
+            if (wake_count_ != job.wake_count && queue_.PushAgain(job)) return;
+            parked_.push_back(std::move(job));
+            // The park loop sleeps until the earliest sync_until; it learns of an earlier one.
+            if (parked_.back().sync_until < park_next_) {
+                woken_ = true;
+                park_cv_.notify_one();
+            }
+            return;
+        }
+    }
+    RecognizeOutcome outcome;
+    outcome.status = park_stop_ ? Status::Internal("server is shutting down")
+                                : Status::Overloaded(
+                                      "too many requests are waiting for their "
+                                      "robots' scans; retry later");
+    Answer(job, std::move(outcome));
+}
+
+void Recognizer::ParkLoop() {
+    // What waited until its sync_until goes back to the queue from here (data that lands is
+    // handled by Wake).
+    std::unique_lock<std::mutex> lock(park_mutex_);
+    while (!park_stop_) {
+        auto next = now_() + std::chrono::seconds(1);
+        for (const auto& job : parked_) next = std::min(next, job.sync_until);
+        park_next_ = next;
+        park_cv_.wait_until(lock, next, [&] { return park_stop_ || woken_; });
+        if (park_stop_) break;
+        woken_ = false;
+        RecheckParked(lock);
     }
 }
 
@@ -225,6 +244,7 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
                 std::min(job.deadline, now_() + std::chrono::milliseconds(config_.sync_wait_ms));
         }
         std::shared_ptr<Session> session;
+        job.wake_count = wake_count_.load();  // before the check: Park compares it
         const SyncCheck sync = CheckSync(job, session);
         if (!sync.done) {
             if (now_() < job.sync_until) {

@@ -69,6 +69,10 @@ class Recognizer {
     void Answer(const RecognizeJob& job, RecognizeOutcome outcome);
     void Park(RecognizeJob& job);
     void ParkLoop();
+    // With park_mutex_ held (through lock, released while checking): re-queues the parked jobs
+    // whose data is there or whose wait is over, keeps the rest; again while a Wake came
+    // meanwhile.
+    void RecheckParked(std::unique_lock<std::mutex>& lock);
     // Pending while the wanted data is neither there nor lost; else the status to go on with.
     SyncCheck CheckSync(const RecognizeJob& job, std::shared_ptr<Session>& session) const;
 
@@ -87,8 +91,10 @@ class Recognizer {
     mutable std::mutex park_mutex_;
     std::condition_variable park_cv_;
     std::vector<RecognizeJob> parked_;
-    size_t checking_ = 0;  // parked jobs the park loop holds outside the lock
-    bool woken_ = false;
+    size_t checking_ = 0;  // parked jobs that checkers (RecheckParked) hold outside the lock
+    std::atomic<uint64_t> wake_count_{0};  // Wake calls; changed under park_mutex_
+    SteadyClock::time_point park_next_{};  // when the park loop wakes next
+    bool woken_ = false;                   // a job was parked with an earlier sync_until
     bool park_stop_ = false;
     std::thread parker_;
 };
