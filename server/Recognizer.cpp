@@ -167,7 +167,8 @@ void Recognizer::ParkLoop() {
         auto next = now_() + std::chrono::seconds(1);
         for (const auto& job : parked_) next = std::min(next, job.sync_until);
         park_next_ = next;
-        park_cv_.wait_until(lock, next, [&] { return park_stop_ || woken_; });
+        // A duration, not a deadline: now_() may be a test's manual clock.
+        park_cv_.wait_for(lock, next - now_(), [&] { return park_stop_ || woken_; });
         if (park_stop_) break;
         woken_ = false;
         RecheckParked(lock);

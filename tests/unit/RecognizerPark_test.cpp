@@ -132,5 +132,53 @@ TEST(RecognizerPark, AScanLandingWhileTheParkLoopChecksWakesItsRequestAtOnce) {
     recognizer.Stop();
 }
 
+// Wake looks at the parked requests on the calling thread (the ingest thread whose scan just
+// landed) and queues the ready ones itself: none is left parked when it returns.
+TEST(RecognizerPark, WakeQueuesTheReadyRequestsOnItsOwnThread) {
+    Gate gate;
+    SessionTable sessions({}, [&gate] { return std::make_unique<GatedSource>(gate); });
+    MapManager maps(Linear(), "", 4);
+    Place place;
+    place.descriptor = {1.f, 0.f, 0.f, 0.f};
+    ASSERT_TRUE(maps.AddPlace(place).ok());
+    std::shared_ptr<Session> a = *sessions.Admit("a", "p");
+    ASSERT_TRUE(a->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
+    RecognizerConfig config;
+    config.worker_threads = 1;
+    config.sync_wait_ms = 20000;
+    config.verify.verify_k = 0;
+    std::mutex mutex;
+    std::condition_variable replied;
+    int replies = 0;
+    Recognizer recognizer(config, std::make_shared<testing::FakeModel>(0ms), sessions, maps,
+                          [&](const RecognizeJob&, const RecognizeOutcome& outcome) {
+                              EXPECT_TRUE(outcome.status.ok()) << outcome.status.ToString();
+                              std::lock_guard<std::mutex> lock(mutex);
+                              ++replies;
+                              replied.notify_all();
+                          });
+    for (int round = 0; round < 20; ++round) {
+        const TimestampNs stamp = 200 + 100 * round;
+        RecognizeJob job;
+        job.client_id = "c";
+        job.request_id = static_cast<uint64_t>(round);
+        job.robot_id = "a";
+        job.min_scan_stamp = stamp;
+        job.received = SteadyClock::now();
+        job.deadline = job.received + 60s;
+        recognizer.Submit(std::move(job));
+        const auto until = SteadyClock::now() + 10s;
+        while (recognizer.parked() == 0 && SteadyClock::now() < until)
+            std::this_thread::sleep_for(1ms);
+        ASSERT_EQ(recognizer.parked(), 1u);
+        ASSERT_TRUE(a->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), stamp, nullptr).ok());
+        recognizer.Wake();
+        EXPECT_EQ(recognizer.parked(), 0u) << "round " << round;
+        std::unique_lock<std::mutex> lock(mutex);
+        ASSERT_TRUE(replied.wait_for(lock, 10s, [&] { return replies == round + 1; }));
+    }
+    recognizer.Stop();
+}
+
 }  // namespace
 }  // namespace coral::server
