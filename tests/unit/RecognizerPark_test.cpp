@@ -58,26 +58,39 @@ IndexConfig Linear() {
 
 LidarCloud Cloud(float intensity) { return {LidarPoint{1.f, 2.f, 3.f, intensity}}; }
 
-TEST(RecognizerPark, AScanLandingWhileTheParkLoopChecksWakesItsRequestAtOnce) {
+// Sessions whose gated scans hold their integration, and a map of one place.
+struct GatedService {
+    GatedService() {
+        Place place;
+        place.descriptor = {1.f, 0.f, 0.f, 0.f};
+        EXPECT_TRUE(maps.AddPlace(place).ok());
+    }
     Gate gate;
-    SessionTable sessions({}, [&gate] { return std::make_unique<GatedSource>(gate); });
-    MapManager maps(Linear(), "", 4);
-    Place place;
-    place.descriptor = {1.f, 0.f, 0.f, 0.f};
-    ASSERT_TRUE(maps.AddPlace(place).ok());
-    std::shared_ptr<Session> a = *sessions.Admit("a", "p");
-    std::shared_ptr<Session> b = *sessions.Admit("b", "p");
-    ASSERT_TRUE(a->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
-    ASSERT_TRUE(b->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
+    SessionTable sessions{{}, [this] { return std::make_unique<GatedSource>(gate); }};
+    MapManager maps{Linear(), "", 4};
+};
 
+RecognizerConfig OneWorker() {
     RecognizerConfig config;
     config.worker_threads = 1;
     config.sync_wait_ms = 20000;  // longer than the park loop's nap (1 s)
     config.verify.verify_k = 0;
+    return config;
+}
+
+TEST(RecognizerPark, AScanLandingWhileTheParkLoopChecksWakesItsRequestAtOnce) {
+    GatedService service;
+    Gate& gate = service.gate;
+    std::shared_ptr<Session> a = *service.sessions.Admit("a", "p");
+    std::shared_ptr<Session> b = *service.sessions.Admit("b", "p");
+    ASSERT_TRUE(a->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
+    ASSERT_TRUE(b->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
+
     std::mutex mutex;
     std::condition_variable replied;
     std::map<uint64_t, SteadyClock::time_point> replies;
-    Recognizer recognizer(config, std::make_shared<testing::FakeModel>(0ms), sessions, maps,
+    Recognizer recognizer(OneWorker(), std::make_shared<testing::FakeModel>(0ms), service.sessions,
+                          service.maps,
                           [&](const RecognizeJob& job, const RecognizeOutcome& outcome) {
                               EXPECT_TRUE(outcome.status.ok()) << outcome.status.ToString();
                               std::lock_guard<std::mutex> lock(mutex);
@@ -135,23 +148,14 @@ TEST(RecognizerPark, AScanLandingWhileTheParkLoopChecksWakesItsRequestAtOnce) {
 // Wake looks at the parked requests on the calling thread (the ingest thread whose scan just
 // landed) and queues the ready ones itself: none is left parked when it returns.
 TEST(RecognizerPark, WakeQueuesTheReadyRequestsOnItsOwnThread) {
-    Gate gate;
-    SessionTable sessions({}, [&gate] { return std::make_unique<GatedSource>(gate); });
-    MapManager maps(Linear(), "", 4);
-    Place place;
-    place.descriptor = {1.f, 0.f, 0.f, 0.f};
-    ASSERT_TRUE(maps.AddPlace(place).ok());
-    std::shared_ptr<Session> a = *sessions.Admit("a", "p");
+    GatedService service;
+    std::shared_ptr<Session> a = *service.sessions.Admit("a", "p");
     ASSERT_TRUE(a->AddScan(Cloud(0.f), Eigen::Isometry3d::Identity(), 100, nullptr).ok());
-    RecognizerConfig config;
-    config.worker_threads = 1;
-    config.sync_wait_ms = 20000;
-    config.verify.verify_k = 0;
     std::mutex mutex;
     std::condition_variable replied;
     int replies = 0;
-    Recognizer recognizer(config, std::make_shared<testing::FakeModel>(0ms), sessions, maps,
-                          [&](const RecognizeJob&, const RecognizeOutcome& outcome) {
+    Recognizer recognizer(OneWorker(), std::make_shared<testing::FakeModel>(0ms), service.sessions,
+                          service.maps, [&](const RecognizeJob&, const RecognizeOutcome& outcome) {
                               EXPECT_TRUE(outcome.status.ok()) << outcome.status.ToString();
                               std::lock_guard<std::mutex> lock(mutex);
                               ++replies;
