@@ -160,8 +160,8 @@ void Recognizer::Park(RecognizeJob& job) {
 }
 
 void Recognizer::ParkLoop() {
-    // What waited until its sync_until goes back to the queue from here (data that lands is
-    // handled by Wake).
+    // Only what waited until its sync_until goes back to the queue from here (the worker then
+    // answers it), under the lock; data that lands is handled by Wake.
     std::unique_lock<std::mutex> lock(park_mutex_);
     while (!park_stop_) {
         auto next = now_() + std::chrono::seconds(1);
@@ -171,7 +171,13 @@ void Recognizer::ParkLoop() {
         park_cv_.wait_for(lock, next - now_(), [&] { return park_stop_ || woken_; });
         if (park_stop_) break;
         woken_ = false;
-        RecheckParked(lock);
+        const auto now = now_();
+        for (auto it = parked_.begin(); it != parked_.end();) {
+            if (now >= it->sync_until && queue_.PushAgain(*it))
+                it = parked_.erase(it);
+            else
+                ++it;  // still waiting, or the queue is closed: Stop answers it
+        }
     }
 }
 
