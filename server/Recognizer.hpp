@@ -53,7 +53,8 @@ class Recognizer {
     void Submit(RecognizeJob job);
     // Stops the workers; queued jobs are answered with INTERNAL ("server is shutting down").
     void Stop();
-    // Something was integrated, refused or dropped: parked requests are looked at again.
+    // Something was integrated, refused or dropped: the parked requests are looked at again on
+    // the calling thread, and the ready ones queued before it returns.
     void Wake();
     size_t depth() const { return queue_.size(); }
     size_t capacity() const { return queue_.capacity(); }
