@@ -126,7 +126,8 @@ void Recognizer::RecheckParked(std::unique_lock<std::mutex>& lock) {
         lock.lock();
         checking_ -= n;
         for (auto& job : keep) parked_.push_back(std::move(job));
-        if (checking_ == 0) park_cv_.notify_all();  // Stop waits for the checkers
+        // Stop waits for the checkers (only then: the park loop waits on the same variable).
+        if (checking_ == 0 && park_stop_) park_cv_.notify_all();
         if (wake_count_ == seen || park_stop_) break;
     }
 }
