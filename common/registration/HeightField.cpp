@@ -117,6 +117,13 @@ CORAL_CPU_CLONES void SampleGradientLoop(const double* __restrict qx, const doub
     }
 }
 
+// What the batch loops take: a translation within 1e12 m and a rotation's cosine and sine, all
+// finite, so that every product in them stays finite, which their selects rely on (the query
+// cells are window cells, a few hundred metres at most).
+bool BatchPoseOk(double c, double s, double tx, double ty) {
+    return std::abs(tx) < 1e12 && std::abs(ty) < 1e12 && std::abs(c) <= 1.0 && std::abs(s) <= 1.0;
+}
+
 // HeightField::SampleHeights' loop: Rigid, ToCell and Sample in their order, in doubles. A point
 // outside reads the NaN block after the cells (its index chosen by integer arithmetic, which
 // vectorises), as does every sum with an invalid cell.
@@ -144,9 +151,7 @@ CORAL_CPU_CLONES void SampleHeightLoop(const double* __restrict qx, const double
 
 void HeightField::SampleHeights(const double* qx, const double* qy, size_t n, double c, double s,
                                 double tx, double ty, double* h) const {
-    // As SampleWithGradients: outside its guard, point by point.
-    if (!(std::abs(tx) < 1e12) || !(std::abs(ty) < 1e12) || !(std::abs(c) <= 1.0) ||
-        !(std::abs(s) <= 1.0)) {
+    if (!BatchPoseOk(c, s, tx, ty)) {  // point by point, as Sample
         for (size_t i = 0; i < n; ++i) {
             const Eigen::Vector2d p(c * qx[i] - s * qy[i] + tx, s * qx[i] + c * qy[i] + ty);
             if (!Sample(p, h[i])) h[i] = std::numeric_limits<double>::quiet_NaN();
@@ -160,11 +165,8 @@ void HeightField::SampleHeights(const double* qx, const double* qy, size_t n, do
 void HeightField::SampleWithGradients(const double* qx, const double* qy, size_t n, double c,
                                       double s, double tx, double ty, double* px, double* py,
                                       float* h, float* gx, float* gy) const {
-    // A translation beyond 1e12 m, a rotation that is not one, or anything not finite samples
-    // nothing; otherwise every product in the loop stays finite, which its select relies on
-    // (the query cells are window cells, a few hundred metres at most).
-    if (grad_h_.empty() || !(std::abs(tx) < 1e12) || !(std::abs(ty) < 1e12) ||
-        !(std::abs(c) <= 1.0) || !(std::abs(s) <= 1.0)) {
+    // A pose the loop cannot take samples nothing.
+    if (grad_h_.empty() || !BatchPoseOk(c, s, tx, ty)) {
         for (size_t i = 0; i < n; ++i) {
             px[i] = c * qx[i] - s * qy[i] + tx;
             py[i] = s * qx[i] + c * qy[i] + ty;
