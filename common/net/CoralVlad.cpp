@@ -3,6 +3,7 @@
 #include <optional>
 
 #include "common/net/BevGather.hpp"
+#include "common/net/TensorMemory.hpp"
 
 namespace coral::net {
 namespace F = torch::nn::functional;
@@ -98,6 +99,7 @@ torch::Tensor StructuralStreamImpl::forward(const torch::Tensor& elevation,
 }
 
 CoralVladImpl::CoralVladImpl(const NetConfig& c) : config(c) {
+    UseTensorMemoryCache();  // forward passes reuse their tensors' memory (TensorMemory.hpp)
     int vlad_dim = c.structural_fpn_channels;
     if (UsesVision(c.variant)) visual = register_module("visual", VisualStream(c));
     if (UsesStructure(c.variant)) {
