@@ -19,12 +19,34 @@ namespace {
 struct BenchOptions {
     DdsOptions dds;
     StreamOptions stream;
-    std::string dataset, run, map, out, plot;
+    std::string dataset, run, map, out, plot, csv;
     std::string robot_prefix;  // robots are <prefix>-r0, -r1, ... ("" = bench<pid>)
     int robots = 1;
     double duration_s = 10.0;
-    int max_frames = 200;  // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
+    double warmup_s = 0.0;  // queries sent before this are summarised apart ("joining")
+    int max_frames = 200;   // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
 };
+
+// One row per query in the order each robot sent them: end to end and the server's stages, so
+// that a tail can be placed in time (start-up, a burst) and in a stage (`coral plot` draws it).
+Status WriteCsv(const std::string& path, const std::vector<std::vector<QueryRecord>>& per_robot) {
+    std::ofstream file(path);
+    if (!file) return Status::BadInput("cannot write " + path);
+    file << "robot,query,frame,sent_s,status,latency_ms,server_total_ms,queue_ms,elevation_ms,"
+            "network_ms,verify_ms,batch\n";
+    for (size_t r = 0; r < per_robot.size(); ++r)
+        for (size_t q = 0; q < per_robot[r].size(); ++q) {
+            const QueryRecord& rec = per_robot[r][q];
+            const ServerTiming& t = rec.result.server;
+            file << r << ',' << q << ',' << rec.frame << ',' << rec.sent_s << ','
+                 << (rec.result.replied ? ToString(rec.result.status.code()) : "LOST") << ','
+                 << rec.result.latency_ms << ',' << t.total_ms << ',' << t.queue_ms << ','
+                 << t.elevation_ms << ',' << t.network_ms << ',' << t.verify_ms << ','
+                 << t.batch_size << '\n';
+        }
+    if (!file) return Status::BadInput("cannot write " + path);
+    return Status::Ok();
+}
 
 // Latency CDF of the queries answered OK: all robots, and each robot when there are at most 8.
 Status WritePlot(const BenchOptions& o, const std::vector<std::vector<QueryRecord>>& per_robot,
@@ -96,15 +118,22 @@ int RunBench(BenchOptions& o) {
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-    std::vector<QueryRecord> all;
+    // The first --warmup seconds of every robot apart: a robot's first samples open its DDS
+    // connections (hundreds of milliseconds once), which is joining, not the steady state.
+    std::vector<std::vector<QueryRecord>> steady(o.robots);
+    std::vector<QueryRecord> all, joining;
     nlohmann::json robots = nlohmann::json::array();
     for (int i = 0; i < o.robots; ++i) {
-        nlohmann::json r = Summarize(per_robot[i]);
+        for (const QueryRecord& r : per_robot[i])
+            (r.sent_s < o.warmup_s ? joining : steady[i]).push_back(r);
+        nlohmann::json r = Summarize(steady[i]);
         r["robot"] = tag + "-r" + std::to_string(i);
         robots.push_back(r);
-        all.insert(all.end(), per_robot[i].begin(), per_robot[i].end());
+        all.insert(all.end(), steady[i].begin(), steady[i].end());
     }
     nlohmann::json j = Summarize(all);
+    j["warmup_s"] = o.warmup_s;
+    if (o.warmup_s > 0) j["joining"] = Summarize(joining);
     j["robots"] = o.robots;
     j["rate_hz"] = o.stream.rate_hz;
     j["duration_s"] = o.duration_s;
@@ -123,9 +152,15 @@ int RunBench(BenchOptions& o) {
         }
         file << j.dump(2) << "\n";
     }
+    if (!o.csv.empty()) {
+        if (Status s = WriteCsv(o.csv, per_robot); !s.ok()) {
+            std::cerr << "coral-client: --csv: " << s.ToString() << "\n";
+            return 1;
+        }
+    }
     Status plotted = Status::Ok();
     if (!o.plot.empty()) {
-        plotted = WritePlot(o, per_robot, tag);
+        plotted = WritePlot(o, steady, tag);
         if (!plotted.ok())
             std::cerr << "coral-client: --plot: " << plotted.ToString() << "\n";
         else
@@ -140,8 +175,18 @@ int RunBench(BenchOptions& o) {
         j["latency_ms"]["p90"].get<double>(), j["latency_ms"]["p99"].get<double>(),
         j["latency_ms"]["max"].get<double>(), j["transport_ms"]["p50"].get<double>(),
         j["server_compute_share"].get<double>(), j["recall_at_1"].get<double>());
+    int lost = j["lost"].get<int>();
+    if (o.warmup_s > 0) {
+        const nlohmann::json& w = j["joining"];
+        lost += w["lost"].get<int>();
+        std::printf(
+            "bench: first %.3g s of each robot (joining): sent %d, answered %d, lost %d, "
+            "latency p50 %.1f max %.1f ms\n",
+            o.warmup_s, w["sent"].get<int>(), w["answered"].get<int>(), w["lost"].get<int>(),
+            w["latency_ms"]["p50"].get<double>(), w["latency_ms"]["max"].get<double>());
+    }
     if (!plotted.ok()) return 1;
-    return j["lost"].get<int>() == 0 ? 0 : 4;
+    return lost == 0 ? 0 : 4;
 }
 
 Registration reg{
@@ -164,6 +209,15 @@ Registration reg{
             ->check(CLI::Range(0.1, 3600.0))
             ->capture_default_str();
         sub->add_option("--json", o->out, "Write the results to this JSON file");
+        sub->add_option("--warmup", o->warmup_s,
+                        "Seconds at each robot's start whose queries are summarised apart "
+                        "(`joining` in the JSON: a robot's first samples open its DDS "
+                        "connections) and left out of the main figures")
+            ->check(CLI::Range(0.0, 3600.0))
+            ->capture_default_str();
+        sub->add_option("--csv", o->csv,
+                        "Write one row per query (robot, query, frame, sent_s, status, end-to-end "
+                        "and server stage milliseconds, batch) to this CSV file");
         sub->add_option("--plot", o->plot,
                         "Write the latency CDF (all robots and each of up to 8) to this PNG")
             ->check(CLI::Validator(

@@ -90,6 +90,7 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
                                      const std::atomic<bool>* stop, bool progress) {
     struct Waiting {
         int frame;
+        double sent_s;
         Eigen::Vector3d truth;
         std::future<RecognizeResult> future;
     };
@@ -130,7 +131,8 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
         if ((step + 1) % std::max(1, o.query_every) == 0) {
             for (int q = 0; q < std::max(1, o.queries_per_frame); ++q)
                 waiting.push_back(
-                    {index, frame->T_world_lidar.translation(),
+                    {index, std::chrono::duration<double>(SteadyClock::now() - start).count(),
+                     frame->T_world_lidar.translation(),
                      client.Recognize(robot, o.k, std::chrono::milliseconds(o.timeout_ms))});
         }
         if (progress && (step + 1) % 10 == 0) {
@@ -148,6 +150,7 @@ std::vector<QueryRecord> StreamRobot(Client& client, const FrameSource& frames,
         QueryRecord r;
         r.robot = robot;
         r.frame = w.frame;
+        r.sent_s = w.sent_s;
         r.truth = w.truth;
         r.result = w.future.get();
         r.has_positive = true;

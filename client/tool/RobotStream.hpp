@@ -50,6 +50,7 @@ class FrameSource {
 struct QueryRecord {
     std::string robot;
     int frame = 0;
+    double sent_s = 0.0;  // when it was sent, seconds after the robot's first frame
     RecognizeResult result;
     bool has_positive = false;  // a map place lies within positive_m (true when unknown)
     bool hit = false;           // top-1 within positive_m of the true position

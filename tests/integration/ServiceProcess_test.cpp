@@ -2,7 +2,9 @@
 // matches equal the offline path's (ObservationBuilder + Embed + PlaceIndex) for the same frame
 // and model; two robots at once get correct, separate answers; bad fields get BAD_INPUT and the
 // server keeps serving; SIGINT stops it cleanly.
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "tests/integration/ServiceFixture.hpp"
 
@@ -75,6 +77,45 @@ TEST_F(ServiceProcess, ReplayWritesLiveViews) {
     EXPECT_GT(img.cols, 2 * 4 * map->geometry_window.cols + 100);
     EXPECT_GE(img.rows, 4 * map->geometry_window.rows);
     EXPECT_NE(Shell(replay + " > /dev/null 2>&1"), 0);  // --view needs --map
+}
+
+// coral-client bench --warmup --csv: the queries of each robot's first seconds are summarised
+// apart ("joining") and the rest make the main figures; the CSV has one row per query of both.
+TEST_F(ServiceProcess, BenchSummarisesTheJoiningSecondsApartAndWritesEveryQuery) {
+    const fs::path json = data_->dir / "bench.json", csv = data_->dir / "bench.csv";
+    const std::string bench =
+        BinDir() + "/coral-client bench --domain " + std::to_string(kDomain) + " --prefix " +
+        TestPrefix() + " --interface 127.0.0.1 --dataset " + data_->dataset.string() + " --run " +
+        data_->RunAt(1).name + " --robots 2 --rate 10 --duration 1.6 --query-every 2 " +
+        "--warmup 0.5 --timeout-ms 20000 --json " + json.string() + " --csv " + csv.string();
+    const fs::path log = data_->dir / "bench.log";
+    ASSERT_EQ(Shell(bench + " > " + log.string() + " 2>&1"), 0) << LogTail(log);
+    std::ifstream in(json);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    // 2 robots x 16 frames, a query after every second frame, sent 0.1, 0.3, ... 1.5 s in.
+    const int steady = j["sent"].get<int>(), joining = j["joining"]["sent"].get<int>();
+    EXPECT_EQ(steady + joining, 16);
+    EXPECT_GE(joining, 4);
+    EXPECT_LE(joining, 6);
+    EXPECT_EQ(j["lost"].get<int>() + j["joining"]["lost"].get<int>(), 0);
+    EXPECT_EQ(j["warmup_s"].get<double>(), 0.5);
+    std::ifstream rows(csv);
+    std::string line;
+    ASSERT_TRUE(std::getline(rows, line));
+    EXPECT_EQ(line.rfind("robot,query,frame,sent_s,status,latency_ms,server_total_ms", 0), 0u);
+    int count = 0, early = 0;
+    while (std::getline(rows, line)) {
+        ++count;
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        for (std::string item; std::getline(ss, item, ',');) f.push_back(item);
+        ASSERT_EQ(f.size(), 12u) << line;
+        EXPECT_EQ(f[4], "OK") << line;
+        early += std::stod(f[3]) < 0.5;
+        EXPECT_GE(std::stod(f[5]), std::stod(f[6])) << "end to end below the server's total";
+    }
+    EXPECT_EQ(count, 16);
+    EXPECT_EQ(early, joining);
 }
 
 TEST_F(ServiceProcess, TwoRobotsAtOnceGetCorrectSeparateAnswers) {
