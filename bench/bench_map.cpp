@@ -13,8 +13,10 @@
 // --fingerprint writes maps a server running the model with that fingerprint accepts (coral
 // model-info prints it), and --keep leaves them in --dir, so that the same maps can be LOADed by
 // a real coral-server (its log prints the load time).
-// --map takes the places (real descriptors and geometry) from a map `coral build-map` wrote, the
-// first N of them for each size (at most the map's count; default: all), and --query-map the
+// --map takes the places (real descriptors and geometry) from a map `coral build-map` wrote (or
+// from several, comma-separated, in that order: a city map built district by district, the same
+// model), the first N of them for each size (at most the map's count; default: all), and
+// --query-map the
 // query descriptors from another run's map (--queries of them, evenly spaced), so that the same
 // figures hold for the network's descriptors and not only for the synthetic route.
 #include <malloc.h>
@@ -160,13 +162,32 @@ int main(int argc, char** argv) {
     std::optional<coral::PlaceMap> real;
     std::vector<coral::Descriptor> real_queries;
     if (!real_path.empty()) {
-        auto loaded = coral::LoadPlaceMap(real_path);
+        std::vector<std::string> parts;
+        std::stringstream list(real_path);
+        for (std::string item; std::getline(list, item, ',');) parts.push_back(item);
+        auto loaded = coral::LoadPlaceMap(parts.front());
         auto queries = coral::LoadPlaceMap(query_path, loaded.ok() ? loaded->descriptor_dim : 0);
         for (const auto* r : {&loaded, &queries}) {
             if (!r->ok()) {
                 std::fprintf(stderr, "%s\n", r->status().ToString().c_str());
                 return 1;
             }
+        }
+        for (size_t k = 1; k < parts.size(); ++k) {
+            auto more = coral::LoadPlaceMap(parts[k], loaded->descriptor_dim);
+            if (!more.ok()) {
+                std::fprintf(stderr, "%s\n", more.status().ToString().c_str());
+                return 1;
+            }
+            if (more->model_fingerprint != loaded->model_fingerprint) {
+                std::fprintf(stderr, "%s: model %s, %s has model %s\n", parts[k].c_str(),
+                             more->model_fingerprint.c_str(), parts[0].c_str(),
+                             loaded->model_fingerprint.c_str());
+                return 2;
+            }
+            loaded->places.insert(loaded->places.end(),
+                                  std::make_move_iterator(more->places.begin()),
+                                  std::make_move_iterator(more->places.end()));
         }
         real = std::move(loaded).value();
         real_queries = EvenlySpaced(*queries, num_queries);
@@ -178,9 +199,11 @@ int main(int argc, char** argv) {
                 return 2;
             }
         }
-        std::printf("real descriptors: %zu places of %s (%d-D, model %s), %zu queries from %s\n",
-                    real->places.size(), real_path.c_str(), real->descriptor_dim,
-                    real->model_fingerprint.c_str(), real_queries.size(), query_path.c_str());
+        std::printf(
+            "real descriptors: %zu places of %zu map(s) %s (%d-D, model %s), %zu "
+            "queries from %s\n",
+            real->places.size(), parts.size(), real_path.c_str(), real->descriptor_dim,
+            real->model_fingerprint.c_str(), real_queries.size(), query_path.c_str());
     }
     const int dim = real ? real->descriptor_dim : 256;
     const char* tunables = std::getenv("GLIBC_TUNABLES");
