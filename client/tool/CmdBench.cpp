@@ -138,7 +138,10 @@ int RunBench(BenchOptions& o) {
     j["rate_hz"] = o.stream.rate_hz;
     j["duration_s"] = o.duration_s;
     j["wall_s"] = wall_s;
-    j["throughput_qps"] = wall_s > 0 ? j["answered"].get<int>() / wall_s : 0.0;
+    // Replies of the whole run (joining too) over its wall time.
+    const int answered_all =
+        j["answered"].get<int>() + (o.warmup_s > 0 ? j["joining"]["answered"].get<int>() : 0);
+    j["throughput_qps"] = wall_s > 0 ? answered_all / wall_s : 0.0;
     j["query_every"] = o.stream.query_every;
     j["queries_per_frame"] = o.stream.queries_per_frame;
     j["per_robot"] = robots;
