@@ -3,19 +3,27 @@
 #include <c10/core/Allocator.h>
 #include <c10/core/CPUAllocator.h>
 
+#include <malloc.h>
+
 #include <cstdlib>
 #include <list>
 #include <map>
 #include <mutex>
 #include <new>
+#include <string>
 
 namespace coral::net {
 namespace {
 
-// Every block starts with this many bytes holding its whole size; the tensor's data follows,
-// aligned as libtorch's own allocator aligns it.
+// A block's data is aligned as libtorch's own allocator aligns it, with the block's size and
+// allocation in the 64 bytes before it.
 constexpr size_t kAlignment = 64;
 constexpr size_t kGranule = size_t{64} << 10;  // cached sizes are rounded up to this
+
+struct Header {
+    size_t size;  // what the block serves: data + size - kAlignment is its end
+    void* allocation;
+};
 
 class TensorMemoryCache final : public c10::Allocator {
   public:
@@ -39,15 +47,19 @@ class TensorMemoryCache final : public c10::Allocator {
     }
 
   private:
-    static size_t& SizeOf(void* data) {
-        return *reinterpret_cast<size_t*>(static_cast<char*>(data) - kAlignment);
+    static Header& HeaderOf(void* data) {
+        return *reinterpret_cast<Header*>(static_cast<char*>(data) - kAlignment);
     }
+    static size_t SizeOf(void* data) { return HeaderOf(data).size; }
+    static void FreeBlock(void* data) { std::free(HeaderOf(data).allocation); }
 
-    static void* NewBlock(size_t total) {
+    // A block serving `size` bytes (its header and the tensor's data).
+    static void* NewBlock(size_t size) {
         void* base = nullptr;
-        if (posix_memalign(&base, kAlignment, total) != 0) throw std::bad_alloc();
-        *static_cast<size_t*>(base) = total;
-        return static_cast<char*>(base) + kAlignment;
+        if (posix_memalign(&base, kAlignment, size) != 0) throw std::bad_alloc();
+        void* data = static_cast<char*>(base) + kAlignment;
+        HeaderOf(data) = {size, base};
+        return data;
     }
 
     void* Take(size_t n) const {
@@ -86,14 +98,14 @@ class TensorMemoryCache final : public c10::Allocator {
                         cache.Forget(it);
                         break;
                     }
-                std::free(static_cast<char*>(oldest) - kAlignment);
+                FreeBlock(oldest);
             }
             cache.order_.push_back(data);
             cache.by_size_.emplace(total, std::prev(cache.order_.end()));
             cache.stats_.idle_bytes += total;
             return;
         }
-        std::free(static_cast<char*>(data) - kAlignment);
+        FreeBlock(data);
     }
 
     // Takes an idle block out of the cache (under the lock).
@@ -112,8 +124,17 @@ class TensorMemoryCache final : public c10::Allocator {
 }  // namespace
 
 void UseTensorMemoryCache() {
+    if (const char* env = std::getenv("CORAL_TENSOR_CACHE"); env && std::string(env) == "off")
+        return;  // libtorch's allocator and malloc's defaults, for comparison
     static std::once_flag once;
-    std::call_once(once, [] { c10::SetCPUAllocator(&TensorMemoryCache::Instance(), 1); });
+    std::call_once(once, [] {
+        // Below the cache's blocks, malloc's heap: a fixed threshold (no longer the dynamic one
+        // that starts at 128 KiB) and a heap top kept up to kMallocTrimBytes, so that freed
+        // tensors are taken again warm instead of being unmapped and faulted in afresh.
+        mallopt(M_MMAP_THRESHOLD, static_cast<int>(kMinCachedBytes));
+        mallopt(M_TRIM_THRESHOLD, static_cast<int>(kMallocTrimBytes));
+        c10::SetCPUAllocator(&TensorMemoryCache::Instance(), 1);
+    });
 }
 
 TensorMemoryStats GetTensorMemoryStats() { return TensorMemoryCache::Instance().Stats(); }

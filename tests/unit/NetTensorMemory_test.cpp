@@ -1,5 +1,5 @@
 // TensorMemory: libtorch's CPU tensors reuse the memory of freed large tensors (so a forward
-// pass does not page-fault through fresh mappings), small ones stay plain malloc, and the idle
+// pass does not page-fault through fresh mappings), smaller ones stay with malloc, and the idle
 // blocks stay under their cap.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -37,7 +37,8 @@ TEST_F(TensorMemoryTest, AFreedLargeTensorsMemoryServesTheNextOneOfItsSize) {
 }
 
 TEST_F(TensorMemoryTest, DataIsAlignedAsLibtorchAlignsIt) {
-    for (size_t n : {size_t{1}, size_t{1000}, size_t{3} << 20, size_t{40} << 20}) {
+    for (size_t n :
+         {size_t{1}, size_t{1000}, size_t{3} << 20, size_t{40} << 20, size_t{41} << 20}) {
         torch::Tensor t = Bytes(n);
         EXPECT_EQ(reinterpret_cast<uintptr_t>(t.data_ptr()) % 64, 0u) << n;
     }
@@ -45,7 +46,7 @@ TEST_F(TensorMemoryTest, DataIsAlignedAsLibtorchAlignsIt) {
 
 TEST_F(TensorMemoryTest, SmallTensorsAreNotKept) {
     const TensorMemoryStats before = GetTensorMemoryStats();
-    for (int i = 0; i < 100; ++i) Bytes(64u << 10);
+    for (int i = 0; i < 20; ++i) Bytes(kMinCachedBytes / 2);  // malloc's heap serves these
     const TensorMemoryStats after = GetTensorMemoryStats();
     EXPECT_EQ(after.hits, before.hits);
     EXPECT_EQ(after.misses, before.misses);
@@ -53,15 +54,15 @@ TEST_F(TensorMemoryTest, SmallTensorsAreNotKept) {
 }
 
 TEST_F(TensorMemoryTest, AMuchSmallerRequestTakesANewBlockInsteadOfWastingAnIdleOne) {
-    torch::Tensor big = Bytes(20u << 20);
+    torch::Tensor big = Bytes(200u << 20);
     void* big_data = big.data_ptr();
     big = torch::Tensor();
     const TensorMemoryStats before = GetTensorMemoryStats();
-    torch::Tensor half = Bytes(10u << 20);
+    torch::Tensor half = Bytes(100u << 20);
     EXPECT_NE(half.data_ptr(), big_data);
     EXPECT_EQ(GetTensorMemoryStats().misses, before.misses + 1);
     // A little smaller (within a quarter) does take it.
-    torch::Tensor near = Bytes(18u << 20);
+    torch::Tensor near = Bytes(180u << 20);
     EXPECT_EQ(near.data_ptr(), big_data);
 }
 
@@ -87,7 +88,7 @@ TEST_F(TensorMemoryTest, ThreadsTakeAndGiveBackBlocksConcurrently) {
     for (int t = 0; t < 4; ++t)
         threads.emplace_back([t] {
             for (int i = 0; i < 200; ++i) {
-                torch::Tensor x = Bytes(((i % 5) + 1 + t) << 20);
+                torch::Tensor x = Bytes(static_cast<size_t>((i % 5) + 33 + t) << 20);
                 x.data_ptr<uint8_t>()[0] = static_cast<uint8_t>(i);
                 x.data_ptr<uint8_t>()[x.numel() - 1] = static_cast<uint8_t>(t);
                 ASSERT_EQ(x.data_ptr<uint8_t>()[0], static_cast<uint8_t>(i));
