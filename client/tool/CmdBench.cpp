@@ -220,7 +220,15 @@ Registration reg{
             ->capture_default_str();
         sub->add_option("--csv", o->csv,
                         "Write one row per query (robot, query, frame, sent_s, status, end-to-end "
-                        "and server stage milliseconds, batch) to this CSV file");
+                        "and server stage milliseconds, batch) to this CSV file")
+            ->check(CLI::Validator(
+                [](const std::string& p) -> std::string {
+                    const std::filesystem::path dir = std::filesystem::path(p).parent_path();
+                    if (!dir.empty() && !std::filesystem::is_directory(dir))
+                        return "folder " + dir.string() + " does not exist";
+                    return "";
+                },
+                "CSV"));
         sub->add_option("--plot", o->plot,
                         "Write the latency CDF (all robots and each of up to 8) to this PNG")
             ->check(CLI::Validator(

@@ -45,6 +45,17 @@ TEST(ClientToolOptions, BenchPlotMustBeAWritablePng) {
     }
 }
 
+TEST(ClientToolOptions, BenchCsvMustBeInAFolderThatExistsAndWarmupNotNegative) {
+    Output out = RunClientTool("bench --dataset /tmp --run 01 --csv /no/such/dir/q.csv");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--csv"), std::string::npos) << out.text;
+    for (const char* bad : {"-1", "x"}) {
+        out = RunClientTool(std::string("bench --dataset /tmp --run 01 --warmup ") + bad);
+        EXPECT_NE(out.rc, 0) << bad;
+        EXPECT_NE(out.text.find("--warmup"), std::string::npos) << out.text;
+    }
+}
+
 TEST(ClientToolOptions, QueriesPerFrameMustBeFrom1To64) {
     for (const char* bad : {"0", "65", "-2", "x"}) {
         SCOPED_TRACE(bad);
