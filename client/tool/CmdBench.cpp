@@ -27,6 +27,14 @@ struct BenchOptions {
     int max_frames = 200;   // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
 };
 
+// "" when the folder `path` would be written in exists (or is the current one), else the error.
+std::string MissingFolderOf(const std::string& path) {
+    const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir))
+        return "folder " + dir.string() + " does not exist";
+    return "";
+}
+
 // One row per query in the order each robot sent them: end to end and the server's stages, so
 // that a tail can be placed in time (start-up, a burst) and in a stage (`coral plot` draws it).
 Status WriteCsv(const std::string& path, const std::vector<std::vector<QueryRecord>>& per_robot) {
@@ -132,15 +140,15 @@ int RunBench(BenchOptions& o) {
         all.insert(all.end(), steady[i].begin(), steady[i].end());
     }
     nlohmann::json j = Summarize(all);
+    const nlohmann::json joined = Summarize(joining);  // all zeros without --warmup
     j["warmup_s"] = o.warmup_s;
-    if (o.warmup_s > 0) j["joining"] = Summarize(joining);
+    if (o.warmup_s > 0) j["joining"] = joined;
     j["robots"] = o.robots;
     j["rate_hz"] = o.stream.rate_hz;
     j["duration_s"] = o.duration_s;
     j["wall_s"] = wall_s;
     // Replies of the whole run (joining too) over its wall time.
-    const int answered_all =
-        j["answered"].get<int>() + (o.warmup_s > 0 ? j["joining"]["answered"].get<int>() : 0);
+    const int answered_all = j["answered"].get<int>() + joined["answered"].get<int>();
     j["throughput_qps"] = wall_s > 0 ? answered_all / wall_s : 0.0;
     j["query_every"] = o.stream.query_every;
     j["queries_per_frame"] = o.stream.queries_per_frame;
@@ -178,10 +186,9 @@ int RunBench(BenchOptions& o) {
         j["latency_ms"]["p90"].get<double>(), j["latency_ms"]["p99"].get<double>(),
         j["latency_ms"]["max"].get<double>(), j["transport_ms"]["p50"].get<double>(),
         j["server_compute_share"].get<double>(), j["recall_at_1"].get<double>());
-    int lost = j["lost"].get<int>();
+    const int lost = j["lost"].get<int>() + joined["lost"].get<int>();
     if (o.warmup_s > 0) {
-        const nlohmann::json& w = j["joining"];
-        lost += w["lost"].get<int>();
+        const nlohmann::json& w = joined;
         std::printf(
             "bench: first %.3g s of each robot (joining): sent %d, answered %d, lost %d, "
             "latency p50 %.1f max %.1f ms\n",
@@ -221,24 +228,14 @@ Registration reg{
         sub->add_option("--csv", o->csv,
                         "Write one row per query (robot, query, frame, sent_s, status, end-to-end "
                         "and server stage milliseconds, batch) to this CSV file")
-            ->check(CLI::Validator(
-                [](const std::string& p) -> std::string {
-                    const std::filesystem::path dir = std::filesystem::path(p).parent_path();
-                    if (!dir.empty() && !std::filesystem::is_directory(dir))
-                        return "folder " + dir.string() + " does not exist";
-                    return "";
-                },
-                "CSV"));
+            ->check(CLI::Validator(MissingFolderOf, "CSV"));
         sub->add_option("--plot", o->plot,
                         "Write the latency CDF (all robots and each of up to 8) to this PNG")
             ->check(CLI::Validator(
                 [](const std::string& p) -> std::string {
-                    const std::filesystem::path path(p);
-                    if (path.extension() != ".png") return "must name a .png file";
-                    const std::filesystem::path dir = path.parent_path();
-                    if (!dir.empty() && !std::filesystem::is_directory(dir))
-                        return "folder " + dir.string() + " does not exist";
-                    return "";
+                    if (std::filesystem::path(p).extension() != ".png")
+                        return "must name a .png file";
+                    return MissingFolderOf(p);
                 },
                 "PNG"));
         sub->add_option("--robot-prefix", o->robot_prefix,
