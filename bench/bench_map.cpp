@@ -90,6 +90,14 @@ coral::PlaceMap Prefix(const coral::PlaceMap& real, size_t n) {
     return map;
 }
 
+// "a,b,c" -> {"a", "b", "c"} (--places, --map).
+std::vector<std::string> CommaList(const std::string& text) {
+    std::vector<std::string> out;
+    std::stringstream ss(text);
+    for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
+    return out;
+}
+
 // Up to n descriptors of a map's places, evenly spaced along it.
 std::vector<coral::Descriptor> EvenlySpaced(const coral::PlaceMap& map, size_t n) {
     std::vector<coral::Descriptor> out;
@@ -115,8 +123,7 @@ int main(int argc, char** argv) {
         if (a == "--places" && has_value) {
             sizes_given = true;
             sizes.clear();
-            std::stringstream ss(argv[++i]);
-            for (std::string item; std::getline(ss, item, ',');) sizes.push_back(std::stoul(item));
+            for (const std::string& item : CommaList(argv[++i])) sizes.push_back(std::stoul(item));
         } else if (a == "--queries" && has_value) {
             num_queries = std::stoul(argv[++i]);
         } else if (a == "--geometry-bytes" && has_value) {
@@ -162,9 +169,7 @@ int main(int argc, char** argv) {
     std::optional<coral::PlaceMap> real;
     std::vector<coral::Descriptor> real_queries;
     if (!real_path.empty()) {
-        std::vector<std::string> parts;
-        std::stringstream list(real_path);
-        for (std::string item; std::getline(list, item, ',');) parts.push_back(item);
+        const std::vector<std::string> parts = CommaList(real_path);
         auto loaded = coral::LoadPlaceMap(parts.front());
         auto queries = coral::LoadPlaceMap(query_path, loaded.ok() ? loaded->descriptor_dim : 0);
         for (const auto* r : {&loaded, &queries}) {
@@ -183,6 +188,12 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "%s: model %s, %s has model %s\n", parts[k].c_str(),
                              more->model_fingerprint.c_str(), parts[0].c_str(),
                              loaded->model_fingerprint.c_str());
+                return 2;
+            }
+            // One map file holds one geometry window for all its places.
+            if (!(more->geometry_window == loaded->geometry_window)) {
+                std::fprintf(stderr, "%s: its geometry window differs from %s's\n",
+                             parts[k].c_str(), parts[0].c_str());
                 return 2;
             }
             loaded->places.insert(loaded->places.end(),
