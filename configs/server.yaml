@@ -85,4 +85,6 @@ ros2:                            # ROS 2 input mode (docs/ros2.md): robots on rm
   T_base_lidar: {translation_m: [0, 0, 0], rotation_xyzw: [0, 0, 0, 1]}    # LiDAR in the pose's frame
   map_frame: map                 # frame_id of the published rt/<ns>/coral/match_pose
 status_period_s: 1.0
+warm_up_threads: true            # each ingest and recognition thread works once on a synthetic robot at
+                                 # start-up, so no robot's first query pays for it (docs/service.md)
 log_level: info

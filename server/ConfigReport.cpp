@@ -222,6 +222,7 @@ std::string Yaml(const ServerConfig& c, const std::string& min_score_note) {
     Security(out, c.security);
     Ros2(out, c.ros2);
     Key(out, "status_period_s", c.status_period_s);
+    Key(out, "warm_up_threads", c.warm_up_threads);
     Key(out, "log_level", c.log_level);
     out << YAML::EndMap;
     return std::string(out.c_str()) + "\n";

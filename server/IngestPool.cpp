@@ -8,13 +8,17 @@
 
 namespace coral::server {
 
-IngestPool::IngestPool(int threads, int queue_per_robot, int queue_per_thread)
+IngestPool::IngestPool(int threads, int queue_per_robot, int queue_per_thread,
+                       std::function<void()> warm_up)
     : queue_per_robot_(static_cast<size_t>(std::max(1, queue_per_robot))),
       queue_per_thread_(static_cast<size_t>(std::max(1, queue_per_thread))) {
     for (int i = 0; i < std::max(1, threads); ++i) {
         lanes_.push_back(std::make_unique<Lane>());
         Lane& lane = *lanes_.back();
-        lane.thread = std::thread([this, &lane] { Run(lane); });
+        lane.thread = std::thread([this, &lane, warm_up] {
+            if (warm_up) RunGuarded("warming an ingest thread", warm_up);
+            Run(lane);
+        });
     }
 }
 

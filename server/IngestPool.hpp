@@ -20,7 +20,10 @@ namespace coral::server {
 
 class IngestPool {
   public:
-    IngestPool(int threads, int queue_per_robot, int queue_per_thread);
+    // `warm_up`, when given, runs once on each thread before it takes work
+    // (server/ThreadWarmUp.hpp); what is posted meanwhile waits in the queues.
+    IngestPool(int threads, int queue_per_robot, int queue_per_thread,
+               std::function<void()> warm_up = {});
     ~IngestPool();
 
     // Queues `run` for the robot's thread. When the robot's queue (or the lane) is full, the

@@ -199,6 +199,7 @@ void Recognizer::Answer(const RecognizeJob& job, RecognizeOutcome outcome) {
 }
 
 void Recognizer::Work() {
+    if (config_.warm_up) RunGuarded("warming a recognition worker", config_.warm_up);
     for (;;) {
         ++idle_workers_;
         std::vector<RecognizeJob> batch =

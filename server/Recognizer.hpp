@@ -36,6 +36,8 @@ struct RecognizerConfig {
     int sync_wait_ms = 500;
     bool admission = true;  // refuse at once what cannot be answered before its deadline
     VerifyConfig verify;
+    // Run once by each worker before it serves (server/ThreadWarmUp.hpp); empty = none.
+    std::function<void()> warm_up;
 };
 
 class Recognizer {

@@ -13,6 +13,7 @@
 #include "server/MapService.hpp"
 #include "server/Recognizer.hpp"
 #include "server/RequestValidator.hpp"
+#include "server/ThreadWarmUp.hpp"
 #include "server/dds/Convert.hpp"
 #include "server/ros2/Ros2Bridge.hpp"
 
@@ -42,12 +43,26 @@ MapOp MapOpFromMsg(msg::MapOperation op) {
     return MapOp::kInfo;
 }
 
+void LogWarmUp(const char* thread, const Result<WarmUpReport>& report) {
+    if (!report.ok()) {
+        spdlog::warn("{} (its first request pays for it)", report.status().message());
+        return;
+    }
+    if (report->descriptors == 0) {
+        spdlog::debug("{} warmed up in {:.1f} ms", thread, report->ms);
+        return;
+    }
+    spdlog::debug("{} warmed up in {:.1f} ms ({} descriptors, registration {})", thread, report->ms,
+                  report->descriptors, report->verified ? "verified" : "not verified");
+}
+
 }  // namespace
 
 struct Server::Impl {
     ServerConfig config;
     std::shared_ptr<const DescriptorModel> model;
     const SteadyClock::time_point started = SteadyClock::now();
+    const ObservationSourceFactory sources;  // the sessions' (and the threads' warm-up)
 
     SessionTable sessions;
     MapManager maps;
@@ -75,14 +90,15 @@ struct Server::Impl {
     bool stopping = false;
 
     Impl(const ServerConfig& c, std::shared_ptr<const DescriptorModel> m,
-         ObservationSourceFactory sources)
+         ObservationSourceFactory source_factory)
         : config(c),
           model(std::move(m)),
+          sources(std::move(source_factory)),
           sessions(SessionLimits{c.sessions.max_robots,
                                  c.sessions.max_per_participant,
                                  c.sessions.probation_s,
                                  {c.sessions.max_future_s, c.sessions.restart_back_s}},
-                   std::move(sources)),
+                   sources),
           maps(c.index, model->info().fingerprint, model->info().descriptor_dim, c.map_max_bytes) {}
 
     void ReplyRecognize(const RecognizeJob& job, const RecognizeOutcome& outcome) {
@@ -327,9 +343,18 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     s.status_writer =
         s.participant->CreateWriter<msg::ServerStatusPubSubType>(topics.status, status_qos, coral);
 
+    // Each thread's first-use costs paid before the first robot comes (ThreadWarmUp.hpp).
+    std::shared_ptr<const WarmUpRobot> robot;
+    std::function<void()> warm_ingest;
+    if (config.warm_up_threads) {
+        robot = std::make_shared<const WarmUpRobot>(MakeWarmUpRobot());
+        warm_ingest = [&s, robot] {
+            LogWarmUp("ingest thread", WarmIngestThread(s.sources, *robot));
+        };
+    }
     s.ingest = std::make_unique<IngestPool>(config.sessions.ingest_threads,
                                             config.sessions.ingest_queue_per_robot,
-                                            config.sessions.ingest_queue_per_thread);
+                                            config.sessions.ingest_queue_per_thread, warm_ingest);
     RecognizerConfig rc;
     rc.worker_threads = config.queue.worker_threads;
     rc.max_batch = config.queue.max_batch;
@@ -351,6 +376,13 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
         config.verification.min_score          ? "config"
         : s.model->info().verify_min_score > 0 ? "model calibration"
                                                : "uncalibrated model: not used");
+    if (robot) {
+        rc.warm_up = [&s, robot, verify = rc.verify] {
+            LogWarmUp("recognition worker",
+                      WarmRecognitionThread(s.sources, *s.model, verify, s.config.queue.max_batch,
+                                            *robot));
+        };
+    }
     s.recognizer = std::make_unique<Recognizer>(
         rc, s.model, s.sessions, s.maps,
         [&s](const RecognizeJob& j, const RecognizeOutcome& o) { s.ReplyRecognize(j, o); });

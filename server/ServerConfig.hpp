@@ -86,6 +86,9 @@ struct ServerConfig {
     VerificationSection verification;
     ros2::Ros2Config ros2;  // ROS 2 input mode (docs/ros2.md), off by default
     double status_period_s = 1.0;
+    // At start-up every ingest and recognition thread first does its work once on a synthetic
+    // robot (server/ThreadWarmUp.hpp), so that no robot's first query pays for it.
+    bool warm_up_threads = true;
     std::string log_level = "info";  // trace, debug, info, warn, error
 };
 

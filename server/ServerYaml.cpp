@@ -229,11 +229,11 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
     ServerConfig c;
     try {
         const YAML::Node root = YAML::LoadFile(path);
-        CheckKeys(
-            root, "",
-            {"server_id", "dds", "model", "model_threads", "model_precision", "map",
-             "map_max_bytes", "allowed_map_dirs", "map_operations", "index", "elevation", "queue",
-             "sessions", "verification", "status_period_s", "log_level", "security", "ros2"});
+        CheckKeys(root, "",
+                  {"server_id", "dds", "model", "model_threads", "model_precision", "map",
+                   "map_max_bytes", "allowed_map_dirs", "map_operations", "index", "elevation",
+                   "queue", "sessions", "verification", "status_period_s", "warm_up_threads",
+                   "log_level", "security", "ros2"});
         Read(root, "server_id", "", c.server_id);
         ReadDds(root["dds"], c);
         Read(root, "model", "", c.model_path);
@@ -260,6 +260,7 @@ Result<ServerConfig> LoadServerConfig(const std::string& path) {
             c.ros2 = std::move(ros2).value();
         }
         Read(root, "status_period_s", "", c.status_period_s);
+        Read(root, "warm_up_threads", "", c.warm_up_threads);
         Read(root, "log_level", "", c.log_level);
     } catch (const YAML::BadFile&) {
         return Status::NotFound("cannot read config file " + path);

@@ -54,6 +54,7 @@ ServerConfig Changed() {
     c.ros2.T_lidar_camera.linear() =
         Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     c.status_period_s = 0.5;
+    c.warm_up_threads = false;
     c.log_level = "debug";
     return c;
 }

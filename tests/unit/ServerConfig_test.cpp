@@ -26,6 +26,7 @@ sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4
 map_max_bytes: 1048576
 verification: {verify_k: 5, stop_after_verified: 2, min_overlap: 0.4, max_coarse_turn_deg: 3}
 status_period_s: 0.5
+warm_up_threads: false
 log_level: debug
 )"));
     ASSERT_TRUE(c.ok()) << c.status().ToString();
@@ -58,6 +59,8 @@ log_level: debug
     EXPECT_DOUBLE_EQ(c->verification.thresholds.max_coarse_turn_deg, 3.0);
     EXPECT_DOUBLE_EQ(c->verification.thresholds.min_inlier_share, 0.7);  // default kept
     EXPECT_FALSE(c->verification.min_score.has_value());  // unset: the model's calibration
+    EXPECT_FALSE(c->warm_up_threads);
+    EXPECT_TRUE(ServerConfig().warm_up_threads);  // on by default
     EXPECT_TRUE(ValidateServerConfig(*c).ok());
 }
 
