@@ -165,7 +165,6 @@ class ElevationMap {
     std::vector<int> column_end_bin_;
     std::vector<float> suffix_scratch_;
     std::vector<int> ray_slot_;
-    std::vector<int> ray_bin_;
     std::vector<float> ray_slope_;
     // Fusion scratch: per point storage index (-1 = unused), world height, variance.
     std::vector<int> fuse_index_;

@@ -48,22 +48,21 @@ CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
     // envelope_[bin * sectors + sector]: neighbouring returns of one ring share a distance bin
     // and neighbouring sectors, so the writes below stay in a few cache lines.
     envelope_.assign(static_cast<size_t>(sectors) * bins, inf);
-    column_end_bin_.assign(sectors, -1);
 
     const Eigen::Matrix3f R = T_world_lidar.linear().cast<float>();
     const float min_r2 = static_cast<float>(config_.min_range_m * config_.min_range_m);
     const float max_r2 = static_cast<float>(config_.max_range_m * config_.max_range_m);
     const float end_margin = static_cast<float>(config_.ray_end_margin_m);
     const float sector_scale = sectors / (2.f * kPiF);
-    // Pass 1 (vectorised): envelope slot (-1 = unused) and slope of every return's ray.
+    // Pass 1 (vectorised): envelope slot (-1 = unused) and slope of every return's ray, and
+    // the farthest distance bin of any.
     const size_t count = cloud.size();
     ray_slot_.resize(count);
-    ray_bin_.resize(count);
     ray_slope_.resize(count);
     int* slot_out = ray_slot_.data();
-    int* bin_out = ray_bin_.data();  // the slot's bin, so that pass 2 needs no division
     float* slope_out = ray_slope_.data();
     const float max_sector = static_cast<float>(sectors - 1);
+    int max_end_bin = -1;
     for (size_t i = 0; i < count; ++i) {
         const LidarPoint& pt = cloud[i];
         const Eigen::Vector3f q = R * Eigen::Vector3f(pt.x, pt.y, pt.z);
@@ -78,33 +77,35 @@ CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
         const int bin = static_cast<int>(use ? bin_f : 0.f);
         const int sector = static_cast<int>(sector_f);
         slot_out[i] = use ? bin * sectors + sector : -1;
-        bin_out[i] = bin;
         slope_out[i] = q.z() / std::max(d, 1e-6f);
+        max_end_bin = std::max(max_end_bin, use ? bin : -1);
     }
-    // Pass 2: lowest slope per (distance bin, sector) and the farthest bin per sector.
-    int max_end_bin = -1;
+    if (max_end_bin < 1) return;
+    // Pass 2: lowest slope per (distance bin, sector). The farthest bin of each sector comes
+    // from the suffix pass below: kept here, its maximum was a chain through memory across the
+    // returns of one azimuth (all in one sector, in the azimuth-major order of coral sim and of
+    // many drivers), 0.92 -> 0.78 ms of ray tracing on a simulated town scan (bench/README.md).
     for (size_t i = 0; i < count; ++i) {
         const int slot = slot_out[i];
         if (slot < 0) continue;
         float& e = envelope_[static_cast<size_t>(slot)];
         e = std::min(e, slope_out[i]);
-        const int bin = bin_out[i];
-        int& far = column_end_bin_[slot - bin * sectors];
-        far = std::max(far, bin);
-        max_end_bin = std::max(max_end_bin, bin);
     }
-    if (max_end_bin < 1) return;
     // env[b] := lowest slope among rays ending beyond bin b (suffix minimum over b' > b), all
-    // sectors at once, row by row.
+    // sectors at once, row by row; on the way down, the farthest bin with a return of each
+    // sector (slopes are finite, so a slot below infinity had one).
     {
         std::vector<float>& running = suffix_scratch_;
         running.assign(sectors, inf);
+        column_end_bin_.assign(sectors, -1);
+        int* end = column_end_bin_.data();
         for (int b = max_end_bin; b >= 0; --b) {
             float* row = &envelope_[static_cast<size_t>(b) * sectors];
             for (int s = 0; s < sectors; ++s) {
                 const float here = row[s];
                 row[s] = running[s];
                 running[s] = std::min(running[s], here);
+                end[s] = (end[s] < 0) & (here < inf) ? b : end[s];
             }
         }
     }
