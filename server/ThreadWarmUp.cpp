@@ -125,7 +125,11 @@ Result<WarmUpReport> WarmRecognitionThread(const ObservationSourceFactory& sourc
         if (Status s = AddRobotData(*source, robot); !s.ok()) return s;
         Result<PlaceObservation> observation = source->Build();
         if (!observation.ok()) return observation.status();
-        for (int b = 1; b <= std::max(1, max_batch); ++b) {
+        // Batch 1 and the largest: the network's plans for every size were made at load (on
+        // the loading thread); what this thread lacks is its own state and arena pages, which
+        // the largest batch sizes for all the smaller ones.
+        const int largest = std::max(1, max_batch);
+        for (int b : largest > 1 ? std::vector<int>{1, largest} : std::vector<int>{1}) {
             const std::vector<const PlaceObservation*> batch(static_cast<size_t>(b),
                                                              &observation.value());
             if (Result<std::vector<Descriptor>> d = model.Embed(batch); !d.ok()) return d.status();

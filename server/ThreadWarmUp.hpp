@@ -27,7 +27,7 @@ struct WarmUpRobot {
 WarmUpRobot MakeWarmUpRobot();
 
 struct WarmUpReport {
-    int descriptors = 0;    // embedded (1 + 2 + ... + max_batch)
+    int descriptors = 0;    // embedded (a batch of 1 and one of max_batch)
     bool verified = false;  // the observation's geometry verified against itself
     float ms = 0.f;
 };
@@ -36,8 +36,8 @@ struct WarmUpReport {
 Result<WarmUpReport> WarmIngestThread(const ObservationSourceFactory& sources,
                                       const WarmUpRobot& robot);
 
-// A recognition worker's: the robot's observation built, embedded at every batch size
-// 1..max_batch and its geometry registered against itself as the one place of a map (with
+// A recognition worker's: the robot's observation built, embedded alone and in a batch of
+// max_batch, and its geometry registered against itself as the one place of a map (with
 // verify.verify_k 0 there is no registration to warm).
 Result<WarmUpReport> WarmRecognitionThread(const ObservationSourceFactory& sources,
                                            const DescriptorModel& model, const VerifyConfig& verify,

@@ -1,9 +1,9 @@
 // The server threads' warm-up (server/ThreadWarmUp.hpp): the synthetic robot is a full scan
 // of a walled yard and a camera frame looking ahead; a recognition worker's warm-up embeds
 // every batch size and registers the robot against itself through the production observation
-// source and a real (untrained lite) network; failures are errors naming the thread; and the
-// ingest pool and the recognizer run the hook once on each of their threads before its first
-// task.
+// source and a real (untrained lite) network, alone and at the largest batch; failures are errors
+// naming the thread; and the ingest pool and the recognizer run the hook once on each of their
+// threads before its first task.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -77,7 +77,7 @@ TEST(ThreadWarmUp, TheRobotIsAFullScanOfAWalledYardAndAFrameOfACameraLookingAhea
     EXPECT_GT(seen, 100);
 }
 
-TEST(ThreadWarmUp, ARecognitionThreadEmbedsEveryBatchSizeAndVerifiesTheRobotAgainstItself) {
+TEST(ThreadWarmUp, ARecognitionThreadEmbedsAloneAndAtTheLargestBatchAndVerifiesTheRobot) {
     std::shared_ptr<DescriptorModel> model = LiteModel();
     ASSERT_TRUE(model);
     const WarmUpRobot robot = MakeWarmUpRobot();
@@ -85,14 +85,14 @@ TEST(ThreadWarmUp, ARecognitionThreadEmbedsEveryBatchSizeAndVerifiesTheRobotAgai
     Result<WarmUpReport> r =
         WarmRecognitionThread(Sources(model->info()), *model, verify, 4, robot);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
-    EXPECT_EQ(r->descriptors, 1 + 2 + 3 + 4);
+    EXPECT_EQ(r->descriptors, 1 + 4);
     EXPECT_TRUE(r->verified);
     EXPECT_GT(r->ms, 0.f);
 
     verify.verify_k = 0;  // verification off: nothing to register
-    r = WarmRecognitionThread(Sources(model->info()), *model, verify, 2, robot);
+    r = WarmRecognitionThread(Sources(model->info()), *model, verify, 1, robot);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
-    EXPECT_EQ(r->descriptors, 3);
+    EXPECT_EQ(r->descriptors, 1);
     EXPECT_FALSE(r->verified);
 
     Result<WarmUpReport> ingest = WarmIngestThread(Sources(model->info()), robot);
