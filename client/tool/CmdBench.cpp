@@ -24,7 +24,11 @@ struct BenchOptions {
     int robots = 1;
     double duration_s = 10.0;
     double warmup_s = 0.0;  // queries sent before this are summarised apart ("joining")
-    int max_frames = 200;   // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
+    // together: every robot's frames at the same instants (the worst case for the server);
+    // spread: robot i starts i / robots of a frame period later, as robots that were not
+    // started by one command would be.
+    std::string phase = "together";
+    int max_frames = 200;  // preloaded frames (memory: about 3 MB each for HDL-64 + 640x480)
 };
 
 // "" when the folder `path` would be written in exists (or is the current one), else the error.
@@ -114,8 +118,11 @@ int RunBench(BenchOptions& o) {
     std::vector<std::vector<QueryRecord>> per_robot(o.robots);
     std::vector<std::thread> threads;
     const auto start = std::chrono::steady_clock::now();
+    const double period_s = 1.0 / o.stream.rate_hz;
     for (int i = 0; i < o.robots; ++i) {
         threads.emplace_back([&, i] {
+            if (o.phase == "spread")
+                std::this_thread::sleep_for(std::chrono::duration<double>(period_s * i / o.robots));
             const int first = i * (*frames)->size() / o.robots;
             per_robot[i] =
                 StreamRobot(*clients[i], **frames, tag + "-r" + std::to_string(i), first, count,
@@ -144,6 +151,7 @@ int RunBench(BenchOptions& o) {
     j["warmup_s"] = o.warmup_s;
     if (o.warmup_s > 0) j["joining"] = joined;
     j["robots"] = o.robots;
+    j["phase"] = o.phase;
     j["rate_hz"] = o.stream.rate_hz;
     j["duration_s"] = o.duration_s;
     j["wall_s"] = wall_s;
@@ -219,6 +227,11 @@ Registration reg{
             ->check(CLI::Range(0.1, 3600.0))
             ->capture_default_str();
         sub->add_option("--json", o->out, "Write the results to this JSON file");
+        sub->add_option("--phase", o->phase,
+                        "together: all robots' frames at the same instants (the server's worst "
+                        "case); spread: robot i starts i/N of a frame period after robot 0")
+            ->check(CLI::IsMember({"together", "spread"}))
+            ->capture_default_str();
         sub->add_option("--warmup", o->warmup_s,
                         "Seconds at each robot's start whose queries are summarised apart "
                         "(`joining` in the JSON: a robot's first samples open its DDS "

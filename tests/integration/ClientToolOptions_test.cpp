@@ -56,6 +56,15 @@ TEST(ClientToolOptions, BenchCsvMustBeInAFolderThatExistsAndWarmupNotNegative) {
     }
 }
 
+TEST(ClientToolOptions, BenchPhaseIsTogetherOrSpread) {
+    for (const char* bad : {"apart", "", "Spread"}) {
+        Output out =
+            RunClientTool(std::string("bench --dataset /tmp --run 01 --phase '") + bad + "'");
+        EXPECT_NE(out.rc, 0) << bad;
+        EXPECT_NE(out.text.find("--phase"), std::string::npos) << out.text;
+    }
+}
+
 TEST(ClientToolOptions, QueriesPerFrameMustBeFrom1To64) {
     for (const char* bad : {"0", "65", "-2", "x"}) {
         SCOPED_TRACE(bad);

@@ -83,16 +83,19 @@ TEST_F(ServiceProcess, ReplayWritesLiveViews) {
 // apart ("joining") and the rest make the main figures; the CSV has one row per query of both.
 TEST_F(ServiceProcess, BenchSummarisesTheJoiningSecondsApartAndWritesEveryQuery) {
     const fs::path json = data_->dir / "bench.json", csv = data_->dir / "bench.csv";
-    const std::string bench =
-        BinDir() + "/coral-client bench --domain " + std::to_string(kDomain) + " --prefix " +
-        TestPrefix() + " --interface 127.0.0.1 --dataset " + data_->dataset.string() + " --run " +
-        data_->RunAt(1).name + " --robots 2 --rate 10 --duration 1.6 --query-every 2 " +
-        "--warmup 0.5 --timeout-ms 20000 --json " + json.string() + " --csv " + csv.string();
+    const std::string bench = BinDir() + "/coral-client bench --domain " + std::to_string(kDomain) +
+                              " --prefix " + TestPrefix() + " --interface 127.0.0.1 --dataset " +
+                              data_->dataset.string() + " --run " + data_->RunAt(1).name +
+                              " --robots 2 --rate 10 --duration 1.6 --query-every 2 " +
+                              "--warmup 0.5 --phase spread --timeout-ms 20000 --json " +
+                              json.string() + " --csv " + csv.string();
     const fs::path log = data_->dir / "bench.log";
     ASSERT_EQ(Shell(bench + " > " + log.string() + " 2>&1"), 0) << LogTail(log);
     std::ifstream in(json);
     const nlohmann::json j = nlohmann::json::parse(in);
-    // 2 robots x 16 frames, a query after every second frame, sent 0.1, 0.3, ... 1.5 s in.
+    // 2 robots x 16 frames, a query after every second frame, sent 0.1, 0.3, ... 1.5 s after
+    // each robot's start (robot 1 half a frame period after robot 0: --phase spread).
+    EXPECT_EQ(j["phase"].get<std::string>(), "spread");
     const int steady = j["sent"].get<int>(), joining = j["joining"]["sent"].get<int>();
     EXPECT_EQ(steady + joining, 16);
     EXPECT_GE(joining, 4);
