@@ -84,7 +84,7 @@ CORAL_CPU_CLONES void ElevationMap::RayTrace(PointView cloud,
     // Pass 2: lowest slope per (distance bin, sector). The farthest bin of each sector comes
     // from the suffix pass below: kept here, its maximum was a chain through memory across the
     // returns of one azimuth (all in one sector, in the azimuth-major order of coral sim and of
-    // many drivers), 0.92 -> 0.78 ms of ray tracing on a simulated town scan (bench/README.md).
+    // many drivers), 0.90 -> 0.73 ms of ray tracing on a simulated town scan (bench/README.md).
     for (size_t i = 0; i < count; ++i) {
         const int slot = slot_out[i];
         if (slot < 0) continue;

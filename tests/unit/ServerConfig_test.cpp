@@ -92,6 +92,12 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
         EXPECT_NE(c.status().message().find("queue.admission"), std::string::npos)
             << c.status().message();
     }
+    for (const char* bad : {"warm_up_threads: maybe\n", "warm_up_threads: {on: true}\n"}) {
+        c = LoadServerConfig(Write(bad));
+        ASSERT_FALSE(c.ok()) << bad;
+        EXPECT_NE(c.status().message().find("warm_up_threads"), std::string::npos)
+            << c.status().message();
+    }
     EXPECT_EQ(LoadServerConfig("/nonexistent/server.yaml").status().code(), StatusCode::kNotFound);
 
     ServerConfig bad;

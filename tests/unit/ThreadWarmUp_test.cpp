@@ -1,9 +1,9 @@
 // The server threads' warm-up (server/ThreadWarmUp.hpp): the synthetic robot is a full scan
-// of a walled yard and a camera frame looking ahead; a recognition worker's warm-up embeds
-// every batch size and registers the robot against itself through the production observation
-// source and a real (untrained lite) network, alone and at the largest batch; failures are errors
-// naming the thread; and the ingest pool and the recognizer run the hook once on each of their
-// threads before its first task.
+// of a walled yard and a camera frame looking ahead; a recognition worker's warm-up embeds the
+// robot alone and at the largest batch and registers it against itself, through the production
+// observation source and a real (untrained lite) network; failures are errors naming the
+// thread; and the ingest pool and the recognizer run the hook once on each of their threads
+// before its first task.
 #include <gtest/gtest.h>
 
 #include <chrono>
