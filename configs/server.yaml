@@ -41,6 +41,7 @@ queue:
   sync_wait_ms: 500              # longest wait for a robot's just-published scan (read-your-writes)
   map_op_capacity: 16
   admission: true                # OVERLOADED at once when the expected wait exceeds the deadline
+  camera_ahead: true             # the network's camera part run while a request waits for its scan
 sessions:
   max_robots: 16
   max_per_participant: 8         # robot ids one DDS participant may publish for

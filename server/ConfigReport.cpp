@@ -135,6 +135,7 @@ void Queue(YAML::Emitter& out, const QueueConfig& c) {
     Key(out, "sync_wait_ms", c.sync_wait_ms);
     Key(out, "map_op_capacity", c.map_op_capacity);
     Key(out, "admission", c.admission);
+    Key(out, "camera_ahead", c.camera_ahead);
     out << YAML::EndMap;
 }
 

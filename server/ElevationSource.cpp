@@ -23,6 +23,7 @@ class ElevationSource : public ObservationSource {
     cv::Mat PrepareCamera(const cv::Mat& image, const CameraIntrinsics& intrinsics) const override {
         return builder_.PrepareCamera(image, intrinsics);
     }
+    cv::Mat Camera() const override { return builder_.camera_image(); }
     Result<PlaceObservation> Build() const override { return builder_.Build(); }
     void Reset() override { builder_.Reset(); }
 

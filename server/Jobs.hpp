@@ -4,11 +4,13 @@
 // it as related_sample_identity (FACTS.md section 5).
 #include <fastrtps/rtps/common/SampleIdentity.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/core/Status.hpp"
 #include "common/core/Types.hpp"
+#include "common/net/DescriptorModel.hpp"
 #include "server/Session.hpp"
 
 namespace coral::server {
@@ -28,6 +30,10 @@ struct RecognizeJob {
     SteadyClock::time_point sync_until{};
     bool answered = false;    // set by the worker once the reply went out
     uint64_t wake_count = 0;  // the recognizer's wake-ups when its data was last looked at
+    // The camera's share of the descriptor, made while the request waited for its robot's
+    // scan (RecognizerConfig::camera_ahead); null when not made.
+    std::shared_ptr<const CameraFeatures> camera;
+    bool camera_tried = false;  // the worker looked at it with the frame there
 };
 
 struct MatchResult {

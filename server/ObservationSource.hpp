@@ -28,6 +28,9 @@ class ObservationSource {
                                   const CameraIntrinsics& /*intrinsics*/) const {
         return image;
     }
+    // The frame the next Build's observation will carry (the same buffer), empty when none or
+    // when the source cannot tell. Reads what SetCamera writes: not at the same time.
+    virtual cv::Mat Camera() const { return {}; }
     // NOT_READY while there is nothing to describe yet.
     virtual Result<PlaceObservation> Build() const = 0;
     // Forgets every scan and the camera frame (a robot that restarted its clock).

@@ -117,7 +117,13 @@ void Recognizer::RecheckParked(std::unique_lock<std::mutex>& lock) {
             std::shared_ptr<Session> session;
             const bool pending = RunGuardedResult(
                 [&] { return now < job.sync_until && !CheckSync(job, session).done; }, false);
-            if (pending) {
+            // Its frame landed, its scan not yet: to an idle worker, which makes the camera
+            // share while the scan is integrated and parks it again (camera_ahead; not under
+            // load, where every worker is busy or requests are queued).
+            const bool camera_now =
+                pending && config_.camera_ahead && idle_workers_.load() > 0 && queue_.size() == 0 &&
+                RunGuardedResult([&] { return CameraReady(job, session.get()); }, false);
+            if (pending && !camera_now) {
                 keep.push_back(std::move(job));
             } else if (!queue_.PushAgain(job)) {
                 keep.push_back(std::move(job));  // closed: Stop answers it
@@ -135,6 +141,25 @@ void Recognizer::RecheckParked(std::unique_lock<std::mutex>& lock) {
 size_t Recognizer::parked() const {
     std::lock_guard<std::mutex> lock(park_mutex_);
     return parked_.size() + checking_;
+}
+
+bool Recognizer::CameraReady(const RecognizeJob& job, const Session* session) const {
+    if (!session || job.camera_tried) return false;
+    const SyncCheck camera = session->Check(0, job.min_camera_stamp);
+    return camera.done && camera.status.ok();  // else the frame it needs is not there yet
+}
+
+void Recognizer::EncodeCameraAhead(RecognizeJob& job, const Session* session) const {
+    if (!CameraReady(job, session)) return;
+    job.camera_tried = true;
+    // Only with nothing else to do (the worker popped this request alone): under load the
+    // requests queued come first and share their batch's pass.
+    if (queue_.size() > 0) return;
+    const cv::Mat frame = session->Camera();
+    if (frame.empty()) return;
+    // A failure here only costs the head start: Embed computes the share as usual.
+    Result<std::shared_ptr<const CameraFeatures>> features = model_->EncodeCamera(frame);
+    if (features.ok()) job.camera = std::move(features).value();
 }
 
 void Recognizer::Park(RecognizeJob& job) {
@@ -257,6 +282,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
         const SyncCheck sync = CheckSync(job, session);
         if (!sync.done) {
             if (now_() < job.sync_until) {
+                if (config_.camera_ahead && batch.size() == 1)
+                    EncodeCameraAhead(job, session.get());
                 Park(job);
                 job.answered = true;  // the parked copy is answered later
                 continue;
@@ -308,9 +335,14 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
     }
 
     std::vector<const PlaceObservation*> inputs;
-    for (const auto& p : ready) inputs.push_back(&p.observation);
+    std::vector<std::shared_ptr<const CameraFeatures>> cameras;
+    for (const auto& p : ready) {
+        inputs.push_back(&p.observation);
+        cameras.push_back(std::move(p.job->camera));
+    }
     const auto net_start = now_();
-    Result<std::vector<Descriptor>> descriptors = model_->Embed(inputs);
+    Result<std::vector<Descriptor>> descriptors = model_->Embed(inputs, cameras);
+    cameras.clear();  // the frames' buffers
     const float network_ms = MsSince(net_start, now_());
     if (descriptors.ok() && descriptors->size() != ready.size()) {
         descriptors =

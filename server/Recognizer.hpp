@@ -35,6 +35,10 @@ struct RecognizerConfig {
     int capacity = 32;
     int sync_wait_ms = 500;
     bool admission = true;  // refuse at once what cannot be answered before its deadline
+    // A request that waits for its robot's scan while the robot's frame is there already, with
+    // nothing else queued: the worker runs the network's camera share (its visual stream) on
+    // the frame then, not after the scan lands (DescriptorModel::EncodeCamera).
+    bool camera_ahead = true;
     VerifyConfig verify;
     // Run once by each worker before it serves (server/ThreadWarmUp.hpp); empty = none.
     std::function<void()> warm_up;
@@ -69,6 +73,10 @@ class Recognizer {
   private:
     void Work();
     void Serve(std::vector<RecognizeJob>& batch);
+    // RecognizerConfig::camera_ahead: the camera share of a request about to be parked.
+    // Whether the frame a request needs is there and its camera share was not yet tried.
+    bool CameraReady(const RecognizeJob& job, const Session* session) const;
+    void EncodeCameraAhead(RecognizeJob& job, const Session* session) const;
     void Answer(const RecognizeJob& job, RecognizeOutcome outcome);
     void Park(RecognizeJob& job);
     void ParkLoop();

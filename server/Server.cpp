@@ -361,6 +361,7 @@ Server::Server(const ServerConfig& config, std::shared_ptr<const DescriptorModel
     rc.capacity = config.queue.capacity;
     rc.sync_wait_ms = config.queue.sync_wait_ms;
     rc.admission = config.queue.admission;
+    rc.camera_ahead = config.queue.camera_ahead;
     rc.verify.verify_k = config.verification.verify_k;
     rc.verify.stop_after_verified = config.verification.stop_after_verified;
     rc.verify.verification = config.verification.thresholds;

@@ -24,6 +24,9 @@ struct QueueConfig {
     // Answer OVERLOADED at once when the expected wait (queue ahead, workers, max_batch, the
     // measured time of a batch) exceeds a request's deadline (docs/reliability.md).
     bool admission = true;
+    // The network's camera share run while a request waits for its robot's scan (the frame
+    // usually lands first): off the query's path (docs/service.md).
+    bool camera_ahead = true;
 };
 
 struct SessionConfig {

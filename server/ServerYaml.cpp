@@ -105,7 +105,7 @@ void ReadIndex(const YAML::Node& n, IndexConfig& c) {
 void ReadQueue(const YAML::Node& n, QueueConfig& c) {
     CheckKeys(n, "queue",
               {"worker_threads", "max_batch", "capacity", "default_deadline_ms", "max_deadline_ms",
-               "sync_wait_ms", "map_op_capacity", "admission"});
+               "sync_wait_ms", "map_op_capacity", "admission", "camera_ahead"});
     Read(n, "worker_threads", "queue", c.worker_threads);
     Read(n, "max_batch", "queue", c.max_batch);
     Read(n, "capacity", "queue", c.capacity);
@@ -114,6 +114,7 @@ void ReadQueue(const YAML::Node& n, QueueConfig& c) {
     Read(n, "sync_wait_ms", "queue", c.sync_wait_ms);
     Read(n, "map_op_capacity", "queue", c.map_op_capacity);
     Read(n, "admission", "queue", c.admission);
+    Read(n, "camera_ahead", "queue", c.camera_ahead);
 }
 
 void ReadSessions(const YAML::Node& n, SessionConfig& c) {

@@ -159,6 +159,11 @@ void Session::MarkQueried() {
     ++stats_.queries;
 }
 
+cv::Mat Session::Camera() const {
+    std::lock_guard<std::mutex> camera_lock(camera_mutex_);
+    return source_->Camera();
+}
+
 Result<PlaceObservation> Session::Build() const {
     Result<PlaceObservation> obs = [&] {
         std::scoped_lock<std::mutex, std::mutex> source_lock(source_mutex_, camera_mutex_);

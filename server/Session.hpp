@@ -63,6 +63,8 @@ class Session {
     // newcomer (SessionTable).
     void MarkQueried();
     Result<PlaceObservation> Build() const;
+    // The camera frame the next Build will carry (ObservationSource::Camera); empty when none.
+    cv::Mat Camera() const;
     SessionStats stats() const;
     SteadyClock::time_point last_seen() const;
     SteadyClock::time_point created() const { return created_; }

@@ -62,6 +62,8 @@ class ObservationBuilder {
     const ElevationMap& map() const { return map_; }
     const ObservationConfig& config() const { return config_; }
     TimestampNs camera_stamp() const { return camera_stamp_; }
+    // The frame Build's observation carries (shared, not copied; empty without a camera).
+    const cv::Mat& camera_image() const { return image_; }
 
   private:
     bool DownscalesCamera() const;

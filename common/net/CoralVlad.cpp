@@ -148,11 +148,14 @@ torch::Tensor CoralVladImpl::Project(const torch::Tensor& visual_features,
     return nhwc ? bev.contiguous(torch::MemoryFormat::ChannelsLast) : bev;
 }
 
-torch::Tensor CoralVladImpl::Features(const NetInput& in) {
-    if (config.variant == FusionVariant::kVisOnly) return FromStream(visual(ToStream(in.image)));
+torch::Tensor CoralVladImpl::Features(const NetInput& in, const torch::Tensor& visual_features) {
+    auto seen = [&] {
+        return visual_features.defined() ? visual_features : visual(ToStream(in.image));
+    };
+    if (config.variant == FusionVariant::kVisOnly) return FromStream(seen());
     torch::Tensor bev, mask;
     if (config.variant != FusionVariant::kEleOnly) {
-        bev = Project(visual(ToStream(in.image)), in);
+        bev = Project(seen(), in);
         mask = in.mask;
     }
     const int turns = config.structural_turns;
@@ -182,8 +185,8 @@ torch::Tensor CoralVladImpl::Features(const NetInput& in) {
     return FromStream(pooled);
 }
 
-torch::Tensor CoralVladImpl::forward(const NetInput& in) {
-    torch::Tensor v = vlad(Features(in));
+torch::Tensor CoralVladImpl::forward(const NetInput& in, const torch::Tensor& visual_features) {
+    torch::Tensor v = vlad(Features(in, visual_features));
     const int64_t batch = v.size(0);
     const double hidden = config.mlp_hidden > 0 ? config.mlp_hidden : 0;
     FlopScope::Add(2.0 * batch *

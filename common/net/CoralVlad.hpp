@@ -51,8 +51,11 @@ struct StreamFormat {
 
 struct CoralVladImpl : torch::nn::Module {
     explicit CoralVladImpl(const NetConfig& config);
-    torch::Tensor forward(const NetInput& input);   // [B, descriptor_dim], unit norm, fp32
-    torch::Tensor Features(const NetInput& input);  // the map NetVLAD aggregates, fp32
+    // [B, descriptor_dim], unit norm, fp32. `visual`: the visual stream's output for
+    // input.image when already made (CameraFeatures.hpp), else undefined.
+    torch::Tensor forward(const NetInput& input, const torch::Tensor& visual = {});
+    // The map NetVLAD aggregates, fp32.
+    torch::Tensor Features(const NetInput& input, const torch::Tensor& visual = {});
     // A stream input in `streams` format. The streams run in it from their inputs on; the visual
     // features return to fp32 in the projection (Project), the pooled BEV features enter the
     // fusion convolutions in it, and NetVLAD and the MLP run in fp32 on the structural output.
@@ -84,5 +87,7 @@ struct PreparedSample;
 namespace net {
 // Normalises a batch of prepared samples into tensors (Preprocess.hpp makes the samples).
 NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& config);
+// [B, H, W, 3] uint8 RGB -> [B, 3, H, W] float with the config's mean and deviation (ToTensors').
+torch::Tensor NormaliseImages(const torch::Tensor& rgb, const NetConfig& config);
 }  // namespace net
 }  // namespace coral

@@ -12,6 +12,10 @@
 
 namespace coral {
 
+// The camera's share of one descriptor (the visual stream's output for one frame), made ahead of
+// Embed by EncodeCamera; opaque outside common/net (CameraFeatures.hpp).
+struct CameraFeatures;
+
 struct ModelInfo {
     std::string preset;   // paper | lite
     std::string variant;  // con-four, sum-four, con-first, sum-first, ele-only, vis-only
@@ -70,6 +74,24 @@ class DescriptorModel {
     // One descriptor per observation, computed in one batched network call. Thread-safe.
     virtual Result<std::vector<Descriptor>> Embed(
         const std::vector<const PlaceObservation*>& batch) const = 0;
+    // The same descriptors with the camera's share of some already made: cameras[i] (null, or
+    // from EncodeCamera of this model) is used for batch[i] when it was made from the very frame
+    // batch[i] carries (the same image buffer), else that share is computed here. The result is
+    // Embed(batch)'s: the same operations on the same inputs (a camera share made alone may
+    // differ from one made inside a larger batch in the last bits, as batches do).
+    virtual Result<std::vector<Descriptor>> Embed(
+        const std::vector<const PlaceObservation*>& batch,
+        const std::vector<std::shared_ptr<const CameraFeatures>>& /*cameras*/) const {
+        return Embed(batch);
+    }
+    // The visual stream on one camera frame (BGR8, the size an observation would carry it at),
+    // for a later Embed of an observation carrying this frame: the server runs it while a
+    // request waits for its robot's scan. Null when the network has no camera stream or the
+    // frame is empty; BAD_INPUT for a frame that is not BGR8.
+    virtual Result<std::shared_ptr<const CameraFeatures>> EncodeCamera(
+        const cv::Mat& /*image_bgr*/) const {
+        return std::shared_ptr<const CameraFeatures>();
+    }
     // Writes this model as one file (atomically); the fingerprint stays that of its weights.
     virtual Status Save(const std::string& path) const = 0;
 };

@@ -6,6 +6,15 @@
 
 namespace coral {
 
+cv::Mat PrepareImage(const cv::Mat& image_bgr, const NetConfig& c) {
+    // Already at the input size when the observation builder downscaled it on arrival.
+    const cv::Size size(c.image_width, c.image_height);
+    cv::Mat resized = image_bgr, rgb;
+    if (image_bgr.size() != size) cv::resize(image_bgr, resized, size, 0, 0, cv::INTER_AREA);
+    cv::cvtColor(resized, rgb, cv::COLOR_BGR2RGB);
+    return rgb;
+}
+
 Result<PreparedSample> Prepare(const PlaceObservation& obs, const NetConfig& c) {
     const int rows = c.elevation_rows, cols = c.elevation_cols;
     const cv::Mat& grey = obs.elevation.grey;
@@ -26,11 +35,7 @@ Result<PreparedSample> Prepare(const PlaceObservation& obs, const NetConfig& c) 
             return Status::BadInput("projection grid must be " + std::to_string(rows) + "x" +
                                     std::to_string(cols) + " with " + std::to_string(2 * cells) +
                                     " coordinates and " + std::to_string(cells) + " mask values");
-        // Already at the input size when the observation builder downscaled it on arrival.
-        const cv::Size size(c.image_width, c.image_height);
-        cv::Mat resized = obs.image;
-        if (obs.image.size() != size) cv::resize(obs.image, resized, size, 0, 0, cv::INTER_AREA);
-        cv::cvtColor(resized, s.image_rgb, cv::COLOR_BGR2RGB);
+        s.image_rgb = PrepareImage(obs.image, c);
         s.grid_xy = p.grid_xy;
         s.mask = p.mask;
     } else {
@@ -43,6 +48,12 @@ Result<PreparedSample> Prepare(const PlaceObservation& obs, const NetConfig& c) 
 }
 
 namespace net {
+
+torch::Tensor NormaliseImages(const torch::Tensor& rgb, const NetConfig& c) {
+    torch::Tensor mean = torch::tensor(c.image_mean).view({1, 3, 1, 1});
+    torch::Tensor stdv = torch::tensor(c.image_std).view({1, 3, 1, 1});
+    return (((rgb.permute({0, 3, 1, 2}).to(torch::kFloat) / 255.0) - mean) / stdv).contiguous();
+}
 
 NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& c) {
     const int64_t b = static_cast<int64_t>(batch.size());
@@ -62,10 +73,7 @@ NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetCon
         std::memcpy(in.grid[i].data_ptr(), s.grid_xy.data(), s.grid_xy.size() * sizeof(float));
         std::memcpy(mask[i].data_ptr(), s.mask.data(), s.mask.size());
     }
-    torch::Tensor mean = torch::tensor(c.image_mean).view({1, 3, 1, 1});
-    torch::Tensor stdv = torch::tensor(c.image_std).view({1, 3, 1, 1});
-    in.image = ((image.permute({0, 3, 1, 2}).to(torch::kFloat) / 255.0) - mean) / stdv;
-    in.image = in.image.contiguous();
+    in.image = NormaliseImages(image, c);
     in.elevation = elevation.to(torch::kFloat) / 255.0;
     in.mask = mask.to(torch::kFloat);
     return in;

@@ -18,6 +18,10 @@ struct PreparedSample {
     std::vector<uint8_t> mask;   // rows * cols, 1 = projects into the image
 };
 
+// A BGR8 camera frame as the network takes it: resized to the config's input size (INTER_AREA,
+// unless it already has that size) and turned to RGB (CV_8UC3). The caller checks the type.
+cv::Mat PrepareImage(const cv::Mat& image_bgr, const NetConfig& config);
+
 // Checks sizes against the config (elevation and projection grid must match it) and resizes.
 Result<PreparedSample> Prepare(const PlaceObservation& observation, const NetConfig& config);
 

@@ -3,6 +3,7 @@
 
 #include "common/core/Blas.hpp"
 #include "common/net/BenchInput.hpp"
+#include "common/net/CameraFeatures.hpp"
 #include "common/net/CoralVlad.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
@@ -50,6 +51,30 @@ class TorchDescriptorModel final : public DescriptorModel {
 
     Result<std::vector<Descriptor>> Embed(
         const std::vector<const PlaceObservation*>& batch) const override {
+        return Embed(batch, {});
+    }
+
+    Result<std::shared_ptr<const CameraFeatures>> EncodeCamera(
+        const cv::Mat& image_bgr) const override {
+        if (!UsesVision(net_->config.variant) || image_bgr.empty())
+            return std::shared_ptr<const CameraFeatures>();
+        if (image_bgr.type() != CV_8UC3)
+            return Status::BadInput("camera image must be BGR8 (CV_8UC3)");
+        try {
+            c10::InferenceMode guard;
+            auto features = std::make_shared<CameraFeatures>();
+            features->model = this;
+            features->frame = image_bgr;
+            features->visual = net::EncodeFrame(*net_, image_bgr);
+            return std::shared_ptr<const CameraFeatures>(std::move(features));
+        } catch (const std::exception& e) {
+            return Status::Internal(std::string("visual stream failed: ") + e.what());
+        }
+    }
+
+    Result<std::vector<Descriptor>> Embed(
+        const std::vector<const PlaceObservation*>& batch,
+        const std::vector<std::shared_ptr<const CameraFeatures>>& cameras) const override {
         if (batch.empty()) return std::vector<Descriptor>{};
         std::vector<PreparedSample> prepared;
         prepared.reserve(batch.size());
@@ -65,7 +90,11 @@ class TorchDescriptorModel final : public DescriptorModel {
         for (const auto& s : prepared) ptrs.push_back(&s);
         try {
             c10::InferenceMode guard;
-            torch::Tensor d = net_->forward(net::ToTensors(ptrs, net_->config)).contiguous();
+            const net::NetInput in = net::ToTensors(ptrs, net_->config);
+            torch::Tensor visual;
+            if (!cameras.empty() && UsesVision(net_->config.variant))
+                visual = net::VisualWithAhead(*net_, this, in, batch, cameras);
+            torch::Tensor d = net_->forward(in, visual).contiguous();
             std::vector<Descriptor> out(batch.size());
             const float* p = d.data_ptr<float>();
             for (size_t i = 0; i < out.size(); ++i)

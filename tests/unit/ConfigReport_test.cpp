@@ -41,6 +41,7 @@ ServerConfig Changed() {
     c.queue.worker_threads = 3;
     c.queue.capacity = 9;
     c.queue.admission = false;
+    c.queue.camera_ahead = false;
     c.sessions.max_robots = 5;
     c.sessions.probation_s = 2.5;
     c.verification.verify_k = 2;
@@ -71,6 +72,7 @@ TEST(ConfigReport, EveryKeyReadsBackToTheSameValue) {
     EXPECT_DOUBLE_EQ(back->elevation.map.mahalanobis_gate, 3.25);
     EXPECT_EQ(back->elevation.map.on_pose_jump, JumpPolicy::kReject);
     EXPECT_FALSE(back->queue.admission);
+    EXPECT_FALSE(back->queue.camera_ahead);
     ASSERT_TRUE(back->verification.min_score.has_value());
     EXPECT_DOUBLE_EQ(*back->verification.min_score, 0.3);
     EXPECT_EQ(back->ros2.pose_type, ros2::PoseType::kPoseStamped);

@@ -21,7 +21,7 @@ allowed_map_dirs: [maps, /tmp]
 map_operations: [info]
 index: {kind: linear}
 elevation: {image: {rows: 64, cols: 64}}
-queue: {worker_threads: 2, max_batch: 8, capacity: 5, admission: false}
+queue: {worker_threads: 2, max_batch: 8, capacity: 5, admission: false, camera_ahead: false}
 sessions: {max_robots: 3, timeout_s: 2.5, max_per_participant: 2, probation_s: 4, ingest_queue_per_robot: 3, max_future_s: 60, restart_back_s: 2}
 map_max_bytes: 1048576
 verification: {verify_k: 5, stop_after_verified: 2, min_overlap: 0.4, max_coarse_turn_deg: 3}
@@ -45,6 +45,8 @@ log_level: debug
     EXPECT_EQ(c->queue.capacity, 5);
     EXPECT_FALSE(c->queue.admission);
     EXPECT_TRUE(ServerConfig().queue.admission);  // on by default
+    EXPECT_FALSE(c->queue.camera_ahead);
+    EXPECT_TRUE(ServerConfig().queue.camera_ahead);
     EXPECT_EQ(c->sessions.max_robots, 3);
     EXPECT_DOUBLE_EQ(c->sessions.timeout_s, 2.5);
     EXPECT_EQ(c->sessions.max_per_participant, 2);
@@ -92,6 +94,10 @@ TEST(ServerConfig, NamesUnknownKeysAndBadValues) {
         EXPECT_NE(c.status().message().find("queue.admission"), std::string::npos)
             << c.status().message();
     }
+    c = LoadServerConfig(Write("queue: {camera_ahead: 3}\n"));
+    ASSERT_FALSE(c.ok());
+    EXPECT_NE(c.status().message().find("queue.camera_ahead"), std::string::npos)
+        << c.status().message();
     for (const char* bad : {"warm_up_threads: maybe\n", "warm_up_threads: {on: true}\n"}) {
         c = LoadServerConfig(Write(bad));
         ASSERT_FALSE(c.ok()) << bad;

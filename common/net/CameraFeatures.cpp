@@ -1,0 +1,48 @@
+#include "common/net/CameraFeatures.hpp"
+
+#include <cstring>
+
+#include "common/net/Preprocess.hpp"
+
+namespace coral::net {
+
+torch::Tensor EncodeFrame(CoralVladImpl& net, const cv::Mat& frame_bgr) {
+    if (frame_bgr.empty()) return {};
+    const cv::Mat rgb = PrepareImage(frame_bgr, net.config);
+    const cv::Mat dense = rgb.isContinuous() ? rgb : rgb.clone();
+    torch::Tensor image = torch::empty({1, dense.rows, dense.cols, 3}, torch::kUInt8);
+    std::memcpy(image.data_ptr(), dense.data, dense.total() * dense.elemSize());
+    return net.visual(net.ToStream(NormaliseImages(image, net.config)));
+}
+
+torch::Tensor VisualWithAhead(CoralVladImpl& net, const void* model, const NetInput& in,
+                              const std::vector<const PlaceObservation*>& batch,
+                              const std::vector<std::shared_ptr<const CameraFeatures>>& cameras) {
+    const size_t n = batch.size();
+    std::vector<torch::Tensor> parts(n);
+    std::vector<int64_t> missing;
+    for (size_t i = 0; i < n; ++i) {
+        const CameraFeatures* c = i < cameras.size() ? cameras[i].get() : nullptr;
+        const cv::Mat& frame = batch[i]->image;
+        const bool fits = c && c->model == model && c->visual.defined() && !frame.empty() &&
+                          c->frame.data == frame.data && c->frame.size() == frame.size() &&
+                          c->frame.type() == frame.type();
+        if (fits)
+            parts[i] = c->visual;
+        else
+            missing.push_back(static_cast<int64_t>(i));
+    }
+    if (missing.size() == n) return {};
+    if (!missing.empty()) {
+        const torch::Tensor rest = net.visual(
+            net.ToStream(in.image.index_select(0, torch::tensor(missing, torch::kLong))));
+        for (size_t j = 0; j < missing.size(); ++j)
+            parts[missing[j]] = rest.narrow(0, static_cast<int64_t>(j), 1);
+    }
+    if (n == 1) return parts[0];
+    torch::Tensor all = torch::cat(parts, 0);
+    return net.streams.channels_last ? all.contiguous(torch::MemoryFormat::ChannelsLast)
+                                     : all.contiguous();
+}
+
+}  // namespace coral::net
