@@ -6,6 +6,7 @@
 #include "common/net/CameraFeatures.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/NetYaml.hpp"
+#include "common/net/Precision.hpp"
 #include "tests/unit/NetTestUtil.hpp"
 
 namespace coral {
@@ -78,6 +79,27 @@ INSTANTIATE_TEST_SUITE_P(Variants, CameraAheadTest,
                                  if (ch == '-') ch = '_';
                              return n;
                          });
+
+TEST(CameraAhead, SameBitsInBf16) {
+    if (!net::CpuHasAvx512Bf16())
+        GTEST_SKIP() << "this CPU has no AVX512-BF16: no bf16 streams to run";
+    const NetConfig c = test::TinyNetConfig();
+    ModelLoadOptions options;
+    options.precision = "bf16";
+    Result<std::shared_ptr<DescriptorModel>> m =
+        DescriptorModel::CreateUntrained(NetConfigToYamlText(c), 5, options);
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    const PlaceObservation a = test::TinyObservation(c, 1), b = test::TinyObservation(c, 2);
+    const Features fa = Encode(**m, a.image);
+    ASSERT_TRUE(fa);
+    EXPECT_EQ(Embed(**m, {&a}, {fa}), Embed(**m, {&a}));
+    const std::vector<Descriptor> plain = Embed(**m, {&a, &b});
+    const std::vector<Descriptor> mixed = Embed(**m, {&a, &b}, {fa, nullptr});
+    ASSERT_EQ(mixed.size(), 2u);
+    for (size_t i = 0; i < 2; ++i)
+        for (size_t j = 0; j < plain[i].size(); ++j)
+            EXPECT_NEAR(mixed[i][j], plain[i][j], 1e-3) << "observation " << i;
+}
 
 TEST(CameraAhead, NothingToMakeWithoutACameraStreamOrFrame) {
     const NetConfig c = test::TinyNetConfig(FusionVariant::kEleOnly);
