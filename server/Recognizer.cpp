@@ -149,12 +149,12 @@ bool Recognizer::CameraReady(const RecognizeJob& job, const Session* session) co
     return camera.done && camera.status.ok();  // else the frame it needs is not there yet
 }
 
-void Recognizer::EncodeCameraAhead(RecognizeJob& job, const Session* session) const {
+void Recognizer::EncodeCameraAhead(RecognizeJob& job, const Session* session, bool alone) const {
     if (!CameraReady(job, session)) return;
-    job.camera_tried = true;
-    // Only with nothing else to do (the worker popped this request alone): under load the
-    // requests queued come first and share their batch's pass.
-    if (queue_.size() > 0) return;
+    job.camera_tried = true;  // once: a frame landing later does not send it back to a worker
+    // Only with nothing else to do (the worker popped this request alone, nothing queued):
+    // under load the requests come first and share their batch's pass.
+    if (!alone || queue_.size() > 0) return;
     const cv::Mat frame = session->Camera();
     if (frame.empty()) return;
     // A failure here only costs the head start: Embed computes the share as usual.
@@ -282,8 +282,8 @@ void Recognizer::Serve(std::vector<RecognizeJob>& batch) {
         const SyncCheck sync = CheckSync(job, session);
         if (!sync.done) {
             if (now_() < job.sync_until) {
-                if (config_.camera_ahead && batch.size() == 1)
-                    EncodeCameraAhead(job, session.get());
+                if (config_.camera_ahead)
+                    EncodeCameraAhead(job, session.get(), /*alone=*/batch.size() == 1);
                 Park(job);
                 job.answered = true;  // the parked copy is answered later
                 continue;

@@ -73,10 +73,11 @@ class Recognizer {
   private:
     void Work();
     void Serve(std::vector<RecognizeJob>& batch);
-    // RecognizerConfig::camera_ahead: the camera share of a request about to be parked.
-    // Whether the frame a request needs is there and its camera share was not yet tried.
+    // RecognizerConfig::camera_ahead. Whether the frame a request needs is there and its camera
+    // share was not yet tried; then the share of a request about to be parked, made when the
+    // worker popped it `alone` and nothing else is queued.
     bool CameraReady(const RecognizeJob& job, const Session* session) const;
-    void EncodeCameraAhead(RecognizeJob& job, const Session* session) const;
+    void EncodeCameraAhead(RecognizeJob& job, const Session* session, bool alone) const;
     void Answer(const RecognizeJob& job, RecognizeOutcome outcome);
     void Park(RecognizeJob& job);
     void ParkLoop();
