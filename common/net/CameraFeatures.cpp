@@ -15,6 +15,13 @@ torch::Tensor EncodeFrame(CoralVladImpl& net, const cv::Mat& frame_bgr) {
     return net.visual(net.ToStream(NormaliseImages(image, net.config)));
 }
 
+bool ShareFits(const CameraFeatures* c, const void* model, const PlaceObservation& observation) {
+    const cv::Mat& frame = observation.image;
+    return c && c->model == model && c->visual.defined() && !frame.empty() &&
+           c->frame.data == frame.data && c->frame.size() == frame.size() &&
+           c->frame.type() == frame.type();
+}
+
 torch::Tensor VisualWithAhead(CoralVladImpl& net, const void* model, const NetInput& in,
                               const std::vector<const PlaceObservation*>& batch,
                               const std::vector<std::shared_ptr<const CameraFeatures>>& cameras) {
@@ -23,11 +30,7 @@ torch::Tensor VisualWithAhead(CoralVladImpl& net, const void* model, const NetIn
     std::vector<int64_t> missing;
     for (size_t i = 0; i < n; ++i) {
         const CameraFeatures* c = i < cameras.size() ? cameras[i].get() : nullptr;
-        const cv::Mat& frame = batch[i]->image;
-        const bool fits = c && c->model == model && c->visual.defined() && !frame.empty() &&
-                          c->frame.data == frame.data && c->frame.size() == frame.size() &&
-                          c->frame.type() == frame.type();
-        if (fits)
+        if (ShareFits(c, model, *batch[i]))
             parts[i] = c->visual;
         else
             missing.push_back(static_cast<int64_t>(i));

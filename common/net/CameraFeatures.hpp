@@ -26,9 +26,13 @@ namespace net {
 // colour order, ToTensors' normalisation). Undefined tensor for an empty frame.
 torch::Tensor EncodeFrame(CoralVladImpl& net, const cv::Mat& frame_bgr);
 
+// Whether `share` (may be null) was made by `model` from the very frame `observation` carries.
+bool ShareFits(const CameraFeatures* share, const void* model, const PlaceObservation& observation);
+
 // The visual stream's output for a batch of observations with their inputs `in` (ToTensors):
 // each observation's made-ahead share where it fits (same network, same frame buffer), the rest
-// computed here in one sub-batch; undefined when none fits (the caller runs the stream as usual).
+// computed here in one sub-batch from in.image (which may be undefined when every share fits);
+// undefined when none fits (the caller runs the stream as usual).
 torch::Tensor VisualWithAhead(CoralVladImpl& net, const void* model, const NetInput& in,
                               const std::vector<const PlaceObservation*>& batch,
                               const std::vector<std::shared_ptr<const CameraFeatures>>& cameras);

@@ -86,7 +86,9 @@ namespace coral {
 struct PreparedSample;
 namespace net {
 // Normalises a batch of prepared samples into tensors (Preprocess.hpp makes the samples).
-NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& config);
+// Without `images` the image tensor stays undefined (every visual feature made ahead).
+NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& config,
+                   bool images = true);
 // [B, H, W, 3] uint8 RGB -> [B, 3, H, W] float with the config's mean and deviation (ToTensors').
 torch::Tensor NormaliseImages(const torch::Tensor& rgb, const NetConfig& config);
 }  // namespace net

@@ -55,25 +55,28 @@ torch::Tensor NormaliseImages(const torch::Tensor& rgb, const NetConfig& c) {
     return (((rgb.permute({0, 3, 1, 2}).to(torch::kFloat) / 255.0) - mean) / stdv).contiguous();
 }
 
-NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& c) {
+NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& c,
+                   bool images) {
     const int64_t b = static_cast<int64_t>(batch.size());
     const int64_t h = c.image_height, w = c.image_width, r = c.elevation_rows,
                   cc = c.elevation_cols;
     NetInput in;
-    torch::Tensor image = torch::empty({b, h, w, 3}, torch::kUInt8);
+    torch::Tensor image = images ? torch::empty({b, h, w, 3}, torch::kUInt8) : torch::Tensor();
     torch::Tensor elevation = torch::empty({b, 1, r, cc}, torch::kUInt8);
     in.grid = torch::empty({b, r, cc, 2}, torch::kFloat);
     torch::Tensor mask = torch::empty({b, 1, r, cc}, torch::kUInt8);
     for (int64_t i = 0; i < b; ++i) {
         const PreparedSample& s = *batch[i];
-        cv::Mat img = s.image_rgb.isContinuous() ? s.image_rgb : s.image_rgb.clone();
-        std::memcpy(image[i].data_ptr(), img.data, static_cast<size_t>(h * w * 3));
+        if (images) {
+            cv::Mat img = s.image_rgb.isContinuous() ? s.image_rgb : s.image_rgb.clone();
+            std::memcpy(image[i].data_ptr(), img.data, static_cast<size_t>(h * w * 3));
+        }
         cv::Mat ele = s.elevation.isContinuous() ? s.elevation : s.elevation.clone();
         std::memcpy(elevation[i].data_ptr(), ele.data, static_cast<size_t>(r * cc));
         std::memcpy(in.grid[i].data_ptr(), s.grid_xy.data(), s.grid_xy.size() * sizeof(float));
         std::memcpy(mask[i].data_ptr(), s.mask.data(), s.mask.size());
     }
-    in.image = NormaliseImages(image, c);
+    if (images) in.image = NormaliseImages(image, c);
     in.elevation = elevation.to(torch::kFloat) / 255.0;
     in.mask = mask.to(torch::kFloat);
     return in;

@@ -90,10 +90,14 @@ class TorchDescriptorModel final : public DescriptorModel {
         for (const auto& s : prepared) ptrs.push_back(&s);
         try {
             c10::InferenceMode guard;
-            const net::NetInput in = net::ToTensors(ptrs, net_->config);
+            // Every visual feature made ahead: the images are not normalised at all.
+            const bool ahead = !cameras.empty() && UsesVision(net_->config.variant);
+            bool all_ahead = ahead && cameras.size() == batch.size();
+            for (size_t i = 0; all_ahead && i < batch.size(); ++i)
+                all_ahead = net::ShareFits(cameras[i].get(), this, *batch[i]);
+            const net::NetInput in = net::ToTensors(ptrs, net_->config, /*images=*/!all_ahead);
             torch::Tensor visual;
-            if (!cameras.empty() && UsesVision(net_->config.variant))
-                visual = net::VisualWithAhead(*net_, this, in, batch, cameras);
+            if (ahead) visual = net::VisualWithAhead(*net_, this, in, batch, cameras);
             torch::Tensor d = net_->forward(in, visual).contiguous();
             std::vector<Descriptor> out(batch.size());
             const float* p = d.data_ptr<float>();
