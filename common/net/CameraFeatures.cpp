@@ -1,7 +1,5 @@
 #include "common/net/CameraFeatures.hpp"
 
-#include <cstring>
-
 #include "common/net/Preprocess.hpp"
 
 namespace coral::net {
@@ -9,10 +7,7 @@ namespace coral::net {
 torch::Tensor EncodeFrame(CoralVladImpl& net, const cv::Mat& frame_bgr) {
     if (frame_bgr.empty()) return {};
     const cv::Mat rgb = PrepareImage(frame_bgr, net.config);
-    const cv::Mat dense = rgb.isContinuous() ? rgb : rgb.clone();
-    torch::Tensor image = torch::empty({1, dense.rows, dense.cols, 3}, torch::kUInt8);
-    std::memcpy(image.data_ptr(), dense.data, dense.total() * dense.elemSize());
-    return net.visual(net.ToStream(NormaliseImages(image, net.config)));
+    return net.visual(net.ToStream(ImageTensor({&rgb}, net.config)));
 }
 
 bool ShareFits(const CameraFeatures* c, const void* model, const PlaceObservation& observation) {
@@ -22,16 +17,23 @@ bool ShareFits(const CameraFeatures* c, const void* model, const PlaceObservatio
            c->frame.type() == frame.type();
 }
 
-torch::Tensor VisualWithAhead(CoralVladImpl& net, const void* model, const NetInput& in,
-                              const std::vector<const PlaceObservation*>& batch,
-                              const std::vector<std::shared_ptr<const CameraFeatures>>& cameras) {
-    const size_t n = batch.size();
+std::vector<const CameraFeatures*> FittingShares(
+    const void* model, const std::vector<const PlaceObservation*>& batch,
+    const std::vector<std::shared_ptr<const CameraFeatures>>& cameras) {
+    std::vector<const CameraFeatures*> fitting(batch.size(), nullptr);
+    for (size_t i = 0; i < batch.size() && i < cameras.size(); ++i)
+        if (ShareFits(cameras[i].get(), model, *batch[i])) fitting[i] = cameras[i].get();
+    return fitting;
+}
+
+torch::Tensor VisualWithAhead(CoralVladImpl& net, const NetInput& in,
+                              const std::vector<const CameraFeatures*>& fitting) {
+    const size_t n = fitting.size();
     std::vector<torch::Tensor> parts(n);
     std::vector<int64_t> missing;
     for (size_t i = 0; i < n; ++i) {
-        const CameraFeatures* c = i < cameras.size() ? cameras[i].get() : nullptr;
-        if (ShareFits(c, model, *batch[i]))
-            parts[i] = c->visual;
+        if (fitting[i])
+            parts[i] = fitting[i]->visual;
         else
             missing.push_back(static_cast<int64_t>(i));
     }

@@ -29,13 +29,17 @@ torch::Tensor EncodeFrame(CoralVladImpl& net, const cv::Mat& frame_bgr);
 // Whether `share` (may be null) was made by `model` from the very frame `observation` carries.
 bool ShareFits(const CameraFeatures* share, const void* model, const PlaceObservation& observation);
 
-// The visual stream's output for a batch of observations with their inputs `in` (ToTensors):
-// each observation's made-ahead share where it fits (same network, same frame buffer), the rest
-// computed here in one sub-batch from in.image (which may be undefined when every share fits);
-// undefined when none fits (the caller runs the stream as usual).
-torch::Tensor VisualWithAhead(CoralVladImpl& net, const void* model, const NetInput& in,
-                              const std::vector<const PlaceObservation*>& batch,
-                              const std::vector<std::shared_ptr<const CameraFeatures>>& cameras);
+// For each observation of a batch its made-ahead share where one fits (ShareFits), else null.
+std::vector<const CameraFeatures*> FittingShares(
+    const void* model, const std::vector<const PlaceObservation*>& batch,
+    const std::vector<std::shared_ptr<const CameraFeatures>>& cameras);
+
+// The visual stream's output for a batch with inputs `in` (ToTensors) and its FittingShares:
+// the fitting shares as they are, the rest computed here in one sub-batch from in.image (which
+// may be undefined when every share fits); undefined when none fits (the caller runs the stream
+// as usual).
+torch::Tensor VisualWithAhead(CoralVladImpl& net, const NetInput& in,
+                              const std::vector<const CameraFeatures*>& fitting);
 
 }  // namespace net
 }  // namespace coral

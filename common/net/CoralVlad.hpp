@@ -3,6 +3,8 @@
 // structural stream with fusion, NetVLAD and an MLP to an L2-normalised descriptor.
 #include <torch/torch.h>
 
+#include <opencv2/core.hpp>
+
 #include "common/net/Layers.hpp"
 #include "common/net/NetConfig.hpp"
 
@@ -89,7 +91,8 @@ namespace net {
 // Without `images` the image tensor stays undefined (every visual feature made ahead).
 NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& config,
                    bool images = true);
-// [B, H, W, 3] uint8 RGB -> [B, 3, H, W] float with the config's mean and deviation (ToTensors').
-torch::Tensor NormaliseImages(const torch::Tensor& rgb, const NetConfig& config);
+// The network's image input of B RGB8 frames at the config's input size (PrepareImage's output):
+// [B, 3, H, W] float with the config's mean and deviation (what ToTensors puts in NetInput::image).
+torch::Tensor ImageTensor(const std::vector<const cv::Mat*>& rgb, const NetConfig& config);
 }  // namespace net
 }  // namespace coral

@@ -49,34 +49,38 @@ Result<PreparedSample> Prepare(const PlaceObservation& obs, const NetConfig& c) 
 
 namespace net {
 
-torch::Tensor NormaliseImages(const torch::Tensor& rgb, const NetConfig& c) {
+torch::Tensor ImageTensor(const std::vector<const cv::Mat*>& rgb, const NetConfig& c) {
+    const int64_t b = static_cast<int64_t>(rgb.size()), h = c.image_height, w = c.image_width;
+    torch::Tensor image = torch::empty({b, h, w, 3}, torch::kUInt8);
+    for (int64_t i = 0; i < b; ++i) {
+        cv::Mat img = rgb[i]->isContinuous() ? *rgb[i] : rgb[i]->clone();
+        std::memcpy(image[i].data_ptr(), img.data, static_cast<size_t>(h * w * 3));
+    }
     torch::Tensor mean = torch::tensor(c.image_mean).view({1, 3, 1, 1});
     torch::Tensor stdv = torch::tensor(c.image_std).view({1, 3, 1, 1});
-    return (((rgb.permute({0, 3, 1, 2}).to(torch::kFloat) / 255.0) - mean) / stdv).contiguous();
+    return (((image.permute({0, 3, 1, 2}).to(torch::kFloat) / 255.0) - mean) / stdv).contiguous();
 }
 
 NetInput ToTensors(const std::vector<const PreparedSample*>& batch, const NetConfig& c,
                    bool images) {
     const int64_t b = static_cast<int64_t>(batch.size());
-    const int64_t h = c.image_height, w = c.image_width, r = c.elevation_rows,
-                  cc = c.elevation_cols;
+    const int64_t r = c.elevation_rows, cc = c.elevation_cols;
     NetInput in;
-    torch::Tensor image = images ? torch::empty({b, h, w, 3}, torch::kUInt8) : torch::Tensor();
     torch::Tensor elevation = torch::empty({b, 1, r, cc}, torch::kUInt8);
     in.grid = torch::empty({b, r, cc, 2}, torch::kFloat);
     torch::Tensor mask = torch::empty({b, 1, r, cc}, torch::kUInt8);
     for (int64_t i = 0; i < b; ++i) {
         const PreparedSample& s = *batch[i];
-        if (images) {
-            cv::Mat img = s.image_rgb.isContinuous() ? s.image_rgb : s.image_rgb.clone();
-            std::memcpy(image[i].data_ptr(), img.data, static_cast<size_t>(h * w * 3));
-        }
         cv::Mat ele = s.elevation.isContinuous() ? s.elevation : s.elevation.clone();
         std::memcpy(elevation[i].data_ptr(), ele.data, static_cast<size_t>(r * cc));
         std::memcpy(in.grid[i].data_ptr(), s.grid_xy.data(), s.grid_xy.size() * sizeof(float));
         std::memcpy(mask[i].data_ptr(), s.mask.data(), s.mask.size());
     }
-    if (images) in.image = NormaliseImages(image, c);
+    if (images) {
+        std::vector<const cv::Mat*> rgb;
+        for (const PreparedSample* s : batch) rgb.push_back(&s->image_rgb);
+        in.image = ImageTensor(rgb, c);
+    }
     in.elevation = elevation.to(torch::kFloat) / 255.0;
     in.mask = mask.to(torch::kFloat);
     return in;

@@ -1,6 +1,8 @@
 // DescriptorModel on libtorch: preprocessing (Preprocess.hpp) and one batched forward pass.
 #include <torch/torch.h>
 
+#include <algorithm>
+
 #include "common/core/Blas.hpp"
 #include "common/net/BenchInput.hpp"
 #include "common/net/CameraFeatures.hpp"
@@ -90,14 +92,14 @@ class TorchDescriptorModel final : public DescriptorModel {
         for (const auto& s : prepared) ptrs.push_back(&s);
         try {
             c10::InferenceMode guard;
+            std::vector<const CameraFeatures*> fitting(batch.size(), nullptr);
+            if (UsesVision(net_->config.variant))
+                fitting = net::FittingShares(this, batch, cameras);
             // Every visual feature made ahead: the images are not normalised at all.
-            const bool ahead = !cameras.empty() && UsesVision(net_->config.variant);
-            bool all_ahead = ahead && cameras.size() == batch.size();
-            for (size_t i = 0; all_ahead && i < batch.size(); ++i)
-                all_ahead = net::ShareFits(cameras[i].get(), this, *batch[i]);
+            const bool all_ahead =
+                std::all_of(fitting.begin(), fitting.end(), [](auto* f) { return f != nullptr; });
             const net::NetInput in = net::ToTensors(ptrs, net_->config, /*images=*/!all_ahead);
-            torch::Tensor visual;
-            if (ahead) visual = net::VisualWithAhead(*net_, this, in, batch, cameras);
+            const torch::Tensor visual = net::VisualWithAhead(*net_, in, fitting);
             torch::Tensor d = net_->forward(in, visual).contiguous();
             std::vector<Descriptor> out(batch.size());
             const float* p = d.data_ptr<float>();
