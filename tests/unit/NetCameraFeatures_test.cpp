@@ -73,12 +73,7 @@ TEST_P(CameraAheadTest, GivesEmbedsDescriptorAndIsUsedForItsFrameOnly) {
 INSTANTIATE_TEST_SUITE_P(Variants, CameraAheadTest,
                          ::testing::Values(FusionVariant::kConFour, FusionVariant::kSumFirst,
                                            FusionVariant::kVisOnly),
-                         [](const auto& info) {
-                             std::string n = ToString(info.param);
-                             for (char& ch : n)
-                                 if (ch == '-') ch = '_';
-                             return n;
-                         });
+                         test::VariantTestName());
 
 TEST(CameraAhead, SameBitsInBf16) {
     if (!net::CpuHasAvx512Bf16())

@@ -56,12 +56,7 @@ INSTANTIATE_TEST_SUITE_P(Variants, NetVariantTest,
                          ::testing::Values(FusionVariant::kConFour, FusionVariant::kSumFour,
                                            FusionVariant::kConFirst, FusionVariant::kSumFirst,
                                            FusionVariant::kEleOnly, FusionVariant::kVisOnly),
-                         [](const auto& info) {
-                             std::string n = ToString(info.param);
-                             for (char& ch : n)
-                                 if (ch == '-') ch = '_';
-                             return n;
-                         });
+                         test::VariantTestName());
 
 TEST(NetModel, PresetsValidateAndRoundTripThroughYaml) {
     for (const char* name : {"paper", "lite"}) {

@@ -2,6 +2,7 @@
 // Tiny network configs and observations for the Net*/Train* tests (fast on 2 cores).
 #include <torch/torch.h>
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "common/elevation/Observation.hpp"
 #include "common/net/NetConfig.hpp"
@@ -12,6 +13,17 @@ namespace coral::test {
 inline double MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
     return (a.to(torch::kDouble) - b.to(torch::kDouble)).abs().max().item<double>();
 }
+
+// A parameterised test's name for a fusion variant ("con-four" -> "con_four").
+struct VariantTestName {
+    template <typename Info>
+    std::string operator()(const Info& info) const {
+        std::string n = ToString(info.param);
+        for (char& ch : n)
+            if (ch == '-') ch = '_';
+        return n;
+    }
+};
 
 inline NetConfig TinyNetConfig(FusionVariant variant = FusionVariant::kConFour) {
     NetConfig c;
