@@ -5,38 +5,29 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/dataset/KittiFiles.hpp"
+#include "common/dataset/RunTableDataset.hpp"
 
 namespace coral {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct RunData {
-    RunInfo info;
-    kitti::Calib calib;
-    CameraIntrinsics intrinsics;
-    std::vector<Eigen::Isometry3d> T_world_lidar;
-    std::vector<Eigen::Isometry3d> T_world_lidar_odom;
-    std::vector<TimestampNs> stamps;
-};
-
-Result<RunData> LoadRun(const fs::path& root, RunInfo info) {
-    RunData run;
+Result<RunTable> LoadRun(const fs::path& root, RunInfo info) {
+    RunTable run;
     const fs::path seq = root / "sequences" / info.name;
     auto calib = kitti::ReadCalib((seq / "calib.txt").string());
     if (!calib.ok()) return calib.status();
-    run.calib = *calib;
+    run.T_lidar_camera = calib->T_lidar_camera();
 
     const std::string pose_path = (root / "poses" / (info.name + ".txt")).string();
     auto poses = kitti::ReadPoses(pose_path);
     if (!poses.ok()) return poses.status();
     if (poses->empty()) return Status::BadInput(pose_path + ": no poses");
-    const Eigen::Isometry3d& Tr = run.calib.T_cam0_lidar;
+    const Eigen::Isometry3d& Tr = calib->T_cam0_lidar;
     for (const auto& T_world_cam0 : *poses) run.T_world_lidar.push_back(T_world_cam0 * Tr);
 
     const std::string times_path = (seq / "times.txt").string();
@@ -59,7 +50,7 @@ Result<RunData> LoadRun(const fs::path& root, RunInfo info) {
         info.has_odometry = true;
     }
 
-    run.intrinsics.K = run.calib.K();
+    run.intrinsics.K = calib->K();
     run.intrinsics.distortion.clear();  // KITTI images are rectified
     const fs::path first_image = seq / "image_2" / (kitti::FrameStem(0) + ".png");
     if (fs::exists(first_image)) {
@@ -78,67 +69,27 @@ Result<RunData> LoadRun(const fs::path& root, RunInfo info) {
 // y down, z forward): such a world is turned, not moved, so that the first run's first LiDAR
 // frame has the world's axes. One rotation for the whole dataset, so runs sharing a world still
 // share it (and KITTI's sequences, each in its own cam0 world, all get the same turn).
-void LevelWorld(std::vector<RunData>& runs) {
+void LevelWorld(std::vector<RunTable>& runs) {
     if (runs.empty() || runs.front().T_world_lidar.empty()) return;
     const Eigen::Matrix3d R_world_first = runs.front().T_world_lidar.front().linear();
     if (R_world_first(2, 2) > 0.9) return;  // z up already (simulated datasets)
     Eigen::Isometry3d T_level_world = Eigen::Isometry3d::Identity();
     T_level_world.linear() = R_world_first.transpose();
-    for (RunData& run : runs) {
+    for (RunTable& run : runs) {
         for (auto& T : run.T_world_lidar) T = T_level_world * T;
         for (auto& T : run.T_world_lidar_odom) T = T_level_world * T;
     }
 }
 
-class KittiLayoutDataset final : public Dataset {
+class KittiLayoutDataset final : public RunTableDataset {
   public:
-    KittiLayoutDataset(std::string root, bool simulated, std::vector<RunData> runs)
-        : root_(std::move(root)), simulated_(simulated), runs_(std::move(runs)) {
-        for (size_t i = 0; i < runs_.size(); ++i) {
-            infos_.push_back(runs_[i].info);
-            by_name_[runs_[i].info.name] = i;
-        }
-    }
-
-    const std::string& root() const override { return root_; }
-    const std::vector<RunInfo>& runs() const override { return infos_; }
-    bool simulated() const override { return simulated_; }
-
-    Result<RunInfo> Run(const std::string& name) const override {
-        const RunData* run = Find(name);
-        if (!run) return Status::NotFound(root_ + ": no run '" + name + "'");
-        return run->info;
-    }
-    const std::vector<Eigen::Isometry3d>& PosesWorldLidar(const std::string& name) const override {
-        const RunData* run = Find(name);
-        return run ? run->T_world_lidar : kEmptyPoses;
-    }
-    const std::vector<Eigen::Isometry3d>& PosesWorldLidarOdom(
-        const std::string& name) const override {
-        const RunData* run = Find(name);
-        return run ? run->T_world_lidar_odom : kEmptyPoses;
-    }
-    const std::vector<TimestampNs>& Stamps(const std::string& name) const override {
-        const RunData* run = Find(name);
-        return run ? run->stamps : kEmptyStamps;
-    }
+    using RunTableDataset::RunTableDataset;
 
     Result<Frame> Load(const std::string& name, int index, unsigned parts) const override {
-        const RunData* run = Find(name);
-        if (!run) return Status::NotFound(root_ + ": no run '" + name + "'");
-        if (index < 0 || index >= run->info.num_frames)
-            return Status::BadInput("run " + name + ": frame " + std::to_string(index) +
-                                    " out of range 0.." + std::to_string(run->info.num_frames - 1));
-        Frame frame;
-        frame.run = name;
-        frame.index = index;
-        frame.stamp = run->stamps[index];
-        frame.intrinsics = run->intrinsics;
-        frame.T_lidar_camera = run->calib.T_lidar_camera();
-        frame.T_world_lidar = run->T_world_lidar[index];
-        if (!run->T_world_lidar_odom.empty())
-            frame.T_world_lidar_odom = run->T_world_lidar_odom[index];
-        const fs::path seq = fs::path(root_) / "sequences" / name;
+        auto header = FrameHeader(name, index);
+        if (!header.ok()) return header.status();
+        Frame frame = std::move(header).value();
+        const fs::path seq = fs::path(root()) / "sequences" / name;
         const std::string stem = kitti::FrameStem(index);
         if (parts & kFrameCloud) {
             auto cloud = kitti::ReadVelodyne((seq / "velodyne" / (stem + ".bin")).string());
@@ -155,20 +106,6 @@ class KittiLayoutDataset final : public Dataset {
         }
         return frame;
     }
-
-  private:
-    const RunData* Find(const std::string& name) const {
-        auto it = by_name_.find(name);
-        return it == by_name_.end() ? nullptr : &runs_[it->second];
-    }
-
-    static inline const std::vector<Eigen::Isometry3d> kEmptyPoses{};
-    static inline const std::vector<TimestampNs> kEmptyStamps{};
-    std::string root_;
-    bool simulated_;
-    std::vector<RunData> runs_;
-    std::vector<RunInfo> infos_;
-    std::map<std::string, size_t> by_name_;
 };
 
 // Runs listed in dataset.json, in file order.
@@ -244,7 +181,7 @@ Result<std::shared_ptr<Dataset>> Dataset::Open(const std::string& dir) {
             infos.push_back(std::move(info));
         }
     }
-    std::vector<RunData> runs;
+    std::vector<RunTable> runs;
     for (auto& info : infos) {
         auto run = LoadRun(root, std::move(info));
         if (!run.ok()) return run.status();

@@ -121,6 +121,53 @@ TEST_F(MapEvalCommands, BuildMapWritesALoadableMap) {
     EXPECT_NE(bad.text.find("07"), std::string::npos) << bad.text;
 }
 
+// `coral sim-map` renders, fuses and embeds the fixture's runs in memory: the map it writes holds
+// the places `coral build-map` makes of the same runs written to disk, with the same
+// descriptors (the poses differ only by the pose files' rounding).
+TEST_F(MapEvalCommands, SimMapHoldsThePlacesBuildMapMakesOfTheWrittenRuns) {
+    const std::string disk = File("disk.map"), live = File("live.map");
+    const std::string common = " --model " + Model() + " --runs 01 --every-m 3 --threads 1";
+    Output out = RunCoral("build-map --dataset " + Dataset() + common + " --out " + disk);
+    ASSERT_EQ(out.rc, 0) << out.text;
+    out = RunCoral("sim-map --small --frames 14 --reverse --conditions overcast,night" + common +
+                   " --render-threads 2 --out " + live);
+    ASSERT_EQ(out.rc, 0) << out.text;
+    EXPECT_NE(out.text.find("index: linear"), std::string::npos) << out.text;
+    auto a = LoadPlaceMap(disk, 256);
+    auto b = LoadPlaceMap(live, 256);
+    ASSERT_TRUE(a.ok()) << a.status().ToString();
+    ASSERT_TRUE(b.ok()) << b.status().ToString();
+    EXPECT_EQ(b->model_fingerprint, *fingerprint_);
+    ASSERT_GE(a->places.size(), 3u);
+    ASSERT_EQ(a->places.size(), b->places.size());
+    for (size_t i = 0; i < a->places.size(); ++i) {
+        const Place& p = a->places[i];
+        const Place& q = b->places[i];
+        EXPECT_EQ(p.run, q.run);
+        EXPECT_EQ(q.condition, "night");
+        EXPECT_EQ(p.frame, q.frame);
+        EXPECT_LT((p.T_world_lidar.matrix() - q.T_world_lidar.matrix()).cwiseAbs().maxCoeff(),
+                  1e-6);
+        double dot = 0;
+        for (size_t k = 0; k < p.descriptor.size(); ++k)
+            dot += double(p.descriptor[k]) * q.descriptor[k];
+        EXPECT_GT(dot, 0.9999) << "place " << i;
+    }
+    // Bad options are named; the dataset flag belongs to build-map.
+    out = RunCoral("sim-map --small --conditions fog" + common + " --out " + File("fog.map"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("fog"), std::string::npos) << out.text;
+    EXPECT_FALSE(fs::exists(File("fog.map")));
+    out = RunCoral("sim-map --small --dataset " + Dataset() + common + " --out " + File("x.map"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--dataset"), std::string::npos) << out.text;
+    out = RunCoral("sim-map --small --runs 05" + common.substr(common.find(" --every-m")) +
+                   " --model " + Model() + " --out " + File("x.map"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("05"), std::string::npos) << out.text;
+    EXPECT_FALSE(fs::exists(File("x.map")));
+}
+
 TEST_F(MapEvalCommands, EvalWritesTheReportPlotAndCalibration) {
     const std::string json = File("eval.json"), png = File("eval.png");
     const std::string model = File("calibrated.model");
@@ -251,6 +298,9 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
     out = RunCoral("bench-model --preset lite --precision fp16");
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
+    out = RunCoral("bench-model --preset lite --idle-ms 20000");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--idle-ms"), std::string::npos) << out.text;
     out = RunCoral("bench-model --preset lite --convolutions mkl");
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--convolutions"), std::string::npos) << out.text;

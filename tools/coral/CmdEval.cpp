@@ -372,11 +372,6 @@ tools::Registration reg{
             "s are "
             "the database. A query is a hit when a retrieved place lies within --radius-m");
         tools::AddDatasetOptions(sub, o->inputs, /*model_required=*/false, "Evaluate");
-        sub->add_option("--precision", o->inputs.precision,
-                        "Arithmetic of the model's convolution streams: fp32, or bf16 (needs "
-                        "AVX512-BF16), as the server's model_precision")
-            ->capture_default_str()
-            ->check(CLI::IsMember({"fp32", "bf16"}));
         sub->add_option("--protocol", o->protocol, "cross-run or kitti")
             ->capture_default_str()
             ->check(CLI::IsMember({"cross-run", "kitti"}));

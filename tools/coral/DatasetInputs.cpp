@@ -6,17 +6,18 @@
 
 namespace coral::tools {
 
-void AddDatasetOptions(CLI::App* sub, DatasetArgs& a, bool model_required,
-                       const std::string& verb) {
+void AddDatasetOptions(CLI::App* sub, DatasetArgs& a, bool model_required, const std::string& verb,
+                       bool with_dataset) {
     auto* model =
         sub->add_option("--model", a.model,
                         model_required ? "Model file (coral train)"
                                        : "Model file (not needed for --descriptor scancontext)");
     model->check(CLI::ExistingFile);
     if (model_required) model->required();
-    sub->add_option("--dataset", a.dataset, "Dataset folder (coral sim or KITTI layout)")
-        ->required()
-        ->check(CLI::ExistingDirectory);
+    if (with_dataset)
+        sub->add_option("--dataset", a.dataset, "Dataset folder (coral sim or KITTI layout)")
+            ->required()
+            ->check(CLI::ExistingDirectory);
     sub->add_option("--runs", a.runs, "Comma-separated run names (default: every run)");
     sub->add_option("--every-m", a.every_m, verb + " a frame every this many metres of travel")
         ->capture_default_str()
@@ -34,11 +35,16 @@ void AddDatasetOptions(CLI::App* sub, DatasetArgs& a, bool model_required,
     sub->add_option("--threads", a.threads, "libtorch threads (0 = libtorch default)")
         ->capture_default_str()
         ->check(CLI::Range(0, 256));
+    sub->add_option("--precision", a.precision,
+                    "Arithmetic of the model's convolution streams: fp32, or bf16 (needs "
+                    "AVX512-BF16), as the server's model_precision")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"fp32", "bf16"}));
     sub->add_flag("--odometry", a.odometry,
                   "Fuse scans at the drifting odometry poses instead of ground truth");
 }
 
-Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& a) {
+Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& a, std::shared_ptr<Dataset> dataset) {
     DatasetInputs in;
     if (!a.model.empty()) {
         ModelLoadOptions load;
@@ -48,9 +54,13 @@ Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& a) {
         if (!model.ok()) return model.status();
         in.model = *model;
     }
-    auto dataset = Dataset::Open(a.dataset);
-    if (!dataset.ok()) return dataset.status();
-    in.dataset = *dataset;
+    if (dataset) {
+        in.dataset = std::move(dataset);
+    } else {
+        auto opened = Dataset::Open(a.dataset);
+        if (!opened.ok()) return opened.status();
+        in.dataset = *opened;
+    }
     std::stringstream names(a.runs);
     for (std::string name; std::getline(names, name, ',');) {
         if (name.empty()) continue;
@@ -59,7 +69,7 @@ Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& a) {
         in.runs.push_back(*run);
     }
     if (in.runs.empty()) in.runs = in.dataset->runs();
-    if (in.runs.empty()) return Status::BadInput("dataset " + a.dataset + " has no runs");
+    if (in.runs.empty()) return Status::BadInput("dataset " + in.dataset->root() + " has no runs");
     in.describe.selection.every_m = a.every_m;
     in.describe.selection.first_frame = a.first_frame;
     in.describe.batch = a.batch;

@@ -20,10 +20,11 @@ struct DatasetArgs {
     bool odometry = false;
 };
 
-// Adds --model (required when model_required), --dataset, --runs, --every-m, --first-frame,
-// --config, --batch, --threads, --odometry.
+// Adds --model (required when model_required), --dataset (unless the command makes its own
+// dataset), --runs, --every-m, --first-frame, --config, --batch, --threads, --precision,
+// --odometry.
 void AddDatasetOptions(CLI::App* sub, DatasetArgs& args, bool model_required,
-                       const std::string& verb);
+                       const std::string& verb, bool with_dataset = true);
 
 struct DatasetInputs {
     std::shared_ptr<DescriptorModel> model;  // null when no --model was given
@@ -32,6 +33,8 @@ struct DatasetInputs {
     DescribeOptions describe;
 };
 
-Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& args);
+// Opens args.dataset, or takes `dataset` when one is given (a simulated town rendered live).
+Result<DatasetInputs> OpenDatasetInputs(const DatasetArgs& args,
+                                        std::shared_ptr<Dataset> dataset = nullptr);
 
 }  // namespace coral::tools

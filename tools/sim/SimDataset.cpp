@@ -10,10 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/dataset/KittiFiles.hpp"
-#include "tools/sim/CameraSim.hpp"
-#include "tools/sim/LidarSim.hpp"
-#include "tools/sim/Random.hpp"
-#include "tools/sim/World.hpp"
+#include "tools/sim/SimScene.hpp"
 
 namespace coral::sim {
 namespace {
@@ -71,25 +68,6 @@ nlohmann::json DescribeDataset(const SimOptions& o, const Town& town) {
     return j;
 }
 
-Status Validate(const SimOptions& o) {
-    if (o.conditions.empty())
-        return Status::BadInput("no conditions given (one run per condition)");
-    if (o.conditions.size() > 100) return Status::BadInput("at most 100 runs");
-    if (o.trajectory.frames < 1 || o.trajectory.frames > 100000)
-        return Status::BadInput("frames must be in 1..100000");
-    if (!(o.trajectory.frame_spacing_m >= 0.1 && o.trajectory.frame_spacing_m <= 50.0))
-        return Status::BadInput("frame spacing must be in 0.1..50 m");
-    if (!(o.traffic.density >= 0.0 && o.traffic.density <= 10.0))
-        return Status::BadInput("traffic density must be in 0..10");
-    if (!(o.trajectory.odom_drift >= 0.0 && o.trajectory.odom_drift <= 1.0))
-        return Status::BadInput("odometry drift must be in 0..1");
-    if (o.rig.lidar.beams() < 1 || o.rig.lidar.azimuth_steps < 8)
-        return Status::BadInput("LiDAR model needs beams and azimuth steps");
-    if (o.png_compression < 0 || o.png_compression > 9)
-        return Status::BadInput("PNG compression must be in 0..9");
-    return Status::Ok();
-}
-
 }  // namespace
 
 SimOptions DefaultSimOptions() {
@@ -130,12 +108,10 @@ std::string RunName(int index) {
 
 Status WriteSimDataset(const SimOptions& options, const std::string& out_dir,
                        const SimProgressFn& progress) {
-    if (Status s = Validate(options); !s.ok()) return s;
-    SimOptions o = options;
-    o.world.route_length_m = EffectiveRouteLength(options);
-    o.trajectory.mount_height_m = o.rig.lidar.mount_height_m;
-    const auto world = World::Build(o.world);
-    const Town& town = world->town();
+    auto built = SimScene::Build(options);
+    if (!built.ok()) return built.status();
+    const SimScene& scene = **built;
+    const SimOptions& o = scene.options();
 
     const fs::path root(out_dir);
     std::error_code ec;
@@ -144,8 +120,7 @@ Status WriteSimDataset(const SimOptions& options, const std::string& out_dir,
 
     const CameraIntrinsics intr = o.rig.camera.Intrinsics();
     const Eigen::Isometry3d T_cam0_lidar = o.rig.T_cam0_lidar();
-    const Eigen::Isometry3d T_lidar_camera = o.rig.T_lidar_camera();
-    const int runs = static_cast<int>(o.conditions.size());
+    const int runs = scene.runs();
     SimProgress prog{0, runs * o.trajectory.frames};
     std::mutex progress_mutex;
     std::atomic<int> done{0};
@@ -157,10 +132,7 @@ Status WriteSimDataset(const SimOptions& options, const std::string& out_dir,
         if (o.write_images) fs::create_directories(seq / "image_2", ec);
         if (ec)
             return Status::BadInput(seq.string() + ": cannot create directory: " + ec.message());
-        const bool reverse = o.reverse && r % 2 == 1;
-        const RunTrajectory traj = PlanRun(town, o.trajectory, r, reverse);
-        const Traffic traffic(town, o.traffic, r);
-        const RunCondition rc = o.conditions[r];
+        const RunTrajectory& traj = scene.trajectory(r);
 
         std::vector<Eigen::Isometry3d> cam0, cam0_odom;
         const Eigen::Isometry3d T_lidar_cam0 = T_cam0_lidar.inverse();
@@ -184,25 +156,14 @@ Status WriteSimDataset(const SimOptions& options, const std::string& out_dir,
 
         std::vector<Status> frame_status(o.trajectory.frames);
         tbb::parallel_for(0, o.trajectory.frames, [&](int i) {
-            const Eigen::Isometry3d& T_world_lidar = traj.T_world_lidar[i];
-            const DynamicScene dyn(
-                *world, traffic.At(traj.times_s[i], T_world_lidar.translation().head<2>()));
-            const uint64_t frame_seed = Hash(o.world.seed, 0x6672ull, r, i);
-            LidarNoise ln;
-            ln.seed = frame_seed;
-            ln.snow_clutter = rc.condition == Condition::kSnow;
-            const LidarScan scan =
-                RenderLidar(*world, rc.season, &dyn, T_world_lidar, o.rig.lidar, ln);
+            const SimFrame frame = scene.Render(r, i, /*scan=*/true, o.write_images);
             const std::string stem = kitti::FrameStem(i);
-            Status s =
-                kitti::WriteVelodyne((seq / "velodyne" / (stem + ".bin")).string(), scan.points);
+            Status s = kitti::WriteVelodyne((seq / "velodyne" / (stem + ".bin")).string(),
+                                            frame.scan.points);
             if (s.ok() && o.write_images) {
-                CameraNoise cn;
-                cn.seed = Mix64(frame_seed);
-                const CameraImage img =
-                    RenderCamera(*world, rc, &dyn, T_world_lidar * T_lidar_camera, intr, cn);
                 const std::string path = (seq / "image_2" / (stem + ".png")).string();
-                if (!cv::imwrite(path, img.bgr, {cv::IMWRITE_PNG_COMPRESSION, o.png_compression}))
+                if (!cv::imwrite(path, frame.image.bgr,
+                                 {cv::IMWRITE_PNG_COMPRESSION, o.png_compression}))
                     s = Status::Internal(path + ": cannot write image");
             }
             frame_status[i] = s;
@@ -218,7 +179,7 @@ Status WriteSimDataset(const SimOptions& options, const std::string& out_dir,
     }
     std::ofstream f(root / "dataset.json", std::ios::trunc);
     if (!f) return Status::BadInput((root / "dataset.json").string() + ": cannot write");
-    f << DescribeDataset(o, town).dump(2) << "\n";
+    f << DescribeDataset(o, scene.town()).dump(2) << "\n";
     return f ? Status::Ok() : Status::Internal((root / "dataset.json").string() + ": write failed");
 }
 
