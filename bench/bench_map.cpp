@@ -152,7 +152,8 @@ int main(int argc, char** argv) {
             std::fprintf(stderr,
                          "usage: %s [--places N,N,...] [--queries Q] [--geometry-bytes B] "
                          "[--index ivf|kmeans|kdtree|linear] [--probes P] [--lists L] "
-                         "[--checks C] [--dir DIR] [--fingerprint F] [--keep] "
+                         "[--ivf-cells fp32|bf16] [--checks C] [--dir DIR] [--fingerprint F] "
+                         "[--keep] "
                          "[--map REAL.map --query-map QUERIES.map]\n",
                          argv[0]);
             return 2;

@@ -26,7 +26,8 @@ index:
   kind: auto                     # auto (linear, the inverted file from auto_flann_min_places on) |
   auto_flann_min_places: 20000   # linear | ivf | kmeans | kdtree (docs/map.md)
   ivf_lists: 0                   # inverted-file cells; 0 = 2 sqrt(places)
-  ivf_probes: 8                  # cells scanned per query
+  ivf_probes: 8                  # cells scanned per query (16 for maps of about 300k places and
+                                 # more: 0.998 agreement at 1M real places, bench/README.md)
   ivf_cells: bf16                # fp32 | bf16: the cells' descriptors in bfloat16, half the bytes a
                                  # query reads (docs/map.md; key absent: fp32)
   checks: 1024                   # FLANN kmeans / kdtree only
