@@ -37,7 +37,7 @@ Result<RunTable> LoadRun(const fs::path& root, RunInfo info) {
         return Status::BadInput(times_path + ": " + std::to_string(times->size()) +
                                 " timestamps but " + pose_path + " has " +
                                 std::to_string(poses->size()) + " poses");
-    for (double t : *times) run.stamps.push_back(static_cast<TimestampNs>(std::llround(t * 1e9)));
+    run.stamps = StampsFromSeconds(*times);
 
     const fs::path odom_path = root / "poses" / (info.name + "_odom.txt");
     if (fs::exists(odom_path)) {

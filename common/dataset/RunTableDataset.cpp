@@ -1,5 +1,7 @@
 #include "common/dataset/RunTableDataset.hpp"
 
+#include <cmath>
+
 namespace coral {
 namespace {
 
@@ -7,6 +9,13 @@ const std::vector<Eigen::Isometry3d> kEmptyPoses{};
 const std::vector<TimestampNs> kEmptyStamps{};
 
 }  // namespace
+
+std::vector<TimestampNs> StampsFromSeconds(const std::vector<double>& times_s) {
+    std::vector<TimestampNs> stamps;
+    stamps.reserve(times_s.size());
+    for (double t : times_s) stamps.push_back(static_cast<TimestampNs>(std::llround(t * 1e9)));
+    return stamps;
+}
 
 RunTableDataset::RunTableDataset(std::string root, bool simulated, std::vector<RunTable> runs)
     : root_(std::move(root)), simulated_(simulated), tables_(std::move(runs)) {

@@ -20,6 +20,9 @@ struct RunTable {
     std::vector<TimestampNs> stamps;
 };
 
+// Times in seconds (times.txt, a simulated trajectory) as stamps, rounded to the nanosecond.
+std::vector<TimestampNs> StampsFromSeconds(const std::vector<double>& times_s);
+
 class RunTableDataset : public Dataset {
   public:
     RunTableDataset(std::string root, bool simulated, std::vector<RunTable> runs);

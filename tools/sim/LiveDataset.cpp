@@ -1,7 +1,5 @@
 #include "tools/sim/LiveDataset.hpp"
 
-#include <cmath>
-
 #include "common/dataset/RunTableDataset.hpp"
 #include "tools/sim/SimScene.hpp"
 
@@ -24,8 +22,7 @@ std::vector<RunTable> RunTables(const SimScene& scene) {
         const RunTrajectory& traj = scene.trajectory(r);
         run.T_world_lidar = traj.T_world_lidar;
         if (o.write_odometry) run.T_world_lidar_odom = traj.T_world_lidar_odom;
-        for (double t : traj.times_s)
-            run.stamps.push_back(static_cast<TimestampNs>(std::llround(t * 1e9)));
+        run.stamps = StampsFromSeconds(traj.times_s);
         tables.push_back(std::move(run));
     }
     return tables;

@@ -7,6 +7,7 @@
 #include "tools/sim/World.hpp"
 
 namespace coral::sim {
+namespace {
 
 Status ValidateSimOptions(const SimOptions& o) {
     if (o.conditions.empty())
@@ -26,6 +27,8 @@ Status ValidateSimOptions(const SimOptions& o) {
         return Status::BadInput("PNG compression must be in 0..9");
     return Status::Ok();
 }
+
+}  // namespace
 
 Result<std::shared_ptr<const SimScene>> SimScene::Build(const SimOptions& options) {
     if (Status s = ValidateSimOptions(options); !s.ok()) return s;

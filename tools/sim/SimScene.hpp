@@ -57,7 +57,4 @@ class SimScene {
     std::vector<RunState> runs_;
 };
 
-// Validation shared by SimScene::Build and the command lines.
-Status ValidateSimOptions(const SimOptions& options);
-
 }  // namespace coral::sim
