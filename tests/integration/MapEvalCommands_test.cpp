@@ -158,6 +158,13 @@ TEST_F(MapEvalCommands, SimMapHoldsThePlacesBuildMapMakesOfTheWrittenRuns) {
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("fog"), std::string::npos) << out.text;
     EXPECT_FALSE(fs::exists(File("fog.map")));
+    out = RunCoral("sim-map --small --render-threads -1" + common + " --out " + File("x.map"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--render-threads"), std::string::npos) << out.text;
+    out = RunCoral("build-map --precision int8 --dataset " + Dataset() + common + " --out " +
+                   File("x.map"));
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
     out = RunCoral("sim-map --small --dataset " + Dataset() + common + " --out " + File("x.map"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--dataset"), std::string::npos) << out.text;
