@@ -15,9 +15,10 @@ dds:
 model: models/coral-lite.coral
 model_threads: 1                 # libtorch intra-op threads per worker call (0 = its default); with
                                  # worker_threads 2 one query per core (bench/README.md)
-model_precision: auto            # auto | fp32 | bf16: convolutions in bfloat16 (CPUs with avx512_bf16
-                                 # only; checked against fp32 at start-up, docs/net.md); auto = bf16
-                                 # where the CPU has it and the check passes, else fp32 (key absent: fp32)
+model_precision: auto            # auto | fp32 | bf16 | int8: bf16 = convolutions and MLP in bfloat16
+                                 # (CPUs with avx512_bf16); int8 = as bf16, convolutions in int8 (also
+                                 # avx512_vnni); checked against fp32 at start-up, docs/net.md; auto =
+                                 # bf16 where the CPU has it and the check passes, else fp32 (key absent: fp32)
 map: ""                          # loaded at start-up; remote LOAD/SAVE go through allowed_map_dirs
 map_max_bytes: 17179869184       # 16 GiB: a larger map or index file is refused, never read
 allowed_map_dirs: [maps]

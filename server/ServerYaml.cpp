@@ -206,8 +206,10 @@ Status ValidateServerConfig(const ServerConfig& c) {
     if (Status s = ros2::ValidateRos2Config(c.ros2); !s.ok()) return bad(s.message());
     if (c.model_threads < 0 || c.model_threads > 256)
         return bad("model_threads must lie in 0..256");
-    if (c.model_precision != "fp32" && c.model_precision != "bf16" && c.model_precision != "auto")
-        return bad("model_precision must be fp32, bf16 or auto, not '" + c.model_precision + "'");
+    if (c.model_precision != "fp32" && c.model_precision != "bf16" && c.model_precision != "int8" &&
+        c.model_precision != "auto")
+        return bad("model_precision must be fp32, bf16, int8 or auto, not '" + c.model_precision +
+                   "'");
     if (Status s = c.elevation.Validate(); !s.ok()) return bad("elevation: " + s.message());
     if (!c.transport.profiles_xml.empty() && c.transport.participant_profile.empty()) {
         return bad("dds.profiles_xml needs dds.participant_profile");

@@ -11,6 +11,7 @@ namespace F = torch::nn::functional;
 
 VisualStreamImpl::VisualStreamImpl(const NetConfig& c) {
     stem = register_module("stem", ConvBn(3, c.visual_stem_channels, 7, 2, true));
+    stem->int8_inputs = false;  // the image (Layers.hpp)
     int in = c.visual_stem_channels;
     for (int s = 0; s < 4; ++s) {
         stages->push_back(MakeStage(in, c.visual_channels[s], c.visual_blocks[s], s == 0 ? 1 : 2));
@@ -52,8 +53,11 @@ StructuralStreamImpl::StructuralStreamImpl(const NetConfig& c, int visual_channe
         const int width = c.structural_channels[g];
         torch::nn::Sequential group;
         if (g == 0) {
-            for (int i = 0; i < c.structural_convs[0]; ++i)
-                group->push_back(ConvBn(i == 0 ? in : width, width, 3, 1, true));
+            for (int i = 0; i < c.structural_convs[0]; ++i) {
+                ConvBn conv(i == 0 ? in : width, width, 3, 1, true);
+                conv->int8_inputs = false;  // the elevation image's features (Layers.hpp)
+                group->push_back(conv);
+            }
         } else {
             group = MakeStage(in, width, c.structural_convs[g] / 2, 2);
         }
@@ -246,11 +250,22 @@ torch::Tensor CoralVladImpl::forward(const NetInput& in, const torch::Tensor& vi
     return F::normalize(Mlp(v), F::NormalizeFuncOptions().dim(1));
 }
 
+void CoralVladImpl::train(bool on) {
+    if (on) low_mlp.clear();  // the weights change again
+    torch::nn::Module::train(on);
+}
+
 torch::Tensor CoralVladImpl::Mlp(const torch::Tensor& v) {
     // Up to kMlpRowsAsVectors rows in inference: each layer a matrix-vector product per row.
     // OpenBLAS 0.3.21 runs a GEMM of a few rows as a whole GEMM, packing the 4 MB weight matrix
     // on every call (bench/README.md); more rows amortise the packing.
     const int64_t rows = v.size(0);
+    if (!low_mlp.empty() && !v.requires_grad() && !is_training()) {
+        torch::Tensor x = v;
+        for (const auto& layer : low_mlp)
+            if (x.defined()) x = layer->Run(x);
+        if (x.defined()) return x;  // else a layer without a kernel: the fp32 layers below
+    }
     if (rows > kMlpRowsAsVectors || v.requires_grad() || is_training()) return mlp->forward(v);
     for (const auto& m : mlp->children())
         if (!m->as<torch::nn::LinearImpl>() && !m->as<torch::nn::ReLUImpl>())

@@ -6,10 +6,13 @@
 #include <opencv2/core.hpp>
 
 #include <functional>
+#include <memory>
+#include <vector>
 
 #include "common/net/BevPyramid.hpp"
 #include "common/net/Layers.hpp"
 #include "common/net/NetConfig.hpp"
+#include "common/net/onednn/OnednnLinear.hpp"
 
 namespace coral::net {
 
@@ -69,8 +72,9 @@ struct CoralVladImpl : torch::nn::Module {
     // [B, descriptor_dim], unit norm, fp32. `visual`: the visual stream's output for
     // input.image when already made (CameraFeatures.hpp), else undefined.
     torch::Tensor forward(const NetInput& input, const torch::Tensor& visual = {});
-    // The MLP on NetVLAD's output [B, K*D] (before the final normalisation); in inference up to
-    // kMlpRowsAsVectors rows as matrix-vector products, more as the Sequential's GEMMs.
+    // The MLP on NetVLAD's output [B, K*D] (before the final normalisation); in inference on
+    // low_mlp when set, else up to kMlpRowsAsVectors rows as matrix-vector products, more as the
+    // Sequential's GEMMs.
     torch::Tensor Mlp(const torch::Tensor& vlad_output);
     static constexpr int64_t kMlpRowsAsVectors = 4;
     // The map NetVLAD aggregates, fp32.
@@ -97,6 +101,10 @@ struct CoralVladImpl : torch::nn::Module {
     StructuralStream structural{nullptr};
     NetVlad vlad{nullptr};
     torch::nn::Sequential mlp{nullptr};
+    // At the low precisions (SetPrecision): the MLP's linear layers on oneDNN in bf16, each with
+    // the ReLU after it; empty at fp32 and in training (train(true) drops it).
+    std::vector<std::shared_ptr<const OnednnLinear>> low_mlp;
+    void train(bool on = true) override;
 };
 TORCH_MODULE(CoralVlad);
 

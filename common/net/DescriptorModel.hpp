@@ -46,8 +46,10 @@ struct ModelInfo {
 
 struct ModelLoadOptions {
     int threads = 0;  // libtorch intra-op threads (at::set_num_threads, process-wide); 0 = keep
-    // fp32, or bf16: the visual and structural streams' convolutions in bfloat16 (NetVLAD and the
-    // MLP stay fp32); needs a CPU with AVX512-BF16, refused elsewhere.
+    // fp32; bf16: the visual and structural streams' convolutions and the MLP's weights in
+    // bfloat16 (NetVLAD stays fp32), needs a CPU with AVX512-BF16; int8: as bf16 with the
+    // convolutions in int8 (each input quantized at its own step), needs AVX512-VNNI as well.
+    // Refused where the CPU lacks them.
     std::string precision = "fp32";
     // At load, embed synthetic inputs at every batch size 1..warm_batches once, so that the
     // first requests of each size do not pay for making the network's oneDNN primitives

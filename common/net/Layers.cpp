@@ -99,7 +99,7 @@ void FoldBatchNorms(torch::nn::Module& module) {
 }
 
 void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last,
-                        bool onednn) {
+                        bool onednn, bool int8) {
     const auto format =
         channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
     torch::NoGradGuard no_grad;
@@ -109,10 +109,11 @@ void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool
         TORCH_CHECK(cb->folded_weight.defined(), "ConvertFoldedConvs needs FoldBatchNorms first");
         cb->folded_weight = cb->folded_weight.contiguous(format);
         const auto& o = cb->conv->options;
-        cb->onednn = channels_last && onednn ? std::make_shared<const OnednnConv>(
-                                                   cb->folded_weight, cb->folded_bias,
-                                                   o.stride()->at(0), PaddingOf(o), cb->relu)
-                                             : nullptr;
+        cb->onednn = channels_last && onednn
+                         ? std::make_shared<const OnednnConv>(cb->folded_weight, cb->folded_bias,
+                                                              o.stride()->at(0), PaddingOf(o),
+                                                              cb->relu, int8 && cb->int8_inputs)
+                         : nullptr;
         if (dtype == torch::kFloat) {
             cb->low_weight = cb->low_bias = torch::Tensor();
         } else {

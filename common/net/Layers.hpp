@@ -49,6 +49,12 @@ struct ConvBnImpl : torch::nn::Module {
     // With channels_last (ConvertFoldedConvs): the fp32 fold on oneDNN, for NHWC inputs of
     // either precision (bf16 weights converted from it); null otherwise.
     std::shared_ptr<const OnednnConv> onednn;
+    // Whether model_precision int8 may quantize this convolution's input (ConvertFoldedConvs).
+    // Off for the layers on the raw signals (CoralVlad.cpp): the visual stem and the structural
+    // stream's first group, whose features of the elevation image span a range that one 8-bit
+    // step per call cannot hold (docs/net.md: in int8 they moved the shipped model's descriptors
+    // to cosine 0.975).
+    bool int8_inputs = true;
 };
 TORCH_MODULE(ConvBn);
 
@@ -60,9 +66,10 @@ void FoldBatchNorms(torch::nn::Module& module);
 // oneDNN's bf16 kernels) and runs in it for inputs of that dtype; with channels_last the weights
 // (the fp32 fold too) are laid out NHWC, oneDNN's native order, so NHWC activations need no
 // reorder around each convolution, and (with `onednn`) the convolutions run on oneDNN directly
-// (onednn/OnednnConv.hpp) instead of through libtorch's convolution.
+// (onednn/OnednnConv.hpp) instead of through libtorch's convolution; with `int8` as well
+// (dtype bf16) they run bf16 inputs in int8 (OnednnConv), but for ConvBns without int8_inputs.
 void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool channels_last,
-                        bool onednn = true);
+                        bool onednn = true, bool int8 = false);
 
 // ResNet basic block: two 3x3 convs with an identity (or 1x1 projection) shortcut.
 struct BasicBlockImpl : torch::nn::Module {

@@ -1,6 +1,10 @@
 #include "common/net/Precision.hpp"
 
+#include <memory>
+#include <vector>
+
 #include "common/net/BenchInput.hpp"
+#include "common/net/onednn/OnednnLinear.hpp"
 
 namespace coral::net {
 
@@ -13,23 +17,66 @@ bool CpuHasAvx512Bf16() {
 #endif
 }
 
+namespace {
+
+// The MLP's linear layers on oneDNN in bf16, each with the ReLU that follows it; empty for an
+// MLP of other layers.
+std::vector<std::shared_ptr<const OnednnLinear>> LowPrecisionMlp(torch::nn::SequentialImpl& mlp) {
+    std::vector<std::shared_ptr<const OnednnLinear>> layers;
+    const auto children = mlp.children();
+    for (size_t i = 0; i < children.size(); ++i) {
+        auto* linear = children[i]->as<torch::nn::LinearImpl>();
+        if (!linear) {
+            const bool after_linear = i > 0 && children[i - 1]->as<torch::nn::LinearImpl>();
+            if (children[i]->as<torch::nn::ReLUImpl>() && after_linear) continue;  // fused
+            return {};
+        }
+        const bool relu =
+            i + 1 < children.size() && children[i + 1]->as<torch::nn::ReLUImpl>() != nullptr;
+        layers.push_back(std::make_shared<const OnednnLinear>(
+            linear->weight, linear->options.bias() ? linear->bias : torch::Tensor(), relu));
+    }
+    return layers;
+}
+
+}  // namespace
+
+bool CpuHasAvx512Vnni() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    return __builtin_cpu_supports("avx512vnni");
+#else
+    return false;
+#endif
+}
+
 Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last,
                     bool onednn) {
-    if (precision != "fp32" && precision != "bf16")
-        return Status::BadInput("model precision must be fp32 or bf16, not '" + precision + "'");
+    if (precision != "fp32" && precision != "bf16" && precision != "int8")
+        return Status::BadInput("model precision must be fp32, bf16 or int8, not '" + precision +
+                                "'");
     if (net.is_training()) return Status::BadInput("model precision needs eval mode");
-    if (precision == "bf16" && !CpuHasAvx512Bf16())
+    if (precision != "fp32" && !CpuHasAvx512Bf16())
         return Status::BadInput(
-            "model precision bf16 needs a CPU with AVX512-BF16 (cpuinfo flag avx512_bf16); this "
-            "one has none and would emulate it slower than fp32: use fp32");
-    const torch::ScalarType dtype = precision == "bf16" ? torch::kBFloat16 : torch::kFloat;
+            "model precision " + precision +
+            " needs a CPU with AVX512-BF16 (cpuinfo flag avx512_bf16); this one has none and "
+            "would emulate it slower than fp32: use fp32");
+    const bool int8 = precision == "int8";
+    if (int8 && !CpuHasAvx512Vnni())
+        return Status::BadInput(
+            "model precision int8 needs a CPU with AVX512-VNNI (cpuinfo flag avx512_vnni); this "
+            "one has none: use bf16 or fp32");
+    if (int8 && !(channels_last && onednn))
+        return Status::BadInput("model precision int8 runs on oneDNN's NHWC convolutions only");
+    const torch::ScalarType dtype = precision == "fp32" ? torch::kFloat : torch::kBFloat16;
     try {
-        ConvertFoldedConvs(net, dtype, channels_last, onednn);
+        ConvertFoldedConvs(net, dtype, channels_last, onednn, int8);
     } catch (const std::exception& e) {
         return Status::BadInput(std::string("model precision ") + precision + ": " + e.what());
     }
     net.streams.dtype = dtype;
     net.streams.channels_last = channels_last;
+    net.low_mlp.clear();
+    if (dtype != torch::kFloat && onednn) net.low_mlp = LowPrecisionMlp(*net.mlp);
     return Status::Ok();
 }
 
@@ -46,15 +93,20 @@ double PrecisionAgreement(CoralVladImpl& net) {
     c10::InferenceMode guard;
     const NetInput input = RandomInput(net.config, 4, /*seed=*/15);
     const torch::Tensor low = net.forward(input);
-    net.streams = StreamFormat{};  // the fp32 fold is kept beside the low-precision one
+    // The fp32 fold and MLP are kept beside the low-precision ones.
+    net.streams = StreamFormat{};
+    std::vector<std::shared_ptr<const OnednnLinear>> low_mlp;
+    low_mlp.swap(net.low_mlp);
     torch::Tensor full;
     try {
         full = net.forward(input);
     } catch (...) {
         net.streams = format;
+        net.low_mlp.swap(low_mlp);
         throw;
     }
     net.streams = format;
+    net.low_mlp.swap(low_mlp);
     return MinRowCosine(low, full);
 }
 

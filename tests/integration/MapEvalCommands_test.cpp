@@ -161,7 +161,7 @@ TEST_F(MapEvalCommands, SimMapHoldsThePlacesBuildMapMakesOfTheWrittenRuns) {
     out = RunCoral("sim-map --small --render-threads -1" + common + " --out " + File("x.map"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--render-threads"), std::string::npos) << out.text;
-    out = RunCoral("build-map --precision int8 --dataset " + Dataset() + common + " --out " +
+    out = RunCoral("build-map --precision int4 --dataset " + Dataset() + common + " --out " +
                    File("x.map"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;
@@ -294,7 +294,7 @@ TEST_F(MapEvalCommands, BadOptionsFailClearly) {
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("variant"), std::string::npos) << out.text;
     // The flags of this round: a precision or index kind the build does not know is named.
-    out = RunCoral("eval --precision int8 --model " + Model() + " --dataset " + Dataset() +
+    out = RunCoral("eval --precision int4 --model " + Model() + " --dataset " + Dataset() +
                    " --json " + File("x.json"));
     EXPECT_NE(out.rc, 0);
     EXPECT_NE(out.text.find("--precision"), std::string::npos) << out.text;

@@ -73,11 +73,12 @@ TEST(ModelPrecisionConfig, ReportReadsBack) {
 
 TEST(ModelPrecision, RefusesAnUnknownPrecision) {
     ModelLoadOptions options;
-    options.precision = "int8";
+    options.precision = "int4";
     auto m = DescriptorModel::CreateUntrained("lite", 1, options);
     ASSERT_FALSE(m.ok());
     EXPECT_EQ(m.status().code(), StatusCode::kBadInput);
-    EXPECT_NE(m.status().message().find("fp32 or bf16"), std::string::npos) << m.status().message();
+    EXPECT_NE(m.status().message().find("fp32, bf16 or int8"), std::string::npos)
+        << m.status().message();
 }
 
 TEST(ModelPrecision, Fp32IsTheDefaultWithFullAgreement) {
@@ -183,6 +184,22 @@ TEST(ModelPrecision, ServerLoadsAtTheConfiguredPrecision) {
     ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
     EXPECT_EQ((*loaded)->info().precision, "bf16");
     EXPECT_GE((*loaded)->info().precision_cosine, server::kMinPrecisionCosine);
+}
+
+// int8 reaches the model too, where this CPU runs it, and passes the same check; elsewhere it
+// is refused naming the instructions it needs.
+TEST(ModelPrecision, ServerLoadsAtInt8WhereTheCpuRunsIt) {
+    auto loaded = server::LoadServerModel(ServerConfigForTinyModel("int8"));
+    if (!net::CpuHasAvx512Bf16() || !net::CpuHasAvx512Vnni()) {
+        ASSERT_FALSE(loaded.ok());
+        EXPECT_NE(loaded.status().message().find("AVX512"), std::string::npos)
+            << loaded.status().ToString();
+        return;
+    }
+    ASSERT_TRUE(loaded.ok()) << loaded.status().ToString();
+    EXPECT_EQ((*loaded)->info().precision, "int8");
+    EXPECT_GE((*loaded)->info().precision_cosine, server::kMinPrecisionCosine);
+    EXPECT_LT((*loaded)->info().precision_cosine, 1.0);  // int8 did run
 }
 
 // auto: bf16 where this CPU runs it (and the check passes), fp32 elsewhere; a missing model

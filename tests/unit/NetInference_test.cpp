@@ -1,10 +1,12 @@
 // Inference-only rewrites of the network keep its output: batch norms folded into the
 // convolutions give the descriptors of the plain eval-mode network, and training drops the fold;
-// the MLP of a few rows as matrix-vector products gives the Sequential's output.
+// the MLP of a few rows as matrix-vector products gives the Sequential's output, and at the low
+// precisions the MLP's bf16 layers on oneDNN follow it.
 #include <gtest/gtest.h>
 
 #include "common/net/BenchInput.hpp"
 #include "common/net/CoralVlad.hpp"
+#include "common/net/Precision.hpp"
 #include "tests/unit/NetTestUtil.hpp"
 
 namespace coral {
@@ -97,6 +99,46 @@ TEST(NetMlp, FewRowsAsMatrixVectorProducts) {
         }
         EXPECT_TRUE(torch::equal(model->Mlp(v), want));  // more rows: the Sequential
     }
+}
+
+// bf16 weights and inputs, fp32 sums: within 1% of the output's range of the fp32 layers, with
+// each bias and the ReLU between the layers, at one row and at many; fp32 and training drop it.
+TEST(NetMlp, LowPrecisionLayersFollowFp32) {
+    if (!net::CpuHasAvx512Bf16()) GTEST_SKIP() << "this CPU has no AVX512-BF16";
+    for (int hidden : {16, 0}) {
+        NetConfig c = test::TinyNetConfig();
+        c.mlp_hidden = hidden;
+        torch::manual_seed(7);
+        net::CoralVlad model(c);
+        model->eval();
+        {
+            torch::NoGradGuard no_grad;
+            for (auto& p : model->mlp->named_parameters())
+                if (p.key().find("bias") != std::string::npos) p.value().normal_();
+        }
+        net::FoldBatchNorms(*model);
+        ASSERT_TRUE(net::SetPrecision(*model, "bf16", /*channels_last=*/true).ok());
+        ASSERT_EQ(model->low_mlp.size(), hidden > 0 ? 2u : 1u);
+        c10::InferenceMode guard;
+        const torch::Tensor v = torch::randn({9, c.netvlad_clusters * c.structural_fpn_channels});
+        const torch::Tensor want = model->mlp->forward(v);
+        const double range = want.abs().max().item<double>();
+        for (int64_t n : {1, 9}) {
+            const torch::Tensor got = model->Mlp(v.narrow(0, 0, n));
+            ASSERT_EQ(got.sizes(), (std::vector<int64_t>{n, c.descriptor_dim}));
+            EXPECT_LT(test::MaxAbsDiff(got, want.narrow(0, 0, n)), 0.01 * range) << hidden;
+            EXPECT_GT(test::MaxAbsDiff(got, want.narrow(0, 0, n)), 0.0) << "bf16 did run";
+        }
+        ASSERT_TRUE(net::SetPrecision(*model, "fp32", /*channels_last=*/true).ok());
+        EXPECT_TRUE(model->low_mlp.empty());
+    }
+    net::CoralVlad model(test::TinyNetConfig());
+    model->eval();
+    net::FoldBatchNorms(*model);
+    ASSERT_TRUE(net::SetPrecision(*model, "bf16", /*channels_last=*/true).ok());
+    EXPECT_FALSE(model->low_mlp.empty());
+    model->train();
+    EXPECT_TRUE(model->low_mlp.empty());
 }
 
 }  // namespace

@@ -273,9 +273,10 @@ coral::tools::Registration reg{
                         "libtorch intra-op threads (0 = libtorch default)")
             ->check(CLI::Range(0, 256));
         sub->add_option("--precision", opts->precision,
-                        "Arithmetic of the convolution streams: fp32, or bf16 (needs "
-                        "AVX512-BF16; NetVLAD and the MLP stay fp32), as model_precision")
-            ->check(CLI::IsMember({"fp32", "bf16"}))
+                        "Arithmetic of the network: fp32; bf16 (the streams and the MLP's "
+                        "weights, needs AVX512-BF16); int8 (as bf16, the convolutions in int8, "
+                        "needs AVX512-VNNI too), as model_precision")
+            ->check(CLI::IsMember({"fp32", "bf16", "int8"}))
             ->capture_default_str();
         sub->add_option("--memory-format", opts->memory_format,
                         "Layout of the streams' weights and activations: auto (as the server: "

@@ -36,10 +36,10 @@ void AddDatasetOptions(CLI::App* sub, DatasetArgs& a, bool model_required, const
         ->capture_default_str()
         ->check(CLI::Range(0, 256));
     sub->add_option("--precision", a.precision,
-                    "Arithmetic of the model's convolution streams: fp32, or bf16 (needs "
-                    "AVX512-BF16), as the server's model_precision")
+                    "Arithmetic of the model: fp32, bf16 (needs AVX512-BF16) or int8 (needs "
+                    "AVX512-VNNI too), as the server's model_precision")
         ->capture_default_str()
-        ->check(CLI::IsMember({"fp32", "bf16"}));
+        ->check(CLI::IsMember({"fp32", "bf16", "int8"}));
     sub->add_flag("--odometry", a.odometry,
                   "Fuse scans at the drifting odometry poses instead of ground truth");
 }

@@ -1,7 +1,11 @@
 #include "common/net/onednn/OnednnConv.hpp"
 
+#include "common/net/onednn/Int8Range.hpp"
+#include "common/net/onednn/OnednnEngine.hpp"
+
 #include <ATen/Parallel.h>
 
+#include <cmath>
 #include <cstdint>
 #include <dnnl.hpp>
 #include <string>
@@ -11,21 +15,8 @@
 namespace coral::net {
 namespace {
 
-dnnl::engine& Engine() {
-    static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-    return engine;
-}
-
-// A stream per thread: the server's workers run the network concurrently.
-dnnl::stream& ThreadStream() {
-    thread_local dnnl::stream stream(Engine());
-    return stream;
-}
-
-// The scratchpad of this thread's calls (oneDNN's user mode): one call at a time per thread, so
-// one buffer per thread, grown to the largest asked for. A fresh buffer per call was slower on
-// large maps (paper preset, batch 8: page faults on every call).
-void* ThreadScratch(size_t bytes) {
+// This thread's quantized copy of an int8 call's input (beside its scratchpad).
+void* ThreadQuantized(size_t bytes) {
     thread_local std::vector<uint8_t> buffer;
     if (buffer.size() < bytes) buffer.resize(bytes);
     return buffer.data();
@@ -41,20 +32,32 @@ struct OnednnConv::Plan {
     dnnl::convolution_forward conv;
     dnnl::memory::desc src, dst, scratchpad;
     dnnl::memory weights, bias;  // reordered once, owned by the plan
+    // int8: the input's reorder to u8 / s8 at the plan's step, and the quantized input's layout.
+    dnnl::reorder quantize;
+    dnnl::memory::desc quantized;
+    bool int8 = false;
     std::vector<int64_t> out_shape;
     std::string kernel;
 };
 
 OnednnConv::OnednnConv(const torch::Tensor& weight, const torch::Tensor& bias, int64_t stride,
-                       int64_t padding, bool relu)
+                       int64_t padding, bool relu, bool int8)
     // OHWI in memory: the channels_last fold itself (ConvertFoldedConvs), not a second copy.
     : weight_(weight.detach().to(torch::kFloat).contiguous(torch::MemoryFormat::ChannelsLast)),
       bias_(bias.detach().to(torch::kFloat).contiguous()),
       stride_(stride),
       padding_(padding),
-      relu_(relu) {
+      relu_(relu),
+      int8_(int8) {
     TORCH_CHECK(weight_.dim() == 4 && bias_.dim() == 1 && bias_.size(0) == weight_.size(0),
                 "OnednnConv: weight [O, I, kh, kw] and bias [O]");
+    if (int8_) {
+        // Symmetric per output channel: the largest weight of a channel maps to 127.
+        const torch::Tensor top = weight_.abs().amax({1, 2, 3}).contiguous();
+        const float* t = top.data_ptr<float>();
+        for (int64_t o = 0; o < top.numel(); ++o)
+            weight_scales_.push_back(t[o] > 0.f && std::isfinite(t[o]) ? t[o] / 127.f : 1.f);
+    }
 }
 
 OnednnConv::~OnednnConv() = default;
@@ -67,9 +70,10 @@ bool OnednnConv::Accepts(const torch::Tensor& x) const {
            x.size(3) + 2 * padding_ >= weight_.size(3);
 }
 
-std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor& x,
-                                                            int post) const {
-    const Key key{x.size(0), x.size(2), x.size(3), static_cast<int>(x.scalar_type()), post};
+std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor& x, int post,
+                                                            const Int8Range* int8) const {
+    const int quant = int8 ? 1 + 2 * (int8->exponent + 1024) + (int8->is_signed ? 1 : 0) : 0;
+    const Key key{x.size(0), x.size(2), x.size(3), static_cast<int>(x.scalar_type()), post, quant};
     std::lock_guard<std::mutex> lock(mutex_);
     if (auto it = plans_.find(key); it != plans_.end()) return it->second;
     std::shared_ptr<Plan> plan;
@@ -81,22 +85,33 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
         const int64_t kh = weight_.size(2), kw = weight_.size(3);
         const int64_t ho = (x.size(2) + 2 * padding_ - kh) / stride_ + 1;
         const int64_t wo = (x.size(3) + 2 * padding_ - kw) / stride_ + 1;
-        const dnnl::memory::desc src({n, x.size(1), x.size(2), x.size(3)}, type, tag::nhwc);
+        const dnnl::memory::dims src_dims{n, x.size(1), x.size(2), x.size(3)};
+        const dnnl::memory::desc src(src_dims, type, tag::nhwc);
         const dnnl::memory::desc dst({n, out, ho, wo}, type, tag::nhwc);
-        const dnnl::memory::desc weights_any({out, weight_.size(1), kh, kw}, type, tag::any);
+        const dt input_type = !int8 ? type : int8->is_signed ? dt::s8 : dt::u8;
+        const dnnl::memory::desc quantized(src_dims, input_type, tag::nhwc);
+        const dnnl::memory::desc weights_any({out, weight_.size(1), kh, kw}, int8 ? dt::s8 : type,
+                                             tag::any);
         const dnnl::memory::desc bias_desc({out}, dt::f32, tag::a);
+        // int8: the input step 2^exponent times each channel's weight step turns the int32 sums
+        // back into values. oneDNN 2.x scales after the bias (dst = scale (sum + bias)), so the
+        // bias is divided by the same step.
+        const float step = int8 ? std::ldexp(1.f, int8->exponent) : 1.f;
+        std::vector<float> output_scales;
+        for (float w : weight_scales_) output_scales.push_back(w * step);
         dnnl::post_ops ops;
         if (post != kPlain) ops.append_sum(1.f);
         if (post == kPlain ? relu_ : post == kSumRelu)
             ops.append_eltwise(1.f, dnnl::algorithm::eltwise_relu, 0.f, 0.f);
         dnnl::primitive_attr attr;
         attr.set_post_ops(ops);
-        attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);  // thread-safe: ThreadScratch
-        const dnnl::convolution_forward::desc desc(dnnl::prop_kind::forward_inference,
-                                                   dnnl::algorithm::convolution_direct, src,
-                                                   weights_any, bias_desc, dst, {stride_, stride_},
-                                                   {padding_, padding_}, {padding_, padding_});
-        const dnnl::convolution_forward::primitive_desc pd(desc, attr, Engine());
+        attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);  // thread-safe: OnednnThreadScratch
+        if (int8) attr.set_output_scales(1 << 1, output_scales);  // per output channel
+        const dnnl::convolution_forward::desc desc(
+            dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
+            int8 ? quantized : src, weights_any, bias_desc, dst, {stride_, stride_},
+            {padding_, padding_}, {padding_, padding_});
+        const dnnl::convolution_forward::primitive_desc pd(desc, attr, OnednnEngine());
         const std::string kernel = pd.impl_info_str();
         // oneDNN's reference kernels are far slower than libtorch's own paths.
         if (kernel.rfind("ref", 0) != 0) {
@@ -107,26 +122,46 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
             plan->scratchpad = pd.scratchpad_desc();
             plan->kernel = kernel;
             plan->out_shape = {n, out, ho, wo};
-            // The fp32 fold, reordered (and for bf16 converted) once to the kernel's layout;
-            // shapes whose kernels want the same layout share one copy (the paper preset's
-            // weights are 148 MB at fp32).
+            plan->int8 = int8 != nullptr;
+            if (int8) {
+                dnnl::primitive_attr to_steps;
+                to_steps.set_output_scales(0, {std::ldexp(1.f, -int8->exponent)});
+                plan->quantize = dnnl::reorder(dnnl::reorder::primitive_desc(
+                    OnednnEngine(), src, OnednnEngine(), quantized, to_steps));
+                plan->quantized = quantized;
+            }
+            // The fp32 fold, reordered (and for bf16 converted, for int8 quantized) once to the
+            // kernel's layout; shapes whose kernels want the same layout share one copy (the
+            // paper preset's weights are 148 MB at fp32). An int8 bias depends on the step.
             for (const auto& [other_key, other] : plans_)
                 if (other && other->weights.get_desc() == pd.weights_desc()) {
                     plan->weights = other->weights;
-                    plan->bias = other->bias;
+                    if (!int8) plan->bias = other->bias;
                     break;
                 }
+            dnnl::stream& s = OnednnThreadStream();
             if (!plan->weights) {
                 const dnnl::memory::desc plain({out, weight_.size(1), kh, kw}, dt::f32, tag::ohwi);
-                dnnl::memory from(plain, Engine(), weight_.data_ptr());
-                plan->weights = dnnl::memory(pd.weights_desc(), Engine());
-                dnnl::stream& s = ThreadStream();
-                dnnl::reorder(from, plan->weights).execute(s, from, plan->weights);
-                plan->bias = dnnl::memory(bias_desc, Engine());
-                dnnl::memory bias_from(bias_desc, Engine(), bias_.data_ptr());
-                dnnl::reorder(bias_from, plan->bias).execute(s, bias_from, plan->bias);
-                s.wait();
+                dnnl::memory from(plain, OnednnEngine(), weight_.data_ptr());
+                plan->weights = dnnl::memory(pd.weights_desc(), OnednnEngine());
+                dnnl::primitive_attr to_steps;
+                if (int8) {
+                    std::vector<float> inverse;
+                    for (float w : weight_scales_) inverse.push_back(1.f / w);
+                    to_steps.set_output_scales(1 << 0, inverse);
+                }
+                dnnl::reorder(dnnl::reorder::primitive_desc(OnednnEngine(), plain, OnednnEngine(),
+                                                            pd.weights_desc(), to_steps))
+                    .execute(s, from, plan->weights);
             }
+            if (!plan->bias) {
+                plan->bias = dnnl::memory(bias_desc, OnednnEngine());
+                float* b = static_cast<float*>(plan->bias.get_data_handle());
+                const float* from = bias_.data_ptr<float>();
+                for (int64_t o = 0; o < out; ++o)
+                    b[o] = int8 ? from[o] / output_scales[o] : from[o];
+            }
+            s.wait();
         }
     } catch (const dnnl::error&) {
         plan.reset();  // no kernel for this shape: libtorch runs it
@@ -135,11 +170,23 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
     return plan;
 }
 
+std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanForInput(const torch::Tensor& x,
+                                                                 int post) const {
+    if (int8_ && x.scalar_type() == torch::kBFloat16) {
+        const Int8Range range = Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()),
+                                              static_cast<size_t>(x.numel()));
+        // An input with an infinity or NaN (or a shape without an int8 kernel) runs in bf16.
+        if (range.finite)
+            if (std::shared_ptr<const Plan> plan = PlanFor(x, post, &range)) return plan;
+    }
+    return PlanFor(x, post, nullptr);
+}
+
 torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
                               bool relu_after_sum) const {
     if (!Accepts(x)) return {};
-    const std::shared_ptr<const Plan> plan =
-        PlanFor(x, accumulate ? (relu_after_sum ? kSumRelu : kSum) : kPlain);
+    const int post = accumulate ? (relu_after_sum ? kSumRelu : kSum) : kPlain;
+    const std::shared_ptr<const Plan> plan = PlanForInput(x, post);
     if (!plan) return {};
     torch::Tensor out;
     if (accumulate) {
@@ -153,16 +200,22 @@ torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
                            x.options().memory_format(torch::MemoryFormat::ChannelsLast));
     }
     at::internal::lazy_init_num_threads();  // oneDNN's OpenMP threads as libtorch's count
-    dnnl::memory src(plan->src, Engine(), const_cast<void*>(x.data_ptr()));
-    dnnl::memory dst(plan->dst, Engine(), out.data_ptr());
+    dnnl::stream& s = OnednnThreadStream();
+    dnnl::memory src(plan->src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
+    if (plan->int8) {
+        dnnl::memory quantized(plan->quantized, OnednnEngine(),
+                               ThreadQuantized(plan->quantized.get_size()));
+        plan->quantize.execute(s, src, quantized);
+        src = quantized;
+    }
+    dnnl::memory dst(plan->dst, OnednnEngine(), out.data_ptr());
     std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src},
                                                {DNNL_ARG_WEIGHTS, plan->weights},
                                                {DNNL_ARG_BIAS, plan->bias},
                                                {DNNL_ARG_DST, dst}};
     if (const size_t bytes = plan->scratchpad.get_size(); bytes > 0)
         args.emplace(DNNL_ARG_SCRATCHPAD,
-                     dnnl::memory(plan->scratchpad, Engine(), ThreadScratch(bytes)));
-    dnnl::stream& s = ThreadStream();
+                     dnnl::memory(plan->scratchpad, OnednnEngine(), OnednnThreadScratch(bytes)));
     plan->conv.execute(s, args);
     s.wait();
     return out;
@@ -170,7 +223,7 @@ torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
 
 std::string OnednnConv::KernelFor(const torch::Tensor& x) const {
     if (!Accepts(x)) return "";
-    const std::shared_ptr<const Plan> plan = PlanFor(x, kPlain);
+    const std::shared_ptr<const Plan> plan = PlanForInput(x, kPlain);
     return plan ? plan->kernel : "";
 }
 

@@ -1,0 +1,24 @@
+#include "common/net/onednn/OnednnEngine.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace coral::net {
+
+dnnl::engine& OnednnEngine() {
+    static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
+    return engine;
+}
+
+dnnl::stream& OnednnThreadStream() {
+    thread_local dnnl::stream stream(OnednnEngine());
+    return stream;
+}
+
+void* OnednnThreadScratch(size_t bytes) {
+    thread_local std::vector<uint8_t> buffer;
+    if (buffer.size() < bytes) buffer.resize(bytes);
+    return buffer.data();
+}
+
+}  // namespace coral::net
