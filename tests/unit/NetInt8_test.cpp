@@ -28,7 +28,7 @@ net::Int8Range RangeOf(const std::vector<float>& values) {
 // The largest magnitude fits the levels at the step, and would not at half the step.
 void ExpectFits(const std::vector<float>& values, bool is_signed) {
     const net::Int8Range r = RangeOf(values);
-    ASSERT_TRUE(r.finite);
+    ASSERT_TRUE(r.usable);
     EXPECT_EQ(r.is_signed, is_signed);
     double top = 0;
     for (float v : values) top = std::max(top, std::abs(static_cast<double>(c10::BFloat16(v))));
@@ -48,16 +48,20 @@ TEST(Int8Range, PicksTheSmallestPowerOfTwoStepThatHoldsTheInput) {
     EXPECT_EQ(RangeOf({127.f, -1.f}).exponent, 0);
 }
 
-TEST(Int8Range, ZerosInfinitiesAndNans) {
+TEST(Int8Range, ZerosInfinitiesNansAndExtremeSteps) {
     const net::Int8Range zeros = RangeOf({0.f, 0.f, -0.f});
-    EXPECT_TRUE(zeros.finite);
+    EXPECT_TRUE(zeros.usable);
     EXPECT_FALSE(zeros.is_signed);  // -0 is not below zero (oneDNN's ReLU writes it)
     EXPECT_FALSE(RangeOf({0.f, 0.f}).is_signed);
     EXPECT_EQ(zeros.exponent, 0);
-    EXPECT_FALSE(RangeOf({1.f, std::numeric_limits<float>::infinity()}).finite);
-    EXPECT_FALSE(RangeOf({-std::numeric_limits<float>::infinity()}).finite);
-    EXPECT_FALSE(RangeOf({std::nanf(""), 1.f}).finite);
-    EXPECT_TRUE(RangeOf({}).finite);
+    EXPECT_FALSE(RangeOf({1.f, std::numeric_limits<float>::infinity()}).usable);
+    EXPECT_FALSE(RangeOf({-std::numeric_limits<float>::infinity()}).usable);
+    EXPECT_FALSE(RangeOf({std::nanf(""), 1.f}).usable);
+    EXPECT_TRUE(RangeOf({}).usable);
+    // Steps whose inverse (or product with a weight step) would leave the normal floats.
+    EXPECT_FALSE(RangeOf({1e-35f}).usable);
+    EXPECT_FALSE(RangeOf({1e35f, -2.f}).usable);
+    EXPECT_TRUE(RangeOf({1e-25f}).usable);
 }
 
 bool Int8Runs() { return net::CpuHasAvx512Bf16() && net::CpuHasAvx512Vnni(); }

@@ -53,7 +53,7 @@ Int8Range Bf16Int8Range(const uint16_t* bits, size_t n) {
         range.is_signed = range.is_signed || negatives[c] != 0;
     }
     if (top >= 0x7f80) {  // the exponent field all ones: infinity or NaN
-        range.finite = false;
+        range.usable = false;
         return range;
     }
     if (top == 0) return range;
@@ -62,6 +62,7 @@ Int8Range Bf16Int8Range(const uint16_t* bits, size_t n) {
     std::memcpy(&max_abs, &widened, sizeof max_abs);
     const double levels = range.is_signed ? 127.0 : 255.0;
     range.exponent = static_cast<int>(std::ceil(std::log2(max_abs / levels)));
+    range.usable = std::abs(range.exponent) <= kMaxStepExponent;
     return range;
 }
 

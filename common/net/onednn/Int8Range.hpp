@@ -10,8 +10,14 @@
 
 namespace coral::net {
 
+// Steps from 2^-kMaxStepExponent to 2^kMaxStepExponent: the step and its inverse times any
+// weight step stay normal floats.
+constexpr int kMaxStepExponent = 100;
+
 struct Int8Range {
-    bool finite = true;      // false: an infinity or NaN in the input (the caller runs bf16)
+    // false: an infinity or NaN in the input, or a step beyond kMaxStepExponent (the caller
+    // runs bf16)
+    bool usable = true;
     bool is_signed = false;  // a value below zero: s8 (step max|x| / 127), else u8 (max / 255)
     int exponent = 0;        // the step is 2^exponent; 0 for an all-zero input
 };

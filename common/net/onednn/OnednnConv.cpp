@@ -175,8 +175,9 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanForInput(const torch::Te
     if (int8_ && x.scalar_type() == torch::kBFloat16) {
         const Int8Range range = Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()),
                                               static_cast<size_t>(x.numel()));
-        // An input with an infinity or NaN (or a shape without an int8 kernel) runs in bf16.
-        if (range.finite)
+        // An input with an infinity or NaN, or of a step beyond the usable ones (or a shape
+        // without an int8 kernel) runs in bf16.
+        if (range.usable)
             if (std::shared_ptr<const Plan> plan = PlanFor(x, post, &range)) return plan;
     }
     return PlanFor(x, post, nullptr);
