@@ -53,7 +53,7 @@ struct ConvBnImpl : torch::nn::Module {
     // Off for the layers on the raw signals (CoralVlad.cpp): the visual stem and the structural
     // stream's first group, whose features of the elevation image span a range that one 8-bit
     // step per call cannot hold (docs/net.md: in int8 they moved the shipped model's descriptors
-    // to cosine 0.975).
+    // to cosine 0.977).
     bool int8_inputs = true;
 };
 TORCH_MODULE(ConvBn);
