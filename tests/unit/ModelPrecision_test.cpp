@@ -38,13 +38,17 @@ double Cosine(const Descriptor& a, const Descriptor& b) {
     GTEST_SKIP() << "this CPU has no AVX512-BF16 (cpuinfo flag avx512_bf16): bf16 inference " \
                     "is refused here"
 
-TEST(ModelPrecisionConfig, DefaultsToFp32AndReadsBf16) {
+TEST(ModelPrecisionConfig, DefaultsToFp32AndReadsBf16AndInt8) {
     auto c = server::LoadServerConfig(Write("model: m.coral\n"));
     ASSERT_TRUE(c.ok()) << c.status().ToString();
     EXPECT_EQ(c->model_precision, "fp32");
     c = server::LoadServerConfig(Write("model: m.coral\nmodel_precision: bf16\n"));
     ASSERT_TRUE(c.ok()) << c.status().ToString();
     EXPECT_EQ(c->model_precision, "bf16");
+    EXPECT_TRUE(server::ValidateServerConfig(*c).ok());
+    c = server::LoadServerConfig(Write("model: m.coral\nmodel_precision: int8\n"));
+    ASSERT_TRUE(c.ok()) << c.status().ToString();
+    EXPECT_EQ(c->model_precision, "int8");
     EXPECT_TRUE(server::ValidateServerConfig(*c).ok());
     c = server::LoadServerConfig(Write("model: m.coral\nmodel_precision: auto\n"));
     ASSERT_TRUE(c.ok()) << c.status().ToString();

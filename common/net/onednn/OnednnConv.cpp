@@ -15,13 +15,6 @@
 namespace coral::net {
 namespace {
 
-// This thread's quantized copy of an int8 call's input (beside its scratchpad).
-void* ThreadQuantized(size_t bytes) {
-    thread_local std::vector<uint8_t> buffer;
-    if (buffer.size() < bytes) buffer.resize(bytes);
-    return buffer.data();
-}
-
 dnnl::memory::data_type DataType(torch::ScalarType t) {
     return t == torch::kBFloat16 ? dnnl::memory::data_type::bf16 : dnnl::memory::data_type::f32;
 }
@@ -32,10 +25,10 @@ struct OnednnConv::Plan {
     dnnl::convolution_forward conv;
     dnnl::memory::desc src, dst, scratchpad;
     dnnl::memory weights, bias;  // reordered once, owned by the plan
-    // int8: the input's reorder to u8 / s8 at the plan's step, and the quantized input's layout.
+    // int8: the input's reorder to u8 / s8 at the plan's step (a null handle in a plan of bf16
+    // or fp32 inputs), and the quantized input's layout.
     dnnl::reorder quantize;
     dnnl::memory::desc quantized;
-    bool int8 = false;
     std::vector<int64_t> out_shape;
     std::string kernel;
 };
@@ -122,7 +115,6 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
             plan->scratchpad = pd.scratchpad_desc();
             plan->kernel = kernel;
             plan->out_shape = {n, out, ho, wo};
-            plan->int8 = int8 != nullptr;
             if (int8) {
                 dnnl::primitive_attr to_steps;
                 to_steps.set_output_scales(0, {std::ldexp(1.f, -int8->exponent)});
@@ -203,9 +195,9 @@ torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
     at::internal::lazy_init_num_threads();  // oneDNN's OpenMP threads as libtorch's count
     dnnl::stream& s = OnednnThreadStream();
     dnnl::memory src(plan->src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
-    if (plan->int8) {
+    if (plan->quantize) {
         dnnl::memory quantized(plan->quantized, OnednnEngine(),
-                               ThreadQuantized(plan->quantized.get_size()));
+                               OnednnThreadQuantized(plan->quantized.get_size()));
         plan->quantize.execute(s, src, quantized);
         src = quantized;
     }

@@ -15,10 +15,24 @@ dnnl::stream& OnednnThreadStream() {
     return stream;
 }
 
-void* OnednnThreadScratch(size_t bytes) {
-    thread_local std::vector<uint8_t> buffer;
+namespace {
+
+// A buffer of this thread's, grown to the largest asked for.
+void* Grown(std::vector<uint8_t>& buffer, size_t bytes) {
     if (buffer.size() < bytes) buffer.resize(bytes);
     return buffer.data();
+}
+
+}  // namespace
+
+void* OnednnThreadScratch(size_t bytes) {
+    thread_local std::vector<uint8_t> buffer;
+    return Grown(buffer, bytes);
+}
+
+void* OnednnThreadQuantized(size_t bytes) {
+    thread_local std::vector<uint8_t> buffer;
+    return Grown(buffer, bytes);
 }
 
 }  // namespace coral::net

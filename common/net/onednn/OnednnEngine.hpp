@@ -13,5 +13,7 @@ dnnl::stream& OnednnThreadStream();
 // one buffer per thread, grown to the largest asked for. A fresh buffer per call was slower on
 // large maps (paper preset, batch 8: page faults on every call).
 void* OnednnThreadScratch(size_t bytes);
+// The same for this thread's quantized copy of an int8 call's input, beside its scratchpad.
+void* OnednnThreadQuantized(size_t bytes);
 
 }  // namespace coral::net
