@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "common/core/CpuClones.hpp"
 
@@ -22,18 +23,28 @@ struct Taps {
 // ((g + 1) * size - 1) / 2.
 float Unnormalise(float g, int64_t size) { return ((g + 1.f) * size - 1.f) / 2.f; }
 
-Taps FindTaps(const float* features, int64_t height, int64_t width, int64_t channels, float gx,
-              float gy) {
-    Taps taps;
+// The top-left tap (x0, y0) of a grid coordinate and its fractions (ax, ay); false when every
+// tap is padding.
+bool TapOrigin(float gx, float gy, int64_t height, int64_t width, int64_t& x0, int64_t& y0,
+               float& ax, float& ay) {
     const float ix = Unnormalise(gx, width), iy = Unnormalise(gy, height);
     // Outside (-1, size) every tap is padding; this also keeps floor() of huge values and NaN
     // (every comparison false) away from the integer conversion.
     if (!(ix > -1.f && ix < static_cast<float>(width) && iy > -1.f &&
           iy < static_cast<float>(height)))
-        return taps;
+        return false;
     const float fx = std::floor(ix), fy = std::floor(iy);
-    const int64_t x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
-    const float ax = ix - fx, ay = iy - fy;  // weights as grid_sample: (x1 - ix) = 1 - ax
+    x0 = static_cast<int64_t>(fx), y0 = static_cast<int64_t>(fy);
+    ax = ix - fx, ay = iy - fy;  // weights as grid_sample: (x1 - ix) = 1 - ax
+    return true;
+}
+
+Taps FindTaps(const float* features, int64_t height, int64_t width, int64_t channels, float gx,
+              float gy) {
+    Taps taps;
+    int64_t x0 = 0, y0 = 0;
+    float ax = 0.f, ay = 0.f;
+    if (!TapOrigin(gx, gy, height, width, x0, y0, ax, ay)) return taps;
     const float wx[2] = {1.f - ax, ax}, wy[2] = {1.f - ay, ay};
     for (int dy = 0; dy < 2; ++dy) {
         const int64_t y = y0 + dy;
@@ -100,6 +111,35 @@ const float* BevInputs::Grid(int64_t b) const {
     return grid.data_ptr<float>() + 2 * b * rows * cols;
 }
 const float* BevInputs::Mask(int64_t b) const { return mask.data_ptr<float>() + b * rows * cols; }
+
+std::vector<RowBand> TappedRows(const torch::Tensor& grid_, const torch::Tensor& mask_,
+                                int64_t height, int64_t width) {
+    TORCH_CHECK(grid_.dim() == 4 && grid_.size(3) == 2 && mask_.dim() == 4 &&
+                    mask_.size(0) == grid_.size(0) && mask_.size(1) == 1 &&
+                    mask_.size(2) == grid_.size(1) && mask_.size(3) == grid_.size(2),
+                "TappedRows: grid [B, R, K, 2] and mask [B, 1, R, K]");
+    const torch::Tensor grid = grid_.to(torch::kFloat).contiguous();
+    const torch::Tensor mask = mask_.to(torch::kFloat).contiguous();
+    const int64_t cells = grid.size(1) * grid.size(2);
+    std::vector<RowBand> rows;
+    for (int64_t b = 0; b < grid.size(0); ++b) {
+        const float* g = grid.data_ptr<float>() + 2 * b * cells;
+        const float* m = mask.data_ptr<float>() + b * cells;
+        int64_t lo = height, hi = 0;
+        for (int64_t i = 0; i < cells; ++i) {
+            int64_t x0 = 0, y0 = 0;
+            float ax = 0.f, ay = 0.f;
+            // As GatherCells: a masked cell reads nothing; both rows of the taps, even at
+            // weight 0 (the product with a stale value is read all the same).
+            if (m[i] == 0.f || !TapOrigin(g[2 * i], g[2 * i + 1], height, width, x0, y0, ax, ay))
+                continue;
+            lo = std::min(lo, std::max<int64_t>(y0, 0));
+            hi = std::max(hi, std::min<int64_t>(y0 + 2, height));
+        }
+        rows.push_back(lo < hi ? RowBand{lo, hi} : RowBand{});
+    }
+    return rows;
+}
 
 torch::Tensor GatherToBev(const torch::Tensor& visual, const torch::Tensor& grid,
                           const torch::Tensor& mask, bool channels_last) {

@@ -7,6 +7,9 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <vector>
+
+#include "common/net/RowBand.hpp"
 
 namespace coral::net {
 
@@ -16,6 +19,13 @@ namespace coral::net {
 // is zero. Throws c10::Error on mismatched shapes.
 torch::Tensor GatherToBev(const torch::Tensor& visual, const torch::Tensor& grid,
                           const torch::Tensor& mask, bool channels_last);
+
+// The rows of an H x W feature map that GatherToBev reads for each sample of grid and mask (the
+// rows of every tap of every unmasked cell inside the map, weight 0 included); an empty band
+// for a sample that reads none. The visual stream computes its last convolution at those rows
+// only (OnednnConv::RunRows). Throws c10::Error on mismatched shapes.
+std::vector<RowBand> TappedRows(const torch::Tensor& grid, const torch::Tensor& mask,
+                                int64_t height, int64_t width);
 
 // The inputs of a gather, checked (c10::Error naming `who` on mismatched shapes) and in the
 // layout GatherCells reads: features [B, H, W, C] rows of channels fp32 (a no-op for the

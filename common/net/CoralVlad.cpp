@@ -21,14 +21,14 @@ VisualStreamImpl::VisualStreamImpl(const NetConfig& c) {
     fpn = register_module("fpn", Fpn(c.visual_channels, c.visual_fpn_channels));
 }
 
-torch::Tensor VisualStreamImpl::forward(const torch::Tensor& image) {
+torch::Tensor VisualStreamImpl::forward(const torch::Tensor& image, const RowsRead& rows_read) {
     std::vector<torch::Tensor> features;
     torch::Tensor x = stem(image);
     for (size_t s = 0; s < stages->size(); ++s) {
         x = stages[s]->as<torch::nn::SequentialImpl>()->forward(x);
         features.push_back(x);
     }
-    return fpn(features);
+    return fpn(features, rows_read);
 }
 
 bool StructuralStreamImpl::FusesAt(int group) const {
@@ -193,11 +193,23 @@ BevPyramid CoralVladImpl::MakeBevPyramid(const torch::Tensor& visual_features,
                       structural->FusedDepth(), streams.dtype);
 }
 
-torch::Tensor CoralVladImpl::Features(const NetInput& in, const torch::Tensor& visual_features) {
-    auto seen = [&] {
-        return visual_features.defined() ? visual_features : visual(ToStream(in.image));
+RowsRead CoralVladImpl::VisualRowsRead(const NetInput& in) const {
+    if (!sampled_rows || is_training() || in.grid.requires_grad() || !structural ||
+        config.variant == FusionVariant::kVisOnly)
+        return {};
+    const torch::Tensor grid = in.grid, mask = in.mask;
+    return [grid, mask](int64_t height, int64_t width) {
+        return TappedRows(grid, mask, height, width);
     };
-    if (config.variant == FusionVariant::kVisOnly) return FromStream(seen());
+}
+
+torch::Tensor CoralVladImpl::Features(const NetInput& in, const torch::Tensor& visual_features) {
+    if (config.variant == FusionVariant::kVisOnly)  // NetVLAD reads the whole map
+        return FromStream(visual_features.defined() ? visual_features : visual(ToStream(in.image)));
+    auto seen = [&] {
+        return visual_features.defined() ? visual_features
+                                         : visual(ToStream(in.image), VisualRowsRead(in));
+    };
     const int turns = std::max(1, config.structural_turns);
     std::optional<BevPyramid> pyramid;
     torch::Tensor bev, mask;

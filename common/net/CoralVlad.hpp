@@ -27,7 +27,8 @@ struct NetInput {
 // ResNet18 without max-pool, FPN back to the resolution of the first stage (H/2 x W/2).
 struct VisualStreamImpl : torch::nn::Module {
     explicit VisualStreamImpl(const NetConfig& config);
-    torch::Tensor forward(const torch::Tensor& image);
+    // With rows_read: only those rows of the output are read afterwards (FpnImpl::forward).
+    torch::Tensor forward(const torch::Tensor& image, const RowsRead& rows_read = {});
     ConvBn stem{nullptr};
     torch::nn::ModuleList stages;
     Fpn fpn{nullptr};
@@ -96,6 +97,15 @@ struct CoralVladImpl : torch::nn::Module {
     // Inference with NHWC streams: the fused groups' camera features through BevPyramid (false:
     // the projection, turns and pooling as tensor operations, for tests and benchmarks).
     bool bev_pyramid = true;
+    // Inference of a fused variant: the visual stream's last convolution only at the rows of its
+    // output the projection layer reads (TappedRows, OnednnConv::RunRows; the other rows zero,
+    // the descriptor the same). A camera sees the ground and what stands on it in a band of its
+    // rows; the paper preset's smoothing convolution is a third of its multiply-adds. False: the
+    // whole map, for tests and benchmarks.
+    bool sampled_rows = true;
+    // The rows of the visual stream's output that Features reads for these inputs (TappedRows)
+    // with sampled_rows in inference of a fused variant, else an empty function (all rows).
+    RowsRead VisualRowsRead(const NetInput& input) const;
     NetConfig config;
     VisualStream visual{nullptr};
     StructuralStream structural{nullptr};

@@ -2,6 +2,8 @@
 
 #include "common/net/NetVladInference.hpp"
 
+#include <optional>
+
 namespace coral::net {
 namespace F = torch::nn::functional;
 namespace {
@@ -50,10 +52,22 @@ torch::Tensor ConvBnImpl::ForwardPlus(const torch::Tensor& x, torch::Tensor acc,
     return Apply(x, &acc, relu_after);
 }
 
-torch::Tensor ConvBnImpl::Apply(const torch::Tensor& x, torch::Tensor* acc, bool relu_out) {
+torch::Tensor ConvBnImpl::ForwardRows(const torch::Tensor& x, const std::vector<RowBand>& rows) {
+    if (folded_weight.defined() && !is_training() && onednn) {
+        torch::Tensor y = onednn->RunRows(x, rows);
+        if (y.defined()) {
+            CountConv(conv, y);  // as the whole map: FLOPs are the network's, not the band's
+            return y;
+        }
+    }
+    return forward(x);
+}
+
+torch::Tensor ConvBnImpl::Apply(const torch::Tensor& x, torch::Tensor* acc, bool relu_out,
+                                const OnednnConv::Quantized* quantized) {
     if (folded_weight.defined() && !is_training()) {  // inference
         if (onednn) {
-            torch::Tensor y = onednn->Run(x, acc, relu_out);
+            torch::Tensor y = onednn->Run(x, acc, relu_out, quantized);
             if (y.defined()) {
                 CountConv(conv, y);
                 return y;
@@ -132,9 +146,15 @@ BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
     if (b->onednn && !is_training()) {
+        // int8: x measured and quantized once for a and the shortcut.
+        std::optional<OnednnConv::Quantized> q;
+        if (shortcut && shortcut->onednn && shortcut->onednn->int8() && a->onednn)
+            q = a->onednn->Quantize(x);
+        const OnednnConv::Quantized* shared = q ? &*q : nullptr;
         // The residual sum and ReLU inside b's kernel, written into a fresh skip tensor.
-        torch::Tensor skip = shortcut ? shortcut(x) : x.clone(torch::MemoryFormat::ChannelsLast);
-        return b->ForwardPlus(a(x), skip, /*relu_after=*/true);
+        torch::Tensor skip = shortcut ? shortcut->Apply(x, nullptr, shortcut->relu, shared)
+                                      : x.clone(torch::MemoryFormat::ChannelsLast);
+        return b->ForwardPlus(a->Apply(x, nullptr, a->relu, shared), skip, /*relu_after=*/true);
     }
     torch::Tensor skip = shortcut ? shortcut(x) : x;
     if (x.scalar_type() == torch::kBFloat16) return ReluInPlace(b(a(x)).add_(skip));  // inference
@@ -154,7 +174,8 @@ FpnImpl::FpnImpl(const std::vector<int>& in_channels, int out_channels) {
     smooth = register_module("smooth", ConvBn(out_channels, out_channels, 3, 1, true));
 }
 
-torch::Tensor FpnImpl::forward(const std::vector<torch::Tensor>& features) {
+torch::Tensor FpnImpl::forward(const std::vector<torch::Tensor>& features,
+                               const RowsRead& rows_read) {
     const int n = static_cast<int>(features.size());
     torch::Tensor top = laterals[n - 1]->as<ConvBnImpl>()->forward(features[n - 1]);
     for (int i = n - 2; i >= 0; --i) {
@@ -165,6 +186,7 @@ torch::Tensor FpnImpl::forward(const std::vector<torch::Tensor>& features) {
                      .mode(torch::kNearest));
         top = laterals[i]->as<ConvBnImpl>()->ForwardPlus(features[i], up, /*relu_after=*/false);
     }
+    if (rows_read) return smooth->ForwardRows(top, rows_read(top.size(2), top.size(3)));
     return smooth(top);
 }
 

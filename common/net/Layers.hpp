@@ -3,9 +3,11 @@
 // common/net and tools/train; DescriptorModel.hpp keeps torch out of everyone else's way.
 #include <torch/torch.h>
 
+#include <functional>
 #include <memory>
 #include <vector>
 
+#include "common/net/RowBand.hpp"
 #include "common/net/onednn/OnednnConv.hpp"
 
 namespace coral::net {
@@ -32,13 +34,18 @@ struct ConvBnImpl : torch::nn::Module {
     // Inference on oneDNN writes the sum into `acc` (which must be a fresh tensor of the
     // output's shape); elsewhere acc is left alone.
     torch::Tensor ForwardPlus(const torch::Tensor& x, torch::Tensor acc, bool relu_after);
+    // forward(x) where only sample b's rows rows[b] are read afterwards: inference on oneDNN
+    // computes those rows alone (OnednnConv::RunRows; the others zero), elsewhere all rows.
+    torch::Tensor ForwardRows(const torch::Tensor& x, const std::vector<RowBand>& rows);
     // Inference: the batch norm's running statistics folded into the convolution (w' = w g / s,
     // b' = beta - mean g / s with s = sqrt(var + eps)), one convolution with a bias instead of
     // two passes. Used in eval mode only; train(true) drops it (the statistics change again).
     void FoldBatchNorm();
     void train(bool on = true) override;
-    // forward (acc null) or ForwardPlus.
-    torch::Tensor Apply(const torch::Tensor& x, torch::Tensor* acc, bool relu_out);
+    // forward (acc null) or ForwardPlus; with `quantized`, x as another int8 convolution
+    // quantized it (OnednnConv::Quantize).
+    torch::Tensor Apply(const torch::Tensor& x, torch::Tensor* acc, bool relu_out,
+                        const OnednnConv::Quantized* quantized = nullptr);
     torch::nn::Conv2d conv{nullptr};
     torch::nn::BatchNorm2d bn{nullptr};
     bool relu;
@@ -84,9 +91,15 @@ torch::nn::Sequential MakeStage(int in, int out, int blocks, int stride);
 
 // Top-down FPN: lateral 1x1 convs, nearest upsampling + sum down to the finest input, one 3x3
 // smoothing conv. Inputs finest first.
+// The rows of an H x W output map that are read afterwards, per sample (the projection layer's,
+// TappedRows); an empty function: all of them.
+using RowsRead = std::function<std::vector<RowBand>(int64_t height, int64_t width)>;
+
 struct FpnImpl : torch::nn::Module {
     FpnImpl(const std::vector<int>& in_channels, int out_channels);
-    torch::Tensor forward(const std::vector<torch::Tensor>& features);
+    // With rows_read (inference): the smoothing convolution at those rows only (ForwardRows).
+    torch::Tensor forward(const std::vector<torch::Tensor>& features,
+                          const RowsRead& rows_read = {});
     torch::nn::ModuleList laterals;
     ConvBn smooth{nullptr};
 };

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "common/net/BenchInput.hpp"
@@ -149,6 +150,33 @@ TEST(Int8Conv, AnInfiniteInputRunsInBf16) {
     EXPECT_TRUE(torch::equal(got.isinf(), bf16.isinf()));
     EXPECT_TRUE(torch::equal(got.nan_to_num(0, 0, 0), bf16.nan_to_num(0, 0, 0)));
     EXPECT_EQ(int8.KernelFor(x).find("vnni"), std::string::npos);
+}
+
+// A residual block's first convolution and its shortcut read one quantized copy of their input:
+// the same output bits as each quantizing it itself.
+TEST(Int8Conv, AQuantizedInputServesEveryConvolutionOfIt) {
+    if (!Int8Runs()) GTEST_SKIP() << "this CPU has no AVX512-VNNI and AVX512-BF16";
+    c10::InferenceMode guard;
+    torch::manual_seed(21);
+    const torch::Tensor x = (torch::randn({2, 16, 20, 20}) * 3)
+                                .to(torch::kBFloat16)
+                                .contiguous(torch::MemoryFormat::ChannelsLast);
+    const net::OnednnConv a(torch::randn({24, 16, 3, 3}), torch::randn({24}), 2, 1, true, true);
+    const net::OnednnConv shortcut(torch::randn({24, 16, 1, 1}), torch::randn({24}), 2, 0, false,
+                                   true);
+    const std::optional<net::OnednnConv::Quantized> q = a.Quantize(x);
+    ASSERT_TRUE(q.has_value());
+    EXPECT_TRUE(q->range.is_signed);
+    for (const net::OnednnConv* conv : {&a, &shortcut}) {
+        const torch::Tensor own = conv->Run(x);
+        const torch::Tensor shared = conv->Run(x, nullptr, false, &*q);
+        ASSERT_TRUE(own.defined() && shared.defined());
+        EXPECT_TRUE(torch::equal(own, shared));
+    }
+    // Nothing to share where the convolution would not run x in int8.
+    EXPECT_FALSE(a.Quantize(x.to(torch::kFloat).contiguous(torch::MemoryFormat::ChannelsLast)));
+    EXPECT_FALSE(
+        net::OnednnConv(torch::randn({24, 16, 3, 3}), torch::randn({24}), 2, 1, true).Quantize(x));
 }
 
 // The lite network (rotation pooling on) at int8 against fp32, and which layers run in int8.

@@ -23,6 +23,7 @@
 #include "common/net/Precision.hpp"
 #include "common/net/SgemmRate.hpp"
 #include "tools/coral/Command.hpp"
+#include "tools/coral/FrameInput.hpp"
 #include "tools/coral/ModelProfile.hpp"
 
 namespace {
@@ -37,6 +38,9 @@ struct Options {
     std::string memory_format = "auto";   // auto (as DescriptorModel), nchw, nhwc
     std::string convolutions = "onednn";  // onednn (as DescriptorModel) or libtorch
     std::string agreement_dataset;
+    std::string input_dataset, input_run;
+    int input_frame = -1;
+    bool sampled_rows = true;
     bool profile = false;
     bool fold = true;
     bool bev_pyramid = true;
@@ -165,6 +169,33 @@ int Run(const Options& o) {
     const std::string convolutions =
         o.fold && net->streams.channels_last && o.convolutions == "onednn" ? "onednn" : "libtorch";
     net->bev_pyramid = o.bev_pyramid;
+    net->sampled_rows = o.sampled_rows;
+    // The timed input: random (the projection samples the whole image) or a dataset frame's.
+    coral::net::NetInput input, one;
+    if (o.input_dataset.empty()) {
+        one = coral::net::RandomInput(config.value(), 1, 1);
+        input = coral::net::RandomInput(config.value(), o.batch, 2);
+    } else {
+        auto frame = coral::tools::FrameInput(config.value(), o.input_dataset, o.input_run,
+                                              o.input_frame, o.batch);
+        if (!frame.ok()) {
+            std::cerr << "coral bench-model: --input-dataset: " << frame.status().ToString()
+                      << "\n";
+            return 2;
+        }
+        input = *frame;
+        one = {input.image.narrow(0, 0, 1), input.elevation.narrow(0, 0, 1),
+               input.grid.narrow(0, 0, 1), input.mask.narrow(0, 0, 1)};
+    }
+    // The share of the visual stream's output rows the projection reads (1: every row).
+    double rows_read = 1.0;
+    if (const coral::net::RowsRead rows = net->VisualRowsRead(input)) {
+        const int64_t height = config->image_height / 2;  // the FPN's output (stage 1)
+        double read = 0;
+        for (const auto& band : rows(height, config->image_width / 2))
+            read += static_cast<double>(band.end - band.begin) / height;
+        rows_read = read / o.batch;
+    }
     const double agreement = coral::net::PrecisionAgreement(*net);
     const coral::net::SgemmRate sgemm = coral::net::MeasureSgemm(at::get_num_threads());
     const int64_t params = coral::net::CountParameters(*net);
@@ -172,7 +203,6 @@ int Run(const Options& o) {
     double flops = 0;
     double first_ms = 0;  // the first pass at batch 1: oneDNN makes its primitives in it
     {
-        const coral::net::NetInput one = coral::net::RandomInput(config.value(), 1, 1);
         coral::net::FlopScope scope;
         const auto start = std::chrono::steady_clock::now();
         net->forward(one);
@@ -181,7 +211,6 @@ int Run(const Options& o) {
                 .count();
         flops = scope.flops();
     }
-    const coral::net::NetInput input = coral::net::RandomInput(config.value(), o.batch, 2);
     const coral::tools::Repeated timed =
         coral::tools::RepeatFor([&] { net->forward(input); }, o.seconds, /*warmups=*/2, o.idle_ms);
     const int iters = timed.runs;
@@ -199,6 +228,9 @@ int Run(const Options& o) {
                         {"batch", o.batch},
                         {"folded", o.fold},
                         {"bev_pyramid", o.bev_pyramid},
+                        {"input", o.input_dataset.empty() ? "random" : o.input_dataset},
+                        {"sampled_rows", o.sampled_rows},
+                        {"visual_rows_read", rows_read},
                         {"precision", o.precision},
                         {"channels_last", net->streams.channels_last},
                         {"convolutions", convolutions},
@@ -224,6 +256,10 @@ int Run(const Options& o) {
                   << (net->streams.channels_last ? " NHWC" : " NCHW")
                   << " streams, convolutions on " << convolutions << " (cosine to fp32 "
                   << agreement << ")\n"
+                  << "input:               "
+                  << (o.input_dataset.empty() ? "random" : "a frame of " + o.input_dataset)
+                  << ", the projection reads " << 100.0 * rows_read << "% of the visual map's rows"
+                  << (o.sampled_rows ? "" : " (the whole map computed: --no-sampled-rows)") << "\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
                   << "ms / descriptor:     " << ms << "\n"
@@ -295,6 +331,22 @@ coral::tools::Registration reg{
                         "(instead of timing)")
             ->check(CLI::ExistingDirectory)
             ->needs(model);
+        auto* input = sub->add_option(
+            "--input-dataset", opts->input_dataset,
+            "Time the network on a frame of this dataset (its observation built as the server "
+            "builds it, repeated --batch times) instead of random inputs, whose projection "
+            "samples the whole image");
+        input->check(CLI::ExistingDirectory);
+        sub->add_option("--input-run", opts->input_run,
+                        "With --input-dataset: the run (default: the first)")
+            ->needs(input);
+        sub->add_option("--input-frame", opts->input_frame,
+                        "With --input-dataset: the frame (default: the run's middle one)")
+            ->check(CLI::Range(0, 100000000))
+            ->needs(input);
+        sub->add_flag("--sampled-rows,!--no-sampled-rows", opts->sampled_rows,
+                      "The visual stream's last convolution only at the rows the projection "
+                      "reads, as the server does (default on; off: the whole map)");
         sub->add_option("--seconds", opts->seconds, "Minimum measuring time [s]")
             ->check(CLI::Range(0.0, 600.0))
             ->capture_default_str();

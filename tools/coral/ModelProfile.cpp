@@ -38,8 +38,10 @@ std::vector<StageTime> ProfileStages(net::CoralVladImpl& net, const net::NetInpu
         // In the streams' format (Features casts the image on entry; Project takes the output as
         // is).
         const torch::Tensor image = net.ToStream(in.image);
-        visual = net.visual->forward(image);
-        out.push_back({"visual stream", TimeMs([&] { net.visual->forward(image); }, seconds)});
+        const net::RowsRead rows_read = net.VisualRowsRead(in);  // as Features
+        visual = net.visual->forward(image, rows_read);
+        out.push_back(
+            {"visual stream", TimeMs([&] { net.visual->forward(image, rows_read); }, seconds)});
     }
     if (net.visual && net.structural) {
         if (net.UsesBevPyramid(visual, in))  // the projection with the fused groups' pooling

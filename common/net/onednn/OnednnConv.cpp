@@ -1,10 +1,10 @@
 #include "common/net/onednn/OnednnConv.hpp"
 
-#include "common/net/onednn/Int8Range.hpp"
 #include "common/net/onednn/OnednnEngine.hpp"
 
 #include <ATen/Parallel.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <dnnl.hpp>
@@ -64,9 +64,16 @@ bool OnednnConv::Accepts(const torch::Tensor& x) const {
 }
 
 std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor& x, int post,
-                                                            const Int8Range* int8) const {
+                                                            const Int8Range* int8,
+                                                            RowPads pads) const {
     const int quant = int8 ? 1 + 2 * (int8->exponent + 1024) + (int8->is_signed ? 1 : 0) : 0;
-    const Key key{x.size(0), x.size(2), x.size(3), static_cast<int>(x.scalar_type()), post, quant};
+    const Key key{x.size(0),
+                  x.size(2),
+                  x.size(3),
+                  static_cast<int>(x.scalar_type()),
+                  post,
+                  quant,
+                  pads.top * 1024 + pads.bottom};
     std::lock_guard<std::mutex> lock(mutex_);
     if (auto it = plans_.find(key); it != plans_.end()) return it->second;
     std::shared_ptr<Plan> plan;
@@ -76,7 +83,7 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
         const dt type = DataType(x.scalar_type());
         const int64_t n = x.size(0), out = weight_.size(0);
         const int64_t kh = weight_.size(2), kw = weight_.size(3);
-        const int64_t ho = (x.size(2) + 2 * padding_ - kh) / stride_ + 1;
+        const int64_t ho = (x.size(2) + pads.top + pads.bottom - kh) / stride_ + 1;
         const int64_t wo = (x.size(3) + 2 * padding_ - kw) / stride_ + 1;
         const dnnl::memory::dims src_dims{n, x.size(1), x.size(2), x.size(3)};
         const dnnl::memory::desc src(src_dims, type, tag::nhwc);
@@ -103,7 +110,7 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
         const dnnl::convolution_forward::desc desc(
             dnnl::prop_kind::forward_inference, dnnl::algorithm::convolution_direct,
             int8 ? quantized : src, weights_any, bias_desc, dst, {stride_, stride_},
-            {padding_, padding_}, {padding_, padding_});
+            {pads.top, padding_}, {pads.bottom, padding_});
         const dnnl::convolution_forward::primitive_desc pd(desc, attr, OnednnEngine());
         const std::string kernel = pd.impl_info_str();
         // oneDNN's reference kernels are far slower than libtorch's own paths.
@@ -162,24 +169,31 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
     return plan;
 }
 
-std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanForInput(const torch::Tensor& x,
-                                                                 int post) const {
+std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanForInput(const torch::Tensor& x, int post,
+                                                                 RowPads pads) const {
     if (int8_ && x.scalar_type() == torch::kBFloat16) {
         const Int8Range range = Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()),
                                               static_cast<size_t>(x.numel()));
         // An input with an infinity or NaN, or of a step beyond the usable ones (or a shape
         // without an int8 kernel) runs in bf16.
         if (range.usable)
-            if (std::shared_ptr<const Plan> plan = PlanFor(x, post, &range)) return plan;
+            if (std::shared_ptr<const Plan> plan = PlanFor(x, post, &range, pads)) return plan;
     }
-    return PlanFor(x, post, nullptr);
+    return PlanFor(x, post, nullptr, pads);
 }
 
 torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
-                              bool relu_after_sum) const {
+                              bool relu_after_sum, const Quantized* quantized) const {
     if (!Accepts(x)) return {};
     const int post = accumulate ? (relu_after_sum ? kSumRelu : kSum) : kPlain;
-    const std::shared_ptr<const Plan> plan = PlanForInput(x, post);
+    std::shared_ptr<const Plan> plan;
+    if (quantized && int8_ && x.scalar_type() == torch::kBFloat16)
+        plan = PlanFor(x, post, &quantized->range, FullPads());
+    if (!plan || !plan->quantize ||
+        static_cast<size_t>(quantized->data.numel()) < plan->quantized.get_size()) {
+        quantized = nullptr;
+        plan = PlanForInput(x, post, FullPads());
+    }
     if (!plan) return {};
     torch::Tensor out;
     if (accumulate) {
@@ -192,31 +206,89 @@ torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
         out = torch::empty(plan->out_shape,
                            x.options().memory_format(torch::MemoryFormat::ChannelsLast));
     }
-    at::internal::lazy_init_num_threads();  // oneDNN's OpenMP threads as libtorch's count
+    Execute(*plan, x, out, quantized);
+    return out;
+}
+
+std::optional<OnednnConv::Quantized> OnednnConv::Quantize(const torch::Tensor& x) const {
+    if (!int8_ || !Accepts(x) || x.scalar_type() != torch::kBFloat16) return std::nullopt;
+    Quantized q;
+    q.range =
+        Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()), static_cast<size_t>(x.numel()));
+    if (!q.range.usable) return std::nullopt;
+    const std::shared_ptr<const Plan> plan = PlanFor(x, kPlain, &q.range, FullPads());
+    if (!plan || !plan->quantize) return std::nullopt;
+    q.data = torch::empty({static_cast<int64_t>(plan->quantized.get_size())},
+                          x.options().dtype(torch::kUInt8));
+    at::internal::lazy_init_num_threads();
     dnnl::stream& s = OnednnThreadStream();
     dnnl::memory src(plan->src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
-    if (plan->quantize) {
-        dnnl::memory quantized(plan->quantized, OnednnEngine(),
-                               OnednnThreadQuantized(plan->quantized.get_size()));
-        plan->quantize.execute(s, src, quantized);
+    dnnl::memory to(plan->quantized, OnednnEngine(), q.data.data_ptr());
+    plan->quantize.execute(s, src, to);
+    s.wait();
+    return q;
+}
+
+torch::Tensor OnednnConv::RunRows(const torch::Tensor& x, const std::vector<RowBand>& rows) const {
+    const int64_t kh = weight_.size(2);
+    if (!Accepts(x) || stride_ != 1 || kh != 2 * padding_ + 1 ||
+        static_cast<int64_t>(rows.size()) != x.size(0))
+        return {};
+    const int64_t height = x.size(2);
+    // The output has the input's size (stride 1, "same" padding).
+    torch::Tensor out = torch::empty({x.size(0), weight_.size(0), height, x.size(3)},
+                                     x.options().memory_format(torch::MemoryFormat::ChannelsLast));
+    for (int64_t b = 0; b < x.size(0); ++b) {
+        const RowBand& band = rows[static_cast<size_t>(b)];
+        const int64_t r0 = std::clamp<int64_t>(band.begin / kRowAlign * kRowAlign, 0, height);
+        const int64_t r1 = std::clamp<int64_t>(
+            (std::max(band.end, band.begin) + kRowAlign - 1) / kRowAlign * kRowAlign, r0, height);
+        torch::Tensor sample = out.narrow(0, b, 1);
+        sample.narrow(2, 0, r0).zero_();
+        sample.narrow(2, r1, height - r1).zero_();
+        if (r0 == r1) continue;
+        // The input rows the band reads; the map's own padding only at its edges.
+        const int64_t in0 = std::max<int64_t>(0, r0 - padding_);
+        const int64_t in1 = std::min<int64_t>(height, r1 + padding_);
+        const RowPads pads{in0 - (r0 - padding_), (r1 + padding_) - in1};
+        const torch::Tensor input = x.narrow(0, b, 1).narrow(2, in0, in1 - in0);
+        if (in1 - in0 + pads.top + pads.bottom < kh) return {};
+        const std::shared_ptr<const Plan> plan = PlanForInput(input, kPlain, pads);
+        if (!plan) return {};
+        // Rows of one sample of an NHWC map are contiguous: the band is a pointer and a shape.
+        Execute(*plan, input, sample.narrow(2, r0, r1 - r0));
+    }
+    return out;
+}
+
+void OnednnConv::Execute(const Plan& plan, const torch::Tensor& x, const torch::Tensor& out,
+                         const Quantized* quantized) const {
+    at::internal::lazy_init_num_threads();  // oneDNN's OpenMP threads as libtorch's count
+    dnnl::stream& s = OnednnThreadStream();
+    dnnl::memory src(plan.src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
+    if (quantized) {  // the same bytes as the plan's reorder would write (its step, its layout)
+        src = dnnl::memory(plan.quantized, OnednnEngine(), quantized->data.data_ptr());
+    } else if (plan.quantize) {
+        dnnl::memory quantized(plan.quantized, OnednnEngine(),
+                               OnednnThreadQuantized(plan.quantized.get_size()));
+        plan.quantize.execute(s, src, quantized);
         src = quantized;
     }
-    dnnl::memory dst(plan->dst, OnednnEngine(), out.data_ptr());
+    dnnl::memory dst(plan.dst, OnednnEngine(), out.data_ptr());
     std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src},
-                                               {DNNL_ARG_WEIGHTS, plan->weights},
-                                               {DNNL_ARG_BIAS, plan->bias},
+                                               {DNNL_ARG_WEIGHTS, plan.weights},
+                                               {DNNL_ARG_BIAS, plan.bias},
                                                {DNNL_ARG_DST, dst}};
-    if (const size_t bytes = plan->scratchpad.get_size(); bytes > 0)
+    if (const size_t bytes = plan.scratchpad.get_size(); bytes > 0)
         args.emplace(DNNL_ARG_SCRATCHPAD,
-                     dnnl::memory(plan->scratchpad, OnednnEngine(), OnednnThreadScratch(bytes)));
-    plan->conv.execute(s, args);
+                     dnnl::memory(plan.scratchpad, OnednnEngine(), OnednnThreadScratch(bytes)));
+    plan.conv.execute(s, args);
     s.wait();
-    return out;
 }
 
 std::string OnednnConv::KernelFor(const torch::Tensor& x) const {
     if (!Accepts(x)) return "";
-    const std::shared_ptr<const Plan> plan = PlanForInput(x, kPlain);
+    const std::shared_ptr<const Plan> plan = PlanForInput(x, kPlain, FullPads());
     return plan ? plan->kernel : "";
 }
 

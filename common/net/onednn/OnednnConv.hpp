@@ -15,16 +15,24 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
 
-namespace coral::net {
+#include "common/net/RowBand.hpp"
+#include "common/net/onednn/Int8Range.hpp"
 
-struct Int8Range;
+namespace coral::net {
 
 class OnednnConv {
   public:
+    // An int8 input measured and quantized once for every int8 convolution that reads it (a
+    // residual block's first convolution and its shortcut): u8 / s8 NHWC at the input's step.
+    struct Quantized {
+        Int8Range range;
+        torch::Tensor data;  // the quantized bytes
+    };
     // weight [O, I, kh, kw] and bias [O] in fp32 (a batch norm's fold); square stride/padding.
     OnednnConv(const torch::Tensor& weight, const torch::Tensor& bias, int64_t stride,
                int64_t padding, bool relu, bool int8 = false);
@@ -40,8 +48,21 @@ class OnednnConv {
     // accumulate, then the ReLU if relu_after_sum (as a ResNet block ends) whatever the
     // constructor's relu says. Undefined when x or accumulate does not fit or oneDNN has no
     // kernel for this shape: the caller falls back to libtorch.
+    // With `quantized` (Quantize(x) of a convolution of the same input x): x is not measured
+    // and quantized again.
     torch::Tensor Run(const torch::Tensor& x, torch::Tensor* accumulate = nullptr,
-                      bool relu_after_sum = false) const;
+                      bool relu_after_sum = false, const Quantized* quantized = nullptr) const;
+    // Run for some output rows only: sample b's rows [rows[b].begin, rows[b].end) (widened to
+    // multiples of kRowAlign, so that a few shapes serve every band), the sample's other rows
+    // zero. Each band is one convolution over the input rows it reads, padded only where the
+    // map ends: the rows it computes are those Run computes. For a stride-1 convolution whose
+    // output a sampler reads at a few rows (the visual stream's last convolution, CoralVlad.cpp).
+    // Undefined where Run would be, or for a stride other than 1 or rows of another batch size.
+    torch::Tensor RunRows(const torch::Tensor& x, const std::vector<RowBand>& rows) const;
+    static constexpr int64_t kRowAlign = 8;
+
+    // x quantized as Run would quantize it; nothing when Run would not run x in int8.
+    std::optional<Quantized> Quantize(const torch::Tensor& x) const;
 
     // The kernel oneDNN chose for x (for tests and bench output), "" when none.
     std::string KernelFor(const torch::Tensor& x) const;
@@ -50,12 +71,23 @@ class OnednnConv {
   private:
     struct Plan;
     enum Post { kPlain, kSum, kSumRelu };  // the post-ops
-    // N, H, W, dtype, Post, and for int8 inputs 1 + 2 x (exponent + 1024) + signed (0: none).
-    using Key = std::tuple<int64_t, int64_t, int64_t, int, int, int>;
-    std::shared_ptr<const Plan> PlanFor(const torch::Tensor& x, int post,
-                                        const Int8Range* int8) const;
+    // The padding of the map's top and bottom rows (a row band's are 0 where it does not end
+    // at the map's edge).
+    struct RowPads {
+        int64_t top, bottom;
+    };
+    // N, H, W, dtype, Post, for int8 inputs 1 + 2 x (exponent + 1024) + signed (0: none), and
+    // the row pads as top x 1024 + bottom.
+    using Key = std::tuple<int64_t, int64_t, int64_t, int, int, int, int64_t>;
+    std::shared_ptr<const Plan> PlanFor(const torch::Tensor& x, int post, const Int8Range* int8,
+                                        RowPads pads) const;
     // The plan for x: int8 at x's own step when made with int8 and x is bf16 and finite.
-    std::shared_ptr<const Plan> PlanForInput(const torch::Tensor& x, int post) const;
+    std::shared_ptr<const Plan> PlanForInput(const torch::Tensor& x, int post, RowPads pads) const;
+    RowPads FullPads() const { return {padding_, padding_}; }
+    // Runs a plan on input x (its plan's shape) into out (the plan's output shape, NHWC).
+    // With `quantized`, the plan's quantized input is read from it.
+    void Execute(const Plan& plan, const torch::Tensor& x, const torch::Tensor& out,
+                 const Quantized* quantized = nullptr) const;
 
     torch::Tensor weight_, bias_;  // fp32; [O, I, kh, kw] laid out OHWI (channels_last) / [O]
     int64_t stride_, padding_;
