@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <memory>
 
 #include <ATen/Parallel.h>
@@ -38,16 +39,14 @@ struct Turn {
 
 // The first level of the map turned by q quarter turns: the mean of each 2 x 2 block of the
 // turned map, its cells added row by row as avg_pool2d adds them, for the features (n values a
-// cell; a cell not sampled reads `zeros`) and for the mask. full, sampled, mask: the R x K map
-// before the turn.
-__attribute__((noinline)) CORAL_CPU_CLONES void FirstLevel(const float* full,
-                                                           const uint8_t* sampled,
-                                                           const float* zeros, const float* mask,
-                                                           int64_t rows, int64_t cols, int64_t n,
-                                                           int q, float* sum, float* weight) {
+// cell; a cell not sampled reads `zeros`) and for the mask, block rows [first, last). full,
+// sampled, mask: the R x K map before the turn.
+__attribute__((noinline)) CORAL_CPU_CLONES void FirstLevel(
+    const float* full, const uint8_t* sampled, const float* zeros, const float* mask, int64_t rows,
+    int64_t cols, int64_t n, int q, int64_t first, int64_t last, float* sum, float* weight) {
     const Turn turn{q, rows, cols};
-    const int64_t half_rows = (q % 2 ? cols : rows) / 2, half_cols = (q % 2 ? rows : cols) / 2;
-    for (int64_t i = 0; i < half_rows; ++i)
+    const int64_t half_cols = (q % 2 ? rows : cols) / 2;
+    for (int64_t i = first; i < last; ++i)
         for (int64_t j = 0; j < half_cols; ++j) {
             const float* p[4];
             float m[4];
@@ -70,10 +69,10 @@ __attribute__((noinline)) CORAL_CPU_CLONES void FirstLevel(const float* full,
 }
 
 // The next level: the mean of each 2 x 2 block of a rows x cols map of n values a cell, added as
-// FirstLevel adds them.
-__attribute__((noinline)) CORAL_CPU_CLONES void NextLevel(const float* in, int64_t rows,
-                                                          int64_t cols, int64_t n, float* out) {
-    for (int64_t i = 0; i < rows / 2; ++i)
+// FirstLevel adds them, block rows [first, last).
+__attribute__((noinline)) CORAL_CPU_CLONES void NextLevel(const float* in, int64_t cols, int64_t n,
+                                                          int64_t first, int64_t last, float* out) {
+    for (int64_t i = first; i < last; ++i)
         for (int64_t j = 0; j < cols / 2; ++j) {
             const float* __restrict a = in + ((2 * i) * cols + 2 * j) * n;
             const float* __restrict b = a + n;
@@ -138,9 +137,13 @@ BevPyramid::BevPyramid(const torch::Tensor& visual, const torch::Tensor& grid,
             torch::TensorOptions(dtype).memory_format(torch::MemoryFormat::ChannelsLast)));
     }
     const std::vector<float> zeros(channels, 0.f);  // the cells without taps
-    // Samples side by side on libtorch's intra-op threads (build-map's batches), each chunk with
-    // its own buffers.
-    at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
+    // One sample's pyramid with its own buffers. `parallel(n, grain, fn)` runs fn(begin, end)
+    // over [0, n): serially where samples run side by side, else on libtorch's threads in
+    // chunks of at least `grain` (batch 1 on two threads; the gather is most of the time).
+    using Range = std::function<void(int64_t, int64_t)>;
+    using Parallel = std::function<void(int64_t, int64_t, const Range&)>;
+    constexpr int64_t kGrainValues = 1 << 14;  // a chunk's values: a thread's start is ~5 us
+    auto one_sample = [&](int64_t b, const Parallel& parallel) {
         // Not zeroed: GatherCells writes every cell it samples, the rest read `zeros`.
         std::unique_ptr<float[]> full(new float[cells * channels]);
         std::vector<uint8_t> sampled(cells);
@@ -150,38 +153,59 @@ BevPyramid::BevPyramid(const torch::Tensor& visual, const torch::Tensor& grid,
             sum[l].reset(new float[(cells >> (2 * l)) * channels]);
             weight[l].reset(new float[cells >> (2 * l)]);
         }
-        for (int64_t b = begin; b < end; ++b) {
-            GatherCells(in.Features(b), in.height, in.width, channels, in.Grid(b), in.Mask(b), 0,
-                        cells, full.get(), sampled.data());
-            const float* mask_b = in.Mask(b);
-            for (int t = 0; t < turns; ++t) {
-                const Turn turn{t * step, rows, cols};
-                const int64_t turned_rows = turn.q % 2 ? cols : rows;
-                const int64_t turned_cols = turn.q % 2 ? rows : cols;
-                for (int l = 1; l <= depth; ++l) {
-                    const int64_t r = rows >> l, c = cols >> l;
-                    if (l == 1) {
-                        FirstLevel(full.get(), sampled.data(), zeros.data(), mask_b, rows, cols,
-                                   channels, turn.q, sum[1].get(), weight[1].get());
-                    } else {  // from this copy's level before
-                        const int64_t pr = turned_rows >> (l - 1), pc = turned_cols >> (l - 1);
-                        NextLevel(sum[l - 1].get(), pr, pc, channels, sum[l].get());
-                        NextLevel(weight[l - 1].get(), pr, pc, 1, weight[l].get());
-                    }
-                    // Copy t of sample b: [C, r, c] with NHWC strides, r * c * C values.
-                    const int64_t at = (t * batch + b) * r * c * channels;
-                    if (dtype == torch::kFloat)
-                        WriteMaskedFloat(sum[l].get(), weight[l].get(), r * c, channels,
-                                         levels_[l - 1].data_ptr<float>() + at);
-                    else
-                        WriteMaskedBf16(
-                            sum[l].get(), weight[l].get(), r * c, channels,
-                            reinterpret_cast<uint16_t*>(levels_[l - 1].data_ptr<at::BFloat16>()) +
-                                at);
-                }
+        parallel(cells, std::max<int64_t>(1, kGrainValues / (4 * channels)),
+                 [&](int64_t begin, int64_t end) {
+                     GatherCells(in.Features(b), in.height, in.width, channels, in.Grid(b),
+                                 in.Mask(b), begin, end, full.get(), sampled.data());
+                 });
+        const float* mask_b = in.Mask(b);
+        for (int t = 0; t < turns; ++t) {
+            const Turn turn{t * step, rows, cols};
+            const int64_t turned_cols = turn.q % 2 ? rows : cols;
+            for (int l = 1; l <= depth; ++l) {
+                const int64_t r = rows >> l, c = cols >> l;
+                // Copy t of sample b: [C, r, c] with NHWC strides, r * c * C values.
+                const int64_t at = (t * batch + b) * r * c * channels;
+                parallel(
+                    r, std::max<int64_t>(1, kGrainValues / (c * channels)),
+                    [&](int64_t first, int64_t last) {
+                        if (l == 1) {
+                            FirstLevel(full.get(), sampled.data(), zeros.data(), mask_b, rows, cols,
+                                       channels, turn.q, first, last, sum[1].get(),
+                                       weight[1].get());
+                        } else {  // from this copy's level before
+                            const int64_t pc = turned_cols >> (l - 1);
+                            NextLevel(sum[l - 1].get(), pc, channels, first, last, sum[l].get());
+                            NextLevel(weight[l - 1].get(), pc, 1, first, last, weight[l].get());
+                        }
+                        const int64_t offset = first * c;  // the cells of these rows
+                        if (dtype == torch::kFloat)
+                            WriteMaskedFloat(
+                                sum[l].get() + offset * channels, weight[l].get() + offset,
+                                (last - first) * c, channels,
+                                levels_[l - 1].data_ptr<float>() + at + offset * channels);
+                        else
+                            WriteMaskedBf16(sum[l].get() + offset * channels,
+                                            weight[l].get() + offset, (last - first) * c, channels,
+                                            reinterpret_cast<uint16_t*>(
+                                                levels_[l - 1].data_ptr<at::BFloat16>()) +
+                                                at + offset * channels);
+                    });
             }
         }
-    });
+    };
+    if (batch >= at::get_num_threads()) {
+        // Samples side by side on libtorch's intra-op threads (build-map's batches).
+        at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
+            for (int64_t b = begin; b < end; ++b)
+                one_sample(b, [](int64_t n, int64_t, const Range& fn) { fn(0, n); });
+        });
+    } else {
+        for (int64_t b = 0; b < batch; ++b)
+            one_sample(b, [](int64_t n, int64_t grain, const Range& fn) {
+                at::parallel_for(0, n, grain, fn);
+            });
+    }
 }
 
 torch::Tensor BevPyramid::At(int64_t rows, int64_t cols) const {

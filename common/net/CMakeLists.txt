@@ -9,3 +9,9 @@ endif()
 coral_add_library(coral_net SOURCES ${CORAL_NET_SOURCES}
                   PUBLIC_DEPS ${CORAL_NET_DEPS} ${TORCH_LIBRARIES} opencv_core opencv_imgproc
                   PRIVATE_DEPS yaml-cpp DNNL::dnnl)
+# at::parallel_for is a header template: its `#pragma omp parallel` runs on libtorch's OpenMP
+# threads only where the calling code is compiled with OpenMP; without it every chunk runs on the
+# calling thread (BevGather, BevPyramid and Int8Range did so until session 26). libgomp, as
+# libtorch and oneDNN use it.
+find_package(OpenMP REQUIRED)
+target_link_libraries(coral_net PRIVATE OpenMP::OpenMP_CXX)

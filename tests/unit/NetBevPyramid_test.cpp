@@ -4,6 +4,8 @@
 // descriptors from the whole network either way.
 #include <gtest/gtest.h>
 
+#include <ATen/Parallel.h>
+
 #include "common/net/BenchInput.hpp"
 #include "common/net/BevGather.hpp"
 #include "common/net/BevPyramid.hpp"
@@ -18,15 +20,18 @@ struct Inputs {
     torch::Tensor visual, grid, mask;
 };
 
-// Two samples on a 32 x 32 grid: some cells outside the image, some not finite, a third masked.
-Inputs RandomInputs(uint64_t seed) {
+// Samples on a 32 x 32 grid: some cells outside the image, some not finite, a third masked.
+// Two samples of five channels by default; one sample of many channels is split across
+// libtorch's threads (the server's batch 1).
+Inputs RandomInputs(uint64_t seed, int64_t batch = 2, int64_t channels = 5) {
     torch::manual_seed(seed);
     Inputs in;
-    in.visual = torch::randn({2, 5, 12, 10}).contiguous(torch::MemoryFormat::ChannelsLast);
-    in.grid = torch::rand({2, 32, 32, 2}) * 2.4 - 1.2;
+    in.visual =
+        torch::randn({batch, channels, 12, 10}).contiguous(torch::MemoryFormat::ChannelsLast);
+    in.grid = torch::rand({batch, 32, 32, 2}) * 2.4 - 1.2;
     in.grid[0][3][4][0] = std::numeric_limits<float>::quiet_NaN();
-    in.grid[1][7][1][1] = std::numeric_limits<float>::infinity();
-    in.mask = (torch::rand({2, 1, 32, 32}) < 0.67).to(torch::kFloat);
+    in.grid[batch - 1][7][1][1] = std::numeric_limits<float>::infinity();
+    in.mask = (torch::rand({batch, 1, 32, 32}) < 0.67).to(torch::kFloat);
     return in;
 }
 
@@ -45,11 +50,7 @@ torch::Tensor Generic(const Inputs& in, int turns, int64_t size, torch::ScalarTy
     return level.to(dtype).contiguous(torch::MemoryFormat::ChannelsLast);
 }
 
-class BevPyramidTest : public ::testing::TestWithParam<std::tuple<int, torch::ScalarType>> {};
-
-TEST_P(BevPyramidTest, SameBitsAsTheTensorOperationsAtEveryLevel) {
-    const auto [turns, dtype] = GetParam();
-    const Inputs in = RandomInputs(3);
+void ExpectSameBitsAsTheTensorOperations(const Inputs& in, int turns, torch::ScalarType dtype) {
     torch::NoGradGuard guard;
     const net::BevPyramid pyramid(in.visual, in.grid, in.mask, turns, 4, dtype);
     for (int64_t n : {16, 8, 4, 2}) {
@@ -64,6 +65,18 @@ TEST_P(BevPyramidTest, SameBitsAsTheTensorOperationsAtEveryLevel) {
     }
     EXPECT_FALSE(pyramid.At(32, 32).defined());  // the full grid is not a level
     EXPECT_FALSE(pyramid.At(1, 1).defined());    // below the depth asked for
+}
+
+class BevPyramidTest : public ::testing::TestWithParam<std::tuple<int, torch::ScalarType>> {};
+
+TEST_P(BevPyramidTest, SameBitsAsTheTensorOperationsAtEveryLevel) {
+    const auto [turns, dtype] = GetParam();
+    ExpectSameBitsAsTheTensorOperations(RandomInputs(3), turns, dtype);
+    // One sample on two threads: its gather and levels split between them.
+    const int threads = at::get_num_threads();
+    at::set_num_threads(2);
+    ExpectSameBitsAsTheTensorOperations(RandomInputs(5, 1, 128), turns, dtype);
+    at::set_num_threads(threads);
 }
 
 INSTANTIATE_TEST_SUITE_P(TurnsAndTypes, BevPyramidTest,

@@ -215,6 +215,7 @@ int Run(const Options& o) {
         coral::tools::RepeatFor([&] { net->forward(input); }, o.seconds, /*warmups=*/2, o.idle_ms);
     const int iters = timed.runs;
     const double ms = timed.ms / o.batch;
+    const double median_ms = timed.median_ms / o.batch, p10_ms = timed.p10_ms / o.batch;
     if (!o.trace.empty()) {  // libtorch's per-op profile of 20 passes (chrome://tracing)
         torch::autograd::profiler::RecordProfile profile(o.trace);
         for (int i = 0; i < 20; ++i) net->forward(input);
@@ -239,6 +240,8 @@ int Run(const Options& o) {
                         {"parameters", params},
                         {"gflops_per_descriptor", flops / 1e9},
                         {"ms_per_descriptor", ms},
+                        {"median_ms_per_descriptor", median_ms},
+                        {"p10_ms_per_descriptor", p10_ms},
                         {"first_pass_ms", first_ms},
                         {"gflops_per_s", flops / 1e9 / (ms / 1000.0)},
                         {"iterations", iters},
@@ -262,7 +265,8 @@ int Run(const Options& o) {
                   << (o.sampled_rows ? "" : " (the whole map computed: --no-sampled-rows)") << "\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
-                  << "ms / descriptor:     " << ms << "\n"
+                  << "ms / descriptor:     " << ms << " (mean; median pass " << median_ms
+                  << ", fastest tenth " << p10_ms << ")\n"
                   << "first pass (batch 1): " << first_ms << " ms\n"
                   << "GFLOP/s:             " << flops / 1e9 / (ms / 1000.0) << " ("
                   << flops / 1e9 / (ms / 1000.0) / sgemm.gflops << " of SGEMM)\n"

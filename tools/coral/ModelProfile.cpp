@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <thread>
+#include <vector>
 
 namespace coral::tools {
 
@@ -12,6 +13,7 @@ Repeated RepeatFor(const std::function<void()>& fn, double seconds, int warmups,
     Repeated r;
     const auto begin = Clock::now();
     double timed = 0.0;  // seconds inside fn; with idle runs, `seconds` counts the sleeps too
+    std::vector<double> each;
     auto elapsed = [&] {
         return idle_ms > 0 ? std::chrono::duration<double>(Clock::now() - begin).count() : timed;
     };
@@ -20,10 +22,15 @@ Repeated RepeatFor(const std::function<void()>& fn, double seconds, int warmups,
             std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(idle_ms));
         const auto start = Clock::now();
         fn();
-        timed += std::chrono::duration<double>(Clock::now() - start).count();
+        const double run = std::chrono::duration<double>(Clock::now() - start).count();
+        timed += run;
+        each.push_back(1000.0 * run);
         ++r.runs;
     }
     r.ms = 1000.0 * timed / r.runs;
+    std::sort(each.begin(), each.end());
+    r.median_ms = each[each.size() / 2];
+    r.p10_ms = each[each.size() / 10];
     return r;
 }
 

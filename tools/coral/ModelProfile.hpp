@@ -13,7 +13,10 @@ namespace coral::tools {
 // idle_ms > 0 the thread sleeps that long before each run (not timed): a pass after an idle core,
 // as the server's worker makes one between a robot's queries.
 struct Repeated {
-    double ms = 0.0;  // per run
+    double ms = 0.0;  // per run (the mean)
+    // The median and the fastest tenth of the runs: on a shared machine a neighbour's burst
+    // lengthens some runs, which moves the mean more than the median.
+    double median_ms = 0.0, p10_ms = 0.0;
     int runs = 0;
 };
 Repeated RepeatFor(const std::function<void()>& fn, double seconds, int warmups = 1,
