@@ -288,6 +288,39 @@ TEST_F(MapEvalCommands, ScanContextNeedsNoModel) {
     EXPECT_GT(j["num_queries"].get<int>(), 0);
 }
 
+// bench-model on a dataset frame, built as the server builds it: a camera's projection reads a
+// band of the visual map's rows, where a random input's reads them all.
+TEST_F(MapEvalCommands, BenchModelTimesADatasetFrame) {
+    const auto json_of = [](const Output& out) {
+        const size_t at = out.text.find('{');  // after any warning on stderr
+        return nlohmann::json::parse(out.text.substr(at == std::string::npos ? 0 : at));
+    };
+    Output out = RunCoral("bench-model --preset lite --seconds 0 --json --input-dataset " +
+                          Dataset() + " --input-frame 10");
+    ASSERT_EQ(out.rc, 0) << out.text;
+    nlohmann::json j = json_of(out);
+    EXPECT_EQ(j["input"], Dataset());
+    EXPECT_TRUE(j["sampled_rows"].get<bool>());
+    EXPECT_GT(j["visual_rows_read"].get<double>(), 0.0);
+    EXPECT_LT(j["visual_rows_read"].get<double>(), 1.0);
+    EXPECT_GT(j["median_ms_per_descriptor"].get<double>(), 0.0);
+    out = RunCoral("bench-model --preset lite --seconds 0 --json");
+    ASSERT_EQ(out.rc, 0) << out.text;
+    j = json_of(out);
+    EXPECT_EQ(j["input"], "random");
+    EXPECT_EQ(j["visual_rows_read"].get<double>(), 1.0);
+    out = RunCoral("bench-model --preset lite --input-dataset " + Dataset() + " --input-run 77");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("'77'"), std::string::npos) << out.text;
+    out = RunCoral("bench-model --preset lite --input-dataset " + Dataset() +
+                   " --input-frame 100000");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("frame 100000"), std::string::npos) << out.text;
+    out = RunCoral("bench-model --preset lite --input-run 00");
+    EXPECT_NE(out.rc, 0);
+    EXPECT_NE(out.text.find("--input-dataset"), std::string::npos) << out.text;
+}
+
 TEST_F(MapEvalCommands, BadOptionsFailClearly) {
     Output out = RunCoral("eval --descriptor ele-only --model " + Model() + " --dataset " +
                           Dataset() + " --json " + File("x.json"));
