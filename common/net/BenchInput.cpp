@@ -13,4 +13,12 @@ NetInput RandomInput(const NetConfig& c, int64_t batch, uint64_t seed) {
     return in;
 }
 
+NetInput CameraBandInput(const NetConfig& c, int64_t batch, uint64_t seed, float y_top) {
+    NetInput in = RandomInput(c, batch, seed);
+    torch::Generator gen = at::detail::createCPUGenerator(seed + 1);
+    in.grid.select(3, 1).copy_(
+        torch::rand({batch, c.elevation_rows, c.elevation_cols}, gen) * (1.f - y_top) + y_top);
+    return in;
+}
+
 }  // namespace coral::net

@@ -195,8 +195,11 @@ TEST(Int8Network, DescriptorsFollowFp32) {
     // The layers on the raw signals stay bf16: the visual stem and the structural stream's first
     // group; every other convolution runs in int8.
     EXPECT_FALSE(model->visual->stem->onednn->int8());
-    for (const auto& m : model->structural->groups[0]->modules(/*include_self=*/false))
-        if (auto* cb = dynamic_cast<net::ConvBnImpl*>(m.get())) EXPECT_FALSE(cb->onednn->int8());
+    for (const auto& m : model->structural->groups[0]->modules(/*include_self=*/false)) {
+        if (auto* cb = dynamic_cast<net::ConvBnImpl*>(m.get())) {
+            EXPECT_FALSE(cb->onednn->int8());
+        }
+    }
     int int8_convs = 0, convs = 0;
     for (const auto& m : model->modules())
         if (auto* cb = dynamic_cast<net::ConvBnImpl*>(m.get())) {

@@ -150,6 +150,22 @@ TEST(TappedRows, CoverEveryRowTheGatherReads) {
     EXPECT_THROW(net::TappedRows(grid, mask.narrow(0, 0, 2), height, width), c10::Error);
 }
 
+// The warm-up's camera inputs (TorchDescriptorModel): cells below row y_top only.
+TEST(SampledRows, CameraBandInputsReadTheImageBelowTheirTop) {
+    auto config = NetPreset("lite");
+    ASSERT_TRUE(config.ok());
+    const int64_t height = config->image_height / 2, width = config->image_width / 2;
+    for (const float top : {0.5f, 0.f, -0.75f}) {
+        const net::NetInput in = net::CameraBandInput(*config, 2, 3, top);
+        EXPECT_GE(in.grid.select(3, 1).min().item<float>(), top);
+        EXPECT_LE(in.grid.select(3, 1).max().item<float>(), 1.f);
+        for (const net::RowBand& band : net::TappedRows(in.grid, in.mask, height, width)) {
+            EXPECT_GE(band.begin, static_cast<int64_t>((top + 1.f) / 2.f * height) - 1) << top;
+            EXPECT_EQ(band.end, height) << top;
+        }
+    }
+}
+
 // The lite network with a camera that sees a band of its image: the same descriptors with the
 // last visual convolution at the sampled rows as with the whole map, at every precision.
 TEST(SampledRows, DescriptorsEqualThoseOfTheWholeMap) {
