@@ -50,8 +50,9 @@ void ExpectBandsOfRun(const net::OnednnConv& conv, const torch::Tensor& x,
     }
 }
 
-// Bands at the top edge, inside, at the bottom edge, empty and whole, one per sample.
-std::vector<net::RowBand> EdgeBands() { return {{0, 5}, {19, 29}, {50, 56}, {}, {0, 56}}; }
+// Bands at the top edge, inside, at the bottom edge, empty (not at row 0) and whole, one per
+// sample.
+std::vector<net::RowBand> EdgeBands() { return {{0, 5}, {19, 29}, {50, 56}, {13, 13}, {0, 56}}; }
 
 TEST(OnednnConvRows, BandsEqualTheWholeMapsRows) {
     torch::manual_seed(11);

@@ -241,8 +241,11 @@ torch::Tensor OnednnConv::RunRows(const torch::Tensor& x, const std::vector<RowB
     for (int64_t b = 0; b < x.size(0); ++b) {
         const RowBand& band = rows[static_cast<size_t>(b)];
         const int64_t r0 = std::clamp<int64_t>(band.begin / kRowAlign * kRowAlign, 0, height);
-        const int64_t r1 = std::clamp<int64_t>(
-            (std::max(band.end, band.begin) + kRowAlign - 1) / kRowAlign * kRowAlign, r0, height);
+        const int64_t r1 =
+            band.end <= band.begin
+                ? r0  // an empty band: nothing is read
+                : std::clamp<int64_t>((band.end + kRowAlign - 1) / kRowAlign * kRowAlign, r0,
+                                      height);
         torch::Tensor sample = out.narrow(0, b, 1);
         sample.narrow(2, 0, r0).zero_();
         sample.narrow(2, r1, height - r1).zero_();
