@@ -304,6 +304,14 @@ TEST_F(MapEvalCommands, BenchModelTimesADatasetFrame) {
     EXPECT_GT(j["visual_rows_read"].get<double>(), 0.0);
     EXPECT_LT(j["visual_rows_read"].get<double>(), 1.0);
     EXPECT_GT(j["median_ms_per_descriptor"].get<double>(), 0.0);
+    const double read = j["visual_rows_read"].get<double>();
+    out =
+        RunCoral("bench-model --preset lite --seconds 0 --json --no-sampled-rows --input-dataset " +
+                 Dataset() + " --input-frame 10");
+    ASSERT_EQ(out.rc, 0) << out.text;
+    j = json_of(out);
+    EXPECT_FALSE(j["sampled_rows"].get<bool>());
+    EXPECT_EQ(j["visual_rows_read"].get<double>(), read);  // what it reads, whatever is computed
     out = RunCoral("bench-model --preset lite --seconds 0 --json");
     ASSERT_EQ(out.rc, 0) << out.text;
     j = json_of(out);

@@ -16,6 +16,7 @@
 #include "common/core/InputFile.hpp"
 #include "common/eval/RunDescriptors.hpp"
 #include "common/net/BenchInput.hpp"
+#include "common/net/BevGather.hpp"
 #include "common/net/CoralVlad.hpp"
 #include "common/net/DescriptorModel.hpp"
 #include "common/net/ModelFile.hpp"
@@ -187,12 +188,15 @@ int Run(const Options& o) {
         one = {input.image.narrow(0, 0, 1), input.elevation.narrow(0, 0, 1),
                input.grid.narrow(0, 0, 1), input.mask.narrow(0, 0, 1)};
     }
-    // The share of the visual stream's output rows the projection reads (1: every row).
+    // The share of the visual stream's output rows the projection reads (1: every row), which
+    // sampled_rows computes alone.
     double rows_read = 1.0;
-    if (const coral::net::RowsRead rows = net->VisualRowsRead(input)) {
-        const int64_t height = config->image_height / 2;  // the FPN's output (stage 1)
+    if (net->visual && net->structural) {
+        // The FPN's output: stage 1's size, the stem's (7x7, stride 2, padding 3).
+        const int64_t height = (config->image_height + 1) / 2,
+                      width = (config->image_width + 1) / 2;
         double read = 0;
-        for (const auto& band : rows(height, config->image_width / 2))
+        for (const auto& band : coral::net::TappedRows(input.grid, input.mask, height, width))
             read += static_cast<double>(band.end - band.begin) / height;
         rows_read = read / o.batch;
     }
@@ -261,8 +265,11 @@ int Run(const Options& o) {
                   << agreement << ")\n"
                   << "input:               "
                   << (o.input_dataset.empty() ? "random" : "a frame of " + o.input_dataset)
-                  << ", the projection reads " << 100.0 * rows_read << "% of the visual map's rows"
-                  << (o.sampled_rows ? "" : " (the whole map computed: --no-sampled-rows)") << "\n"
+                  << ", the projection reads " << 100.0 * rows_read
+                  << "% of the visual map's rows, "
+                  << (o.sampled_rows ? "computed alone"
+                                     : "the whole map computed (--no-sampled-rows)")
+                  << "\n"
                   << "parameters:          " << params << "\n"
                   << "GFLOPs / descriptor: " << flops / 1e9 << "\n"
                   << "ms / descriptor:     " << ms << " (mean; median pass " << median_ms
