@@ -194,9 +194,8 @@ BevPyramid CoralVladImpl::MakeBevPyramid(const torch::Tensor& visual_features,
 }
 
 RowsRead CoralVladImpl::VisualRowsRead(const NetInput& in) const {
-    if (!sampled_rows || is_training() || in.grid.requires_grad() || !structural ||
-        config.variant == FusionVariant::kVisOnly)
-        return {};
+    // Without a structural stream (vis-only) NetVLAD reads the whole map.
+    if (!sampled_rows || is_training() || in.grid.requires_grad() || !structural) return {};
     const torch::Tensor grid = in.grid, mask = in.mask;
     return [grid, mask](int64_t height, int64_t width) {
         return TappedRows(grid, mask, height, width);
@@ -204,12 +203,11 @@ RowsRead CoralVladImpl::VisualRowsRead(const NetInput& in) const {
 }
 
 torch::Tensor CoralVladImpl::Features(const NetInput& in, const torch::Tensor& visual_features) {
-    if (config.variant == FusionVariant::kVisOnly)  // NetVLAD reads the whole map
-        return FromStream(visual_features.defined() ? visual_features : visual(ToStream(in.image)));
     auto seen = [&] {
         return visual_features.defined() ? visual_features
                                          : visual(ToStream(in.image), VisualRowsRead(in));
     };
+    if (config.variant == FusionVariant::kVisOnly) return FromStream(seen());
     const int turns = std::max(1, config.structural_turns);
     std::optional<BevPyramid> pyramid;
     torch::Tensor bev, mask;

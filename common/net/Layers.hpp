@@ -89,12 +89,12 @@ TORCH_MODULE(BasicBlock);
 // A stage of basic blocks, the first with the given stride.
 torch::nn::Sequential MakeStage(int in, int out, int blocks, int stride);
 
-// Top-down FPN: lateral 1x1 convs, nearest upsampling + sum down to the finest input, one 3x3
-// smoothing conv. Inputs finest first.
 // The rows of an H x W output map that are read afterwards, per sample (the projection layer's,
 // TappedRows); an empty function: all of them.
 using RowsRead = std::function<std::vector<RowBand>(int64_t height, int64_t width)>;
 
+// Top-down FPN: lateral 1x1 convs, nearest upsampling + sum down to the finest input, one 3x3
+// smoothing conv. Inputs finest first.
 struct FpnImpl : torch::nn::Module {
     FpnImpl(const std::vector<int>& in_channels, int out_channels);
     // With rows_read (inference): the smoothing convolution at those rows only (ForwardRows).

@@ -47,8 +47,9 @@ class TorchDescriptorModel final : public DescriptorModel {
                 net_->forward(net::RandomInput(net_->config, b, /*seed=*/b));
             // A camera's projection reads a band of the visual map's rows, whose convolution has
             // primitives of its own (sampled_rows; a batch runs them sample by sample): the
-            // bands from the bottom of the image up to every eighth of its height.
-            if (max_batch > 0)
+            // bands from the bottom of the image up to every eighth of its height. Fused
+            // variants only: elsewhere nothing projects.
+            if (max_batch > 0 && net_->visual && net_->structural)
                 for (int eighth = 1; eighth < 8; ++eighth)
                     net_->forward(net::CameraBandInput(net_->config, 1, /*seed=*/100 + eighth,
                                                        1.f - eighth / 4.f));

@@ -169,32 +169,44 @@ std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanFor(const torch::Tensor&
     return plan;
 }
 
+std::optional<Int8Range> OnednnConv::RangeOf(const torch::Tensor& x) const {
+    if (!int8_ || x.scalar_type() != torch::kBFloat16) return std::nullopt;
+    const Int8Range range =
+        Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()), static_cast<size_t>(x.numel()));
+    // An input with an infinity or NaN, or of a step beyond the usable ones, runs in bf16.
+    if (!range.usable) return std::nullopt;
+    return range;
+}
+
 std::shared_ptr<const OnednnConv::Plan> OnednnConv::PlanForInput(const torch::Tensor& x, int post,
-                                                                 RowPads pads) const {
-    if (int8_ && x.scalar_type() == torch::kBFloat16) {
-        const Int8Range range = Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()),
-                                              static_cast<size_t>(x.numel()));
-        // An input with an infinity or NaN, or of a step beyond the usable ones (or a shape
-        // without an int8 kernel) runs in bf16.
-        if (range.usable)
-            if (std::shared_ptr<const Plan> plan = PlanFor(x, post, &range, pads)) return plan;
-    }
+                                                                 RowPads pads,
+                                                                 const Int8Range* known) const {
+    // `known` only where RangeOf would measure: an fp32 input or a bf16 convolution ignores it.
+    const std::optional<Int8Range> range = known && int8_ && x.scalar_type() == torch::kBFloat16
+                                               ? std::optional<Int8Range>(*known)
+                                               : RangeOf(x);
+    if (range)  // a shape without an int8 kernel runs in bf16
+        if (std::shared_ptr<const Plan> plan = PlanFor(x, post, &*range, pads)) return plan;
     return PlanFor(x, post, nullptr, pads);
+}
+
+void OnednnConv::QuantizeInput(const Plan& plan, const torch::Tensor& x, void* to) const {
+    dnnl::memory src(plan.src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
+    dnnl::memory quantized(plan.quantized, OnednnEngine(), to);
+    plan.quantize.execute(OnednnThreadStream(), src, quantized);
 }
 
 torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
                               bool relu_after_sum, const Quantized* quantized) const {
     if (!Accepts(x)) return {};
     const int post = accumulate ? (relu_after_sum ? kSumRelu : kSum) : kPlain;
-    std::shared_ptr<const Plan> plan;
-    if (quantized && int8_ && x.scalar_type() == torch::kBFloat16)
-        plan = PlanFor(x, post, &quantized->range, FullPads());
-    if (!plan || !plan->quantize ||
-        static_cast<size_t>(quantized->data.numel()) < plan->quantized.get_size()) {
-        quantized = nullptr;
-        plan = PlanForInput(x, post, FullPads());
-    }
+    const std::shared_ptr<const Plan> plan =
+        PlanForInput(x, post, FullPads(), quantized ? &quantized->range : nullptr);
     if (!plan) return {};
+    // The shared bytes serve a plan at their step (a shape without an int8 kernel runs bf16).
+    if (quantized && (!plan->quantize ||
+                      static_cast<size_t>(quantized->data.numel()) < plan->quantized.get_size()))
+        quantized = nullptr;
     torch::Tensor out;
     if (accumulate) {
         if (!accumulate->sizes().equals(plan->out_shape) ||
@@ -211,20 +223,15 @@ torch::Tensor OnednnConv::Run(const torch::Tensor& x, torch::Tensor* accumulate,
 }
 
 std::optional<OnednnConv::Quantized> OnednnConv::Quantize(const torch::Tensor& x) const {
-    if (!int8_ || !Accepts(x) || x.scalar_type() != torch::kBFloat16) return std::nullopt;
-    Quantized q;
-    q.range =
-        Bf16Int8Range(static_cast<const uint16_t*>(x.data_ptr()), static_cast<size_t>(x.numel()));
-    if (!q.range.usable) return std::nullopt;
-    const std::shared_ptr<const Plan> plan = PlanFor(x, kPlain, &q.range, FullPads());
+    const std::optional<Int8Range> range = Accepts(x) ? RangeOf(x) : std::nullopt;
+    if (!range) return std::nullopt;
+    const std::shared_ptr<const Plan> plan = PlanFor(x, kPlain, &*range, FullPads());
     if (!plan || !plan->quantize) return std::nullopt;
-    q.data = torch::empty({static_cast<int64_t>(plan->quantized.get_size())},
-                          x.options().dtype(torch::kUInt8));
-    at::internal::lazy_init_num_threads();
+    Quantized q{*range, torch::empty({static_cast<int64_t>(plan->quantized.get_size())},
+                                     x.options().dtype(torch::kUInt8))};
+    at::internal::lazy_init_num_threads();  // oneDNN's OpenMP threads as libtorch's count
     dnnl::stream& s = OnednnThreadStream();
-    dnnl::memory src(plan->src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
-    dnnl::memory to(plan->quantized, OnednnEngine(), q.data.data_ptr());
-    plan->quantize.execute(s, src, to);
+    QuantizeInput(*plan, x, q.data.data_ptr());
     s.wait();
     return q;
 }
@@ -255,7 +262,6 @@ torch::Tensor OnednnConv::RunRows(const torch::Tensor& x, const std::vector<RowB
         const int64_t in1 = std::min<int64_t>(height, r1 + padding_);
         const RowPads pads{in0 - (r0 - padding_), (r1 + padding_) - in1};
         const torch::Tensor input = x.narrow(0, b, 1).narrow(2, in0, in1 - in0);
-        if (in1 - in0 + pads.top + pads.bottom < kh) return {};
         const std::shared_ptr<const Plan> plan = PlanForInput(input, kPlain, pads);
         if (!plan) return {};
         // Rows of one sample of an NHWC map are contiguous: the band is a pointer and a shape.
@@ -269,13 +275,12 @@ void OnednnConv::Execute(const Plan& plan, const torch::Tensor& x, const torch::
     at::internal::lazy_init_num_threads();  // oneDNN's OpenMP threads as libtorch's count
     dnnl::stream& s = OnednnThreadStream();
     dnnl::memory src(plan.src, OnednnEngine(), const_cast<void*>(x.data_ptr()));
-    if (quantized) {  // the same bytes as the plan's reorder would write (its step, its layout)
-        src = dnnl::memory(plan.quantized, OnednnEngine(), quantized->data.data_ptr());
-    } else if (plan.quantize) {
-        dnnl::memory quantized(plan.quantized, OnednnEngine(),
-                               OnednnThreadQuantized(plan.quantized.get_size()));
-        plan.quantize.execute(s, src, quantized);
-        src = quantized;
+    if (plan.quantize) {
+        // Shared: the same bytes as the plan's reorder would write (its step, its layout).
+        void* bytes = quantized ? quantized->data.data_ptr()
+                                : OnednnThreadQuantized(plan.quantized.get_size());
+        if (!quantized) QuantizeInput(plan, x, bytes);
+        src = dnnl::memory(plan.quantized, OnednnEngine(), bytes);
     }
     dnnl::memory dst(plan.dst, OnednnEngine(), out.data_ptr());
     std::unordered_map<int, dnnl::memory> args{{DNNL_ARG_SRC, src},

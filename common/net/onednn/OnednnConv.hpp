@@ -81,8 +81,16 @@ class OnednnConv {
     using Key = std::tuple<int64_t, int64_t, int64_t, int, int, int, int64_t>;
     std::shared_ptr<const Plan> PlanFor(const torch::Tensor& x, int post, const Int8Range* int8,
                                         RowPads pads) const;
-    // The plan for x: int8 at x's own step when made with int8 and x is bf16 and finite.
-    std::shared_ptr<const Plan> PlanForInput(const torch::Tensor& x, int post, RowPads pads) const;
+    // x's range when this convolution runs x in int8: made with int8, x bf16 and of a usable
+    // range (Int8Range.hpp); else none.
+    std::optional<Int8Range> RangeOf(const torch::Tensor& x) const;
+    // The plan for x: int8 at x's own step (RangeOf, or `known` when x was measured already)
+    // where it has one, else x's own dtype.
+    std::shared_ptr<const Plan> PlanForInput(const torch::Tensor& x, int post, RowPads pads,
+                                             const Int8Range* known = nullptr) const;
+    // The plan's reorder of x to its quantized input, written at `to`, queued on this thread's
+    // stream (the caller waits for it).
+    void QuantizeInput(const Plan& plan, const torch::Tensor& x, void* to) const;
     RowPads FullPads() const { return {padding_, padding_}; }
     // Runs a plan on input x (its plan's shape) into out (the plan's output shape, NHWC).
     // With `quantized`, the plan's quantized input is read from it.
