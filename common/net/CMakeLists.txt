@@ -15,3 +15,8 @@ coral_add_library(coral_net SOURCES ${CORAL_NET_SOURCES}
 # libtorch and oneDNN use it.
 find_package(OpenMP REQUIRED)
 target_link_libraries(coral_net PRIVATE OpenMP::OpenMP_CXX)
+# GCC 12's AVX-512 intrinsic headers pass undefined vectors to their masked builtins, which its
+# uninitialised-value warnings report inside the headers wherever a target("avx512...") function
+# inlines them (GCC PR 105593, fixed in 13). Int8Linear's kernel is such a function.
+set_source_files_properties(Int8Linear.cpp PROPERTIES COMPILE_OPTIONS
+                            "-Wno-uninitialized;-Wno-maybe-uninitialized")

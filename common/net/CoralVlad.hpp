@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "common/net/BevPyramid.hpp"
+#include "common/net/InferenceLinear.hpp"
 #include "common/net/Layers.hpp"
 #include "common/net/NetConfig.hpp"
-#include "common/net/onednn/OnednnLinear.hpp"
 
 namespace coral::net {
 
@@ -111,9 +111,10 @@ struct CoralVladImpl : torch::nn::Module {
     StructuralStream structural{nullptr};
     NetVlad vlad{nullptr};
     torch::nn::Sequential mlp{nullptr};
-    // At the low precisions (SetPrecision): the MLP's linear layers on oneDNN in bf16, each with
-    // the ReLU after it; empty at fp32 and in training (train(true) drops it).
-    std::vector<std::shared_ptr<const OnednnLinear>> low_mlp;
+    // At the low precisions (SetPrecision): the MLP's linear layers, each with the ReLU after
+    // it, on oneDNN in bf16 (int8: on int8 weights, Int8Linear.hpp); empty at fp32 and in
+    // training (train(true) drops it).
+    std::vector<std::shared_ptr<const InferenceLinear>> low_mlp;
     void train(bool on = true) override;
 };
 TORCH_MODULE(CoralVlad);

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "common/net/BenchInput.hpp"
+#include "common/net/Int8Linear.hpp"
 #include "common/net/onednn/OnednnLinear.hpp"
 
 namespace coral::net {
@@ -19,10 +20,12 @@ bool CpuHasAvx512Bf16() {
 
 namespace {
 
-// The MLP's linear layers on oneDNN in bf16, each with the ReLU that follows it; empty for an
-// MLP of other layers.
-std::vector<std::shared_ptr<const OnednnLinear>> LowPrecisionMlp(torch::nn::SequentialImpl& mlp) {
-    std::vector<std::shared_ptr<const OnednnLinear>> layers;
+// The MLP's linear layers, each with the ReLU that follows it: on int8 weights (Int8Linear) with
+// `int8` where the layer's inputs fit it, else on oneDNN in bf16; empty for an MLP of other
+// layers.
+std::vector<std::shared_ptr<const InferenceLinear>> LowPrecisionMlp(torch::nn::SequentialImpl& mlp,
+                                                                    bool int8) {
+    std::vector<std::shared_ptr<const InferenceLinear>> layers;
     const auto children = mlp.children();
     for (size_t i = 0; i < children.size(); ++i) {
         auto* linear = children[i]->as<torch::nn::LinearImpl>();
@@ -33,8 +36,11 @@ std::vector<std::shared_ptr<const OnednnLinear>> LowPrecisionMlp(torch::nn::Sequ
         }
         const bool relu =
             i + 1 < children.size() && children[i + 1]->as<torch::nn::ReLUImpl>() != nullptr;
-        layers.push_back(std::make_shared<const OnednnLinear>(
-            linear->weight, linear->options.bias() ? linear->bias : torch::Tensor(), relu));
+        const torch::Tensor bias = linear->options.bias() ? linear->bias : torch::Tensor();
+        if (int8 && linear->weight.size(1) <= Int8Linear::kMaxInputs)
+            layers.push_back(std::make_shared<const Int8Linear>(linear->weight, bias, relu));
+        else
+            layers.push_back(std::make_shared<const OnednnLinear>(linear->weight, bias, relu));
     }
     return layers;
 }
@@ -76,7 +82,7 @@ Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool chann
     net.streams.dtype = dtype;
     net.streams.channels_last = channels_last;
     net.low_mlp.clear();
-    if (dtype != torch::kFloat && onednn) net.low_mlp = LowPrecisionMlp(*net.mlp);
+    if (dtype != torch::kFloat && onednn) net.low_mlp = LowPrecisionMlp(*net.mlp, int8);
     return Status::Ok();
 }
 
@@ -95,7 +101,7 @@ double PrecisionAgreement(CoralVladImpl& net) {
     const torch::Tensor low = net.forward(input);
     // The fp32 fold and MLP are kept beside the low-precision ones.
     net.streams = StreamFormat{};
-    std::vector<std::shared_ptr<const OnednnLinear>> low_mlp;
+    std::vector<std::shared_ptr<const InferenceLinear>> low_mlp;
     low_mlp.swap(net.low_mlp);
     torch::Tensor full;
     try {

@@ -1,7 +1,7 @@
 #pragma once
 // Low-precision inference (issue 15): the convolution streams of a folded network in bfloat16
-// (their convolutions optionally in int8), NetVLAD and the MLP in fp32 (StreamFormat,
-// CoralVlad.hpp).
+// (their convolutions optionally in int8), NetVLAD in fp32 (StreamFormat, CoralVlad.hpp), the
+// MLP on bf16 weights (int8: int8 weights, Int8Linear.hpp).
 #include <string>
 
 #include "common/core/Status.hpp"
@@ -19,7 +19,8 @@ bool CpuHasAvx512Vnni();
 // "fp32", "bf16" or "int8" (channels_last: NHWC weights and activations) on a network in eval
 // mode with its batch norms folded (FoldBatchNorms). fp32 undoes an earlier low precision.
 // int8: the activations in bf16 and every convolution on oneDNN in int8, each input quantized
-// at its own step (onednn/Int8Range.hpp); needs channels_last, onednn and AVX512-VNNI as well.
+// at its own step (onednn/Int8Range.hpp), and the MLP on int8 weights (Int8Linear.hpp); needs
+// channels_last, onednn and AVX512-VNNI as well.
 // Refuses another name and a precision this CPU lacks the instructions for, naming the reason.
 // With channels_last and `onednn` the folded convolutions run on oneDNN directly (Layers.hpp).
 Status SetPrecision(CoralVladImpl& net, const std::string& precision, bool channels_last,

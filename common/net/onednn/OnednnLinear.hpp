@@ -12,19 +12,21 @@
 #include <memory>
 #include <mutex>
 
+#include "common/net/InferenceLinear.hpp"
+
 namespace coral::net {
 
-class OnednnLinear {
+class OnednnLinear : public InferenceLinear {
   public:
     // weight [N, K] and bias [N] (or undefined) in fp32.
     OnednnLinear(const torch::Tensor& weight, const torch::Tensor& bias, bool relu);
-    ~OnednnLinear();
+    ~OnednnLinear() override;
     OnednnLinear(const OnednnLinear&) = delete;
     OnednnLinear& operator=(const OnednnLinear&) = delete;
 
     // x [B, K] fp32 on the CPU -> [B, N] fp32. Undefined when x does not fit or oneDNN has only
     // its reference kernel here (the caller runs the fp32 layer).
-    torch::Tensor Run(const torch::Tensor& x) const;
+    torch::Tensor Run(const torch::Tensor& x) const override;
 
   private:
     struct Plan;
