@@ -25,7 +25,8 @@ torch::Tensor VisualStreamImpl::forward(const torch::Tensor& image, const RowsRe
     std::vector<torch::Tensor> features;
     torch::Tensor x = stem(image);
     for (size_t s = 0; s < stages->size(); ++s) {
-        x = stages[s]->as<torch::nn::SequentialImpl>()->forward(x);
+        // Moved in: a first block without a shortcut may take its sum in x's memory.
+        x = RunStage(*stages[s]->as<torch::nn::SequentialImpl>(), std::move(x));
         features.push_back(x);
     }
     return fpn(features, rows_read);
@@ -117,7 +118,7 @@ torch::Tensor StructuralStreamImpl::Run(
     std::vector<torch::Tensor> merged;
     torch::Tensor x = elevation;
     for (int g = 0; g < 5; ++g) {
-        x = groups[g]->as<torch::nn::SequentialImpl>()->forward(x);
+        x = RunStage(*groups[g]->as<torch::nn::SequentialImpl>(), std::move(x));
         if (fusion_index[g] >= 0) {
             // V_i = Conv1x1(Pool(V)) matched to S_i, then F_i = [V_i, S_i] or V_i + S_i.
             torch::Tensor v = fusion[fusion_index[g]]->as<ConvBnImpl>()->forward(pooled_at(x));

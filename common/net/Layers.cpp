@@ -144,21 +144,37 @@ BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
         shortcut = register_module("shortcut", ConvBn(in, out, 1, stride, false));
 }
 
-torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
+torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) { return Forward(x); }
+
+torch::Tensor BasicBlockImpl::Forward(torch::Tensor x) {
     if (b->onednn && !is_training()) {
         // int8: x measured and quantized once for a and the shortcut.
         std::optional<OnednnConv::Quantized> q;
         if (shortcut && shortcut->onednn && shortcut->onednn->int8() && a->onednn)
             q = a->onednn->Quantize(x);
         const OnednnConv::Quantized* shared = q ? &*q : nullptr;
-        // The residual sum and ReLU inside b's kernel, written into a fresh skip tensor.
-        torch::Tensor skip = shortcut ? shortcut->Apply(x, nullptr, shortcut->relu, shared)
-                                      : x.clone(torch::MemoryFormat::ChannelsLast);
+        // The residual sum and ReLU inside b's kernel, written into the skip tensor: the
+        // shortcut's output, or x itself where this call holds the only handle to x and its
+        // memory (moved in: RunStage), else a copy.
+        const bool x_alone = x.use_count() == 1 && x.storage().use_count() == 1;
+        torch::Tensor skip = shortcut  ? shortcut->Apply(x, nullptr, shortcut->relu, shared)
+                             : x_alone ? x
+                                       : x.clone(torch::MemoryFormat::ChannelsLast);
         return b->ForwardPlus(a->Apply(x, nullptr, a->relu, shared), skip, /*relu_after=*/true);
     }
     torch::Tensor skip = shortcut ? shortcut(x) : x;
     if (x.scalar_type() == torch::kBFloat16) return ReluInPlace(b(a(x)).add_(skip));  // inference
     return torch::relu(b(a(x)) + skip);
+}
+
+torch::Tensor RunStage(torch::nn::SequentialImpl& stage, torch::Tensor x) {
+    for (auto& module : stage) {
+        if (auto* block = module.ptr()->as<BasicBlockImpl>())
+            x = block->Forward(std::move(x));
+        else
+            x = module.forward(std::move(x));
+    }
+    return x;
 }
 
 torch::nn::Sequential MakeStage(int in, int out, int blocks, int stride) {

@@ -82,12 +82,18 @@ void ConvertFoldedConvs(torch::nn::Module& module, torch::ScalarType dtype, bool
 struct BasicBlockImpl : torch::nn::Module {
     BasicBlockImpl(int in, int out, int stride);
     torch::Tensor forward(const torch::Tensor& x);
+    // forward; in inference on oneDNN, an identity shortcut's sum is written into x's own
+    // memory when this call holds the only handle to x (moved in), else into a copy of x.
+    torch::Tensor Forward(torch::Tensor x);
     ConvBn a{nullptr}, b{nullptr}, shortcut{nullptr};
 };
 TORCH_MODULE(BasicBlock);
 
 // A stage of basic blocks, the first with the given stride.
 torch::nn::Sequential MakeStage(int in, int out, int blocks, int stride);
+// stage->forward(x), each block's output moved into the next block (BasicBlockImpl::Forward:
+// no copy of it for an identity shortcut's sum).
+torch::Tensor RunStage(torch::nn::SequentialImpl& stage, torch::Tensor x);
 
 // The rows of an H x W output map that are read afterwards, per sample (the projection layer's,
 // TappedRows); an empty function: all of them.

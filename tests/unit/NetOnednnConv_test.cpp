@@ -140,6 +140,44 @@ TEST(OnednnConv, NetworkGivesTheSameDescriptors) {
     EXPECT_LT(test::MaxAbsDiff(got, want), 1e-4);
 }
 
+// An identity block's residual sum runs in b's kernel into a tensor that holds x: x's own memory
+// where nothing else holds x (a block inside a stage), else a copy, so that a caller's x is never
+// written. Both give the block of libtorch's convolutions.
+TEST(OnednnConv, AnIdentityBlockSumsInPlaceOnlyIntoAnInputNoOneElseHolds) {
+    torch::manual_seed(6);
+    net::BasicBlock reference(32, 32, 1), fast(32, 32, 1);
+    torch::NoGradGuard no_grad;
+    for (auto& p : fast->named_parameters())
+        p.value().copy_(reference->named_parameters()[p.key()]);
+    for (auto& b : fast->named_buffers()) b.value().copy_(reference->named_buffers()[b.key()]);
+    for (auto* block : {&reference, &fast}) {
+        (*block)->eval();
+        net::FoldBatchNorms(**block);
+    }
+    net::ConvertFoldedConvs(*reference, torch::kFloat, /*channels_last=*/true, /*onednn=*/false);
+    net::ConvertFoldedConvs(*fast, torch::kFloat, /*channels_last=*/true, /*onednn=*/true);
+    c10::InferenceMode guard;
+    const torch::Tensor x = Nhwc(torch::randn({2, 32, 12, 12}));
+    const torch::Tensor kept = x.clone();
+    const torch::Tensor want = reference->forward(x);
+    const torch::Tensor held = fast->forward(x);
+    EXPECT_TRUE(torch::equal(x, kept)) << "the caller's x was written";
+    EXPECT_NE(held.data_ptr(), x.data_ptr());
+    EXPECT_LT(test::MaxAbsDiff(held, want), 1e-4);
+    torch::Tensor alone = x.clone(torch::MemoryFormat::ChannelsLast);
+    const void* memory = alone.data_ptr();
+    const torch::Tensor in_place = fast->Forward(std::move(alone));
+    EXPECT_EQ(in_place.data_ptr(), memory) << "the sum in x's own memory";
+    EXPECT_LT(test::MaxAbsDiff(in_place, want), 1e-4);
+    // A stage of two: the second block takes the first one's output alone.
+    torch::nn::Sequential stage;
+    stage->push_back(reference);
+    stage->push_back(fast);
+    const torch::Tensor twice = net::RunStage(*stage, x);
+    EXPECT_TRUE(torch::equal(x, kept));
+    EXPECT_LT(test::MaxAbsDiff(twice, reference->forward(want)), 1e-4);
+}
+
 // ModelLoadOptions::warm_batches runs the network at batch sizes 1..N at load: the descriptors
 // of a warmed model are those of a cold one, and batches of every size still embed.
 TEST(OnednnConv, WarmUpLeavesDescriptorsAlone) {
