@@ -163,7 +163,9 @@ torch::Tensor CoralVladImpl::ToStream(const torch::Tensor& t) const {
 }
 
 namespace {
-torch::Tensor FromStream(const torch::Tensor& t) { return t.to(torch::kFloat).contiguous(); }
+// fp32 in the stream's layout (NetVLAD and the projection take either; an NHWC map made NCHW
+// cost 85 us per pass of the paper preset).
+torch::Tensor FromStream(const torch::Tensor& t) { return t.to(torch::kFloat); }
 }  // namespace
 
 torch::Tensor CoralVladImpl::Project(const torch::Tensor& visual_features,

@@ -50,6 +50,19 @@ __attribute__((noinline)) CORAL_CPU_CLONES void FinishVlad(const float* vlad,
     for (int64_t i = 0; i < clusters * dim; ++i) out[i] /= norm;
 }
 
+// out[j][d] = x[j][d] / max(|x[j]|, eps): each of n locations' `dim` values (the rows of an
+// n x dim map, NHWC) to unit length.
+__attribute__((noinline)) CORAL_CPU_CLONES void NormaliseRows(const float* x, int64_t dim,
+                                                              int64_t n, float* out) {
+    for (int64_t j = 0; j < n; ++j) {
+        const float* row = x + j * dim;
+        float sq = 0.f;
+        for (int64_t d = 0; d < dim; ++d) sq += row[d] * row[d];
+        const float norm = std::max(std::sqrt(sq), kEps);
+        for (int64_t d = 0; d < dim; ++d) out[j * dim + d] = row[d] / norm;
+    }
+}
+
 }  // namespace
 
 torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& input) {
@@ -57,11 +70,27 @@ torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& inp
                 "NetVladInference: input must be [B, ", vlad.dim, ", H, W]");
     const int64_t batch = input.size(0), dim = vlad.dim, clusters = vlad.clusters;
     const int64_t n = input.size(2) * input.size(3);
-    const torch::Tensor x = input.to(torch::kFloat).contiguous().view({batch, dim, n});
     const torch::Tensor weight = vlad.assign->weight.view({clusters, dim});
-    const torch::Tensor bias = vlad.assign->bias.view({clusters, 1});
     const torch::Tensor centroids = vlad.centroids.contiguous();
     torch::Tensor out = torch::empty({batch, clusters * dim});
+    const torch::Tensor in = input.to(torch::kFloat);
+    if (in.is_contiguous(torch::MemoryFormat::ChannelsLast) && dim > 1) {
+        // NHWC (the low-precision streams): each location's values are a row, no transposition.
+        const torch::Tensor x = in.permute({0, 2, 3, 1}).reshape({batch, n, dim});  // a view
+        torch::Tensor unit = torch::empty({n, dim});
+        for (int64_t b = 0; b < batch; ++b) {
+            NormaliseRows(x[b].data_ptr<float>(), dim, n, unit.data_ptr<float>());
+            const torch::Tensor soft =
+                torch::softmax(torch::addmm(vlad.assign->bias, unit, weight.t()), 1);  // [N, K]
+            const torch::Tensor sums = torch::mm(soft.t(), unit).contiguous();         // [K, D]
+            const torch::Tensor mass = soft.sum(0).contiguous();                       // [K]
+            FinishVlad(sums.data_ptr<float>(), centroids.data_ptr<float>(), mass.data_ptr<float>(),
+                       clusters, dim, out[b].data_ptr<float>());
+        }
+        return out;
+    }
+    const torch::Tensor x = in.contiguous().view({batch, dim, n});
+    const torch::Tensor bias = vlad.assign->bias.view({clusters, 1});
     torch::Tensor unit = torch::empty({dim, n}), norm = torch::empty({n});
     for (int64_t b = 0; b < batch; ++b) {
         NormaliseColumns(x[b].data_ptr<float>(), dim, n, norm.data_ptr<float>(),

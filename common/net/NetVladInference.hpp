@@ -11,7 +11,8 @@ namespace coral::net {
 
 struct NetVladImpl;
 
-// input [B, D, H, W] fp32 (any layout); returns [B, K * D] fp32. No gradient.
+// input [B, D, H, W] fp32 (any layout: NHWC read as it lies, others made NCHW); returns
+// [B, K * D] fp32. No gradient.
 torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& input);
 
 }  // namespace coral::net
