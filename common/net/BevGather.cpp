@@ -12,12 +12,23 @@
 namespace coral::net {
 namespace {
 
-// out[c] = sum of w * row[c] over the taps inside the H x W map (zeros padding).
+// out[c] = sum of w * row[c] over the taps inside the H x W map (zeros padding); T: fp32, or
+// bf16 as its bit patterns (uint16_t).
+template <typename T>
 struct Taps {
-    const float* row[4];
+    const T* row[4];
     float weight[4];
     int count = 0;
 };
+
+inline float Value(float v) { return v; }
+// bf16 -> fp32 is exact: the bits are fp32's upper half.
+inline float Value(uint16_t bits) {
+    const uint32_t word = static_cast<uint32_t>(bits) << 16;
+    float v;
+    std::memcpy(&v, &word, sizeof v);
+    return v;
+}
 
 // The source pixel of a grid coordinate, as grid_sample unnormalises it (align_corners = false):
 // ((g + 1) * size - 1) / 2.
@@ -39,9 +50,10 @@ bool TapOrigin(float gx, float gy, int64_t height, int64_t width, int64_t& x0, i
     return true;
 }
 
-Taps FindTaps(const float* features, int64_t height, int64_t width, int64_t channels, float gx,
-              float gy) {
-    Taps taps;
+template <typename T>
+Taps<T> FindTaps(const T* features, int64_t height, int64_t width, int64_t channels, float gx,
+                 float gy) {
+    Taps<T> taps;
     int64_t x0 = 0, y0 = 0;
     float ax = 0.f, ay = 0.f;
     if (!TapOrigin(gx, gy, height, width, x0, y0, ax, ay)) return taps;
@@ -60,17 +72,19 @@ Taps FindTaps(const float* features, int64_t height, int64_t width, int64_t chan
     return taps;
 }
 
-}  // namespace
-
-CORAL_CPU_CLONES void GatherCells(const float* features, int64_t height, int64_t width,
-                                  int64_t channels, const float* grid_xy, const float* mask,
-                                  int64_t begin, int64_t end, float* out, uint8_t* sampled) {
+// GatherCells for features of type T, inlined into each CPU clone below.
+template <typename T>
+__attribute__((always_inline)) inline void GatherCellsOf(const T* features, int64_t height,
+                                                         int64_t width, int64_t channels,
+                                                         const float* grid_xy, const float* mask,
+                                                         int64_t begin, int64_t end, float* out,
+                                                         uint8_t* sampled) {
     for (int64_t i = begin; i < end; ++i) {
         float* o = out + i * channels;
         const float weight = mask[i];
-        const Taps taps = weight == 0.f ? Taps{}
-                                        : FindTaps(features, height, width, channels,
-                                                   grid_xy[2 * i], grid_xy[2 * i + 1]);
+        const Taps<T> taps = weight == 0.f ? Taps<T>{}
+                                           : FindTaps(features, height, width, channels,
+                                                      grid_xy[2 * i], grid_xy[2 * i + 1]);
         if (sampled) sampled[i] = taps.count > 0;
         if (taps.count == 0) {
             if (!sampled) std::memset(o, 0, channels * sizeof(float));
@@ -78,14 +92,28 @@ CORAL_CPU_CLONES void GatherCells(const float* features, int64_t height, int64_t
         }
         for (int t = 0; t < taps.count; ++t) {
             const float w = taps.weight[t] * weight;
-            const float* r = taps.row[t];
+            const T* r = taps.row[t];
             if (t == 0) {
-                for (int64_t c = 0; c < channels; ++c) o[c] = w * r[c];
+                for (int64_t c = 0; c < channels; ++c) o[c] = w * Value(r[c]);
             } else {
-                for (int64_t c = 0; c < channels; ++c) o[c] += w * r[c];
+                for (int64_t c = 0; c < channels; ++c) o[c] += w * Value(r[c]);
             }
         }
     }
+}
+
+}  // namespace
+
+CORAL_CPU_CLONES void GatherCells(const float* features, int64_t height, int64_t width,
+                                  int64_t channels, const float* grid_xy, const float* mask,
+                                  int64_t begin, int64_t end, float* out, uint8_t* sampled) {
+    GatherCellsOf(features, height, width, channels, grid_xy, mask, begin, end, out, sampled);
+}
+
+CORAL_CPU_CLONES void GatherCells(const uint16_t* features, int64_t height, int64_t width,
+                                  int64_t channels, const float* grid_xy, const float* mask,
+                                  int64_t begin, int64_t end, float* out, uint8_t* sampled) {
+    GatherCellsOf(features, height, width, channels, grid_xy, mask, begin, end, out, sampled);
 }
 
 BevInputs::BevInputs(const torch::Tensor& visual, const torch::Tensor& grid_,
@@ -99,13 +127,22 @@ BevInputs::BevInputs(const torch::Tensor& visual, const torch::Tensor& grid_,
     TORCH_CHECK(mask_.size(0) == batch && mask_.size(1) == 1 && mask_.size(2) == rows &&
                     mask_.size(3) == cols,
                 who, ": mask must be [B, 1, R, K]");
-    features = visual.to(torch::kFloat).contiguous(torch::MemoryFormat::ChannelsLast);
+    // bf16 stays bf16: GatherCells converts the values it reads (the paper preset's 56 x 56 x 256
+    // map converted whole took 0.1 ms).
+    features = (visual.scalar_type() == torch::kBFloat16 ? visual : visual.to(torch::kFloat))
+                   .contiguous(torch::MemoryFormat::ChannelsLast);
     grid = grid_.to(torch::kFloat).contiguous();
     mask = mask_.to(torch::kFloat).contiguous();
 }
 
-const float* BevInputs::Features(int64_t b) const {
-    return features.data_ptr<float>() + b * height * width * channels;
+void BevInputs::Gather(int64_t b, int64_t begin, int64_t end, float* out, uint8_t* sampled) const {
+    const int64_t at = b * height * width * channels;
+    if (features.scalar_type() == torch::kBFloat16)
+        GatherCells(static_cast<const uint16_t*>(features.data_ptr()) + at, height, width, channels,
+                    Grid(b), Mask(b), begin, end, out, sampled);
+    else
+        GatherCells(features.data_ptr<float>() + at, height, width, channels, Grid(b), Mask(b),
+                    begin, end, out, sampled);
 }
 const float* BevInputs::Grid(int64_t b) const {
     return grid.data_ptr<float>() + 2 * b * rows * cols;
@@ -146,15 +183,14 @@ torch::Tensor GatherToBev(const torch::Tensor& visual, const torch::Tensor& grid
     const BevInputs in(visual, grid, mask, "GatherToBev");
     torch::Tensor out =
         torch::empty({in.batch, in.channels, in.rows, in.cols},
-                     in.features.options().memory_format(torch::MemoryFormat::ChannelsLast));
+                     in.grid.options().memory_format(torch::MemoryFormat::ChannelsLast));
     float* op = out.data_ptr<float>();
     const int64_t cells = in.rows * in.cols;
     at::parallel_for(0, in.batch * cells, 256, [&](int64_t begin, int64_t end) {
         // Chunks may span samples: gather each sample's part with its own feature map.
         for (int64_t i = begin; i < end;) {
             const int64_t b = i / cells, stop = std::min(end, (b + 1) * cells);
-            GatherCells(in.Features(b), in.height, in.width, in.channels, in.Grid(b), in.Mask(b),
-                        i - b * cells, stop - b * cells, op + b * cells * in.channels);
+            in.Gather(b, i - b * cells, stop - b * cells, op + b * cells * in.channels, nullptr);
             i = stop;
         }
     });

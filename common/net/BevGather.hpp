@@ -28,16 +28,17 @@ std::vector<RowBand> TappedRows(const torch::Tensor& grid, const torch::Tensor& 
                                 int64_t height, int64_t width);
 
 // The inputs of a gather, checked (c10::Error naming `who` on mismatched shapes) and in the
-// layout GatherCells reads: features [B, H, W, C] rows of channels fp32 (a no-op for the
-// streams' NHWC fp32 output), grid and mask fp32 contiguous.
+// layout GatherCells reads: features [B, H, W, C] rows of channels, bf16 or else fp32 (a no-op
+// for the streams' NHWC output), grid and mask fp32 contiguous.
 struct BevInputs {
     BevInputs(const torch::Tensor& visual, const torch::Tensor& grid, const torch::Tensor& mask,
               const char* who);
     torch::Tensor features, grid, mask;
     int64_t batch, channels, height, width;  // of the features
     int64_t rows, cols;                      // of the BEV grid
-    // Sample b's features, grid and mask.
-    const float* Features(int64_t b) const;
+    // GatherCells of sample b's cells [begin, end) into out (cell-indexed, as GatherCells).
+    void Gather(int64_t b, int64_t begin, int64_t end, float* out, uint8_t* sampled) const;
+    // Sample b's grid and mask.
     const float* Grid(int64_t b) const;
     const float* Mask(int64_t b) const;
 };
@@ -47,6 +48,11 @@ struct BevInputs {
 // taps (masked, outside the image or not finite) is zero; with `sampled` (indexed as the cells)
 // it is left unwritten and sampled[cell] set to 0 instead (1 for the others).
 void GatherCells(const float* features, int64_t height, int64_t width, int64_t channels,
+                 const float* grid_xy, const float* mask, int64_t begin, int64_t end, float* out,
+                 uint8_t* sampled = nullptr);
+// The same for bf16 features given as their bit patterns (the same values as gathering them
+// converted to fp32).
+void GatherCells(const uint16_t* features, int64_t height, int64_t width, int64_t channels,
                  const float* grid_xy, const float* mask, int64_t begin, int64_t end, float* out,
                  uint8_t* sampled = nullptr);
 

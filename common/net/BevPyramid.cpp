@@ -155,8 +155,7 @@ BevPyramid::BevPyramid(const torch::Tensor& visual, const torch::Tensor& grid,
         }
         parallel(cells, std::max<int64_t>(1, kGrainValues / (4 * channels)),
                  [&](int64_t begin, int64_t end) {
-                     GatherCells(in.Features(b), in.height, in.width, channels, in.Grid(b),
-                                 in.Mask(b), begin, end, full.get(), sampled.data());
+                     in.Gather(b, begin, end, full.get(), sampled.data());
                  });
         const float* mask_b = in.Mask(b);
         for (int t = 0; t < turns; ++t) {

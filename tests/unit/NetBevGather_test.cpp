@@ -49,6 +49,10 @@ TEST(NetBevGather, TakesNhwcAndBf16Features) {
     const torch::Tensor bf16 = c.visual.to(torch::kBFloat16);
     const torch::Tensor want_bf16 = net::ProjectToBev(bf16, c.grid, c.mask);  // fp32 of bf16
     EXPECT_LT(test::MaxAbsDiff(net::GatherToBev(bf16, c.grid, c.mask, true), want_bf16), 1e-5);
+    // Read as bf16, converted value by value: the bits of gathering the fp32 copy.
+    for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast})
+        EXPECT_TRUE(torch::equal(net::GatherToBev(bf16.contiguous(format), c.grid, c.mask, true),
+                                 net::GatherToBev(bf16.to(torch::kFloat), c.grid, c.mask, true)));
 }
 
 TEST(NetBevGather, FractionalMaskScalesTheSample) {
