@@ -5,6 +5,7 @@
 
 #include "common/core/CpuClones.hpp"
 #include "common/net/Layers.hpp"
+#include "common/net/onednn/OnednnMatmul.hpp"
 
 namespace coral::net {
 namespace {
@@ -80,10 +81,13 @@ torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& inp
         torch::Tensor unit = torch::empty({n, dim});
         for (int64_t b = 0; b < batch; ++b) {
             NormaliseRows(x[b].data_ptr<float>(), dim, n, unit.data_ptr<float>());
-            const torch::Tensor soft =
-                torch::softmax(torch::addmm(vlad.assign->bias, unit, weight.t()), 1);  // [N, K]
-            const torch::Tensor sums = torch::mm(soft.t(), unit).contiguous();         // [K, D]
-            const torch::Tensor mass = soft.sum(0).contiguous();                       // [K]
+            // The products on oneDNN (libtorch's threads), else libtorch's (OpenBLAS).
+            torch::Tensor logits = OnednnMatmul(unit, weight.t(), vlad.assign->bias);  // [N, K]
+            if (!logits.defined()) logits = torch::addmm(vlad.assign->bias, unit, weight.t());
+            const torch::Tensor soft = torch::softmax(logits, 1);
+            torch::Tensor sums = OnednnMatmul(soft.t(), unit);  // [K, D]
+            if (!sums.defined()) sums = torch::mm(soft.t(), unit).contiguous();
+            const torch::Tensor mass = soft.sum(0).contiguous();  // [K]
             FinishVlad(sums.data_ptr<float>(), centroids.data_ptr<float>(), mass.data_ptr<float>(),
                        clusters, dim, out[b].data_ptr<float>());
         }
@@ -95,9 +99,12 @@ torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& inp
     for (int64_t b = 0; b < batch; ++b) {
         NormaliseColumns(x[b].data_ptr<float>(), dim, n, norm.data_ptr<float>(),
                          unit.data_ptr<float>());
-        const torch::Tensor soft = torch::softmax(torch::addmm(bias, weight, unit), 0);  // [K, N]
-        const torch::Tensor sums = torch::mm(soft, unit.t()).contiguous();               // [K, D]
-        const torch::Tensor mass = soft.sum(1).contiguous();                             // [K]
+        torch::Tensor logits = OnednnMatmul(weight, unit);  // [K, N], the bias below
+        logits = logits.defined() ? logits.add_(bias) : torch::addmm(bias, weight, unit);
+        const torch::Tensor soft = torch::softmax(logits, 0);
+        torch::Tensor sums = OnednnMatmul(soft, unit.t());  // [K, D]
+        if (!sums.defined()) sums = torch::mm(soft, unit.t()).contiguous();
+        const torch::Tensor mass = soft.sum(1).contiguous();  // [K]
         FinishVlad(sums.data_ptr<float>(), centroids.data_ptr<float>(), mass.data_ptr<float>(),
                    clusters, dim, out[b].data_ptr<float>());
     }

@@ -1,6 +1,6 @@
 #pragma once
 // The oneDNN engine, stream and scratchpad the network's primitives share (OnednnConv,
-// OnednnLinear). Internal to common/net/onednn.
+// OnednnLinear, OnednnMatmul). Internal to common/net/onednn.
 #include <cstddef>
 #include <dnnl.hpp>
 
