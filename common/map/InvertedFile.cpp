@@ -11,6 +11,8 @@
 #include <emmintrin.h>
 #endif
 
+#include "common/core/Bf16.hpp"
+
 namespace coral {
 namespace {
 
@@ -48,13 +50,6 @@ uint16_t ToBf16(float f) {
     return static_cast<uint16_t>(bits >> 16);
 }
 
-float FromBf16(uint16_t h) {
-    const uint32_t bits = uint32_t{h} << 16;
-    float f;
-    std::memcpy(&f, &bits, 4);
-    return f;
-}
-
 // x . q with x in bfloat16: a bfloat16 widened to float is its 16 bits under 16 zero bits, which
 // SSE2 (every x86-64) does with one unpack per four values.
 float DotBf16(const uint16_t* x, const float* q, int dim) {
@@ -79,7 +74,7 @@ float DotBf16(const uint16_t* x, const float* q, int dim) {
     _mm_storeu_ps(lanes, _mm_add_ps(_mm_add_ps(acc[0], acc[1]), _mm_add_ps(acc[2], acc[3])));
     sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
 #endif
-    for (; j < dim; ++j) sum += FromBf16(x[j]) * q[j];
+    for (; j < dim; ++j) sum += Bf16ToFloat(x[j]) * q[j];
     return sum;
 }
 
@@ -139,7 +134,7 @@ void InvertedFile::Append(int cell, int id, const float* row) {
         float sq = 0.f;
         for (int j = 0; j < dim_; ++j) {
             c.bf16.push_back(ToBf16(row[j]));
-            const float v = FromBf16(c.bf16.back());
+            const float v = Bf16ToFloat(c.bf16.back());
             sq += v * v;
         }
         c.sq_norms.push_back(sq);

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <vector>
 
+#include "common/core/Bf16.hpp"
 #include "common/core/CpuClones.hpp"
 
 namespace coral::net {
@@ -22,13 +23,7 @@ struct Taps {
 };
 
 inline float Value(float v) { return v; }
-// bf16 -> fp32 is exact: the bits are fp32's upper half.
-inline float Value(uint16_t bits) {
-    const uint32_t word = static_cast<uint32_t>(bits) << 16;
-    float v;
-    std::memcpy(&v, &word, sizeof v);
-    return v;
-}
+inline float Value(uint16_t bits) { return Bf16ToFloat(bits); }
 
 // The source pixel of a grid coordinate, as grid_sample unnormalises it (align_corners = false):
 // ((g + 1) * size - 1) / 2.

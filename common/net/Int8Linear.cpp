@@ -62,6 +62,12 @@ __attribute__((target("avx512f,avx512bw"))) bool QuantizeRow(const float* x, int
     return true;
 }
 
+// Where weight (n, k) lies in the layout MultiplyGroup reads: [groups][quads][kGroupRows][4].
+size_t WeightAt(int64_t n, int64_t k, int64_t quads) {
+    return static_cast<size_t>(
+        (((n / kGroupRows) * quads + k / 4) * kGroupRows + n % kGroupRows) * 4 + k % 4);
+}
+
 int32_t Load4(const uint8_t* p) {
     int32_t v;
     std::memcpy(&v, p, sizeof v);
@@ -133,12 +139,11 @@ Int8Linear::Int8Linear(const torch::Tensor& weight, const torch::Tensor& bias, b
         for (int64_t k = 0; k < inputs_; ++k) top = std::max(top, std::fabs(row[k]));
         const float step = top > 0.f && std::isfinite(top) ? top / 127.f : 1.f;
         steps_[static_cast<size_t>(n)] = step;
-        const int64_t g = n / kGroupRows, r = n % kGroupRows;
         for (int64_t k = 0; k < inputs_; ++k) {
             const auto q = static_cast<int8_t>(
                 std::isfinite(row[k]) ? std::clamp(std::nearbyint(row[k] / step), -127.f, 127.f)
                                       : 0.f);
-            weights_[static_cast<size_t>(((g * quads_ + k / 4) * kGroupRows + r) * 4 + k % 4)] = q;
+            weights_[WeightAt(n, k, quads_)] = q;
             row_sums_[static_cast<size_t>(n)] += q;
         }
     }
@@ -169,8 +174,8 @@ torch::Tensor Int8Linear::Run(const torch::Tensor& x) const {
     at::parallel_for(0, groups_, 1, [&](int64_t g0, int64_t g1) {
         std::vector<int32_t> sums(static_cast<size_t>(rows * 2 * kGroupRows));
         for (int64_t g = g0; g < g1; ++g) {
-            MultiplyGroup(weights_.data() + g * quads_ * 4 * kGroupRows, quads_, high.data(),
-                          low.data(), rows, padded, sums.data());
+            MultiplyGroup(weights_.data() + WeightAt(g * kGroupRows, 0, quads_), quads_,
+                          high.data(), low.data(), rows, padded, sums.data());
             for (int64_t b = 0; b < rows; ++b)
                 for (int64_t r = 0; r < kGroupRows && g * kGroupRows + r < outputs_; ++r) {
                     const int64_t n = g * kGroupRows + r;
@@ -194,12 +199,8 @@ torch::Tensor Int8Linear::DequantizedWeight() const {
     torch::Tensor w = torch::empty({outputs_, inputs_});
     float* to = w.data_ptr<float>();
     for (int64_t n = 0; n < outputs_; ++n)
-        for (int64_t k = 0; k < inputs_; ++k) {
-            const int64_t g = n / kGroupRows, r = n % kGroupRows;
-            to[n * inputs_ + k] =
-                weights_[static_cast<size_t>(((g * quads_ + k / 4) * kGroupRows + r) * 4 + k % 4)] *
-                steps_[static_cast<size_t>(n)];
-        }
+        for (int64_t k = 0; k < inputs_; ++k)
+            to[n * inputs_ + k] = weights_[WeightAt(n, k, quads_)] * steps_[static_cast<size_t>(n)];
     return w;
 }
 

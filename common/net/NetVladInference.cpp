@@ -64,6 +64,22 @@ __attribute__((noinline)) CORAL_CPU_CLONES void NormaliseRows(const float* x, in
     }
 }
 
+// One sample's VLAD into out (K * D values) from its unit local descriptors as the rows of
+// `rows` [N, D] (any strides: NCHW's columns are a transposed view): soft assignment, the
+// residual sums and FinishVlad. The products on oneDNN (libtorch's threads), else libtorch's
+// (OpenBLAS).
+void Aggregate(const NetVladImpl& vlad, const torch::Tensor& weight, const torch::Tensor& centroids,
+               const torch::Tensor& rows, float* out) {
+    torch::Tensor logits = OnednnMatmul(rows, weight.t(), vlad.assign->bias);  // [N, K]
+    if (!logits.defined()) logits = torch::addmm(vlad.assign->bias, rows, weight.t());
+    const torch::Tensor soft = torch::softmax(logits, 1);
+    torch::Tensor sums = OnednnMatmul(soft.t(), rows);  // [K, D]
+    if (!sums.defined()) sums = torch::mm(soft.t(), rows).contiguous();
+    const torch::Tensor mass = soft.sum(0).contiguous();  // [K]
+    FinishVlad(sums.data_ptr<float>(), centroids.data_ptr<float>(), mass.data_ptr<float>(),
+               vlad.clusters, vlad.dim, out);
+}
+
 }  // namespace
 
 torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& input) {
@@ -81,32 +97,16 @@ torch::Tensor NetVladInference(const NetVladImpl& vlad, const torch::Tensor& inp
         torch::Tensor unit = torch::empty({n, dim});
         for (int64_t b = 0; b < batch; ++b) {
             NormaliseRows(x[b].data_ptr<float>(), dim, n, unit.data_ptr<float>());
-            // The products on oneDNN (libtorch's threads), else libtorch's (OpenBLAS).
-            torch::Tensor logits = OnednnMatmul(unit, weight.t(), vlad.assign->bias);  // [N, K]
-            if (!logits.defined()) logits = torch::addmm(vlad.assign->bias, unit, weight.t());
-            const torch::Tensor soft = torch::softmax(logits, 1);
-            torch::Tensor sums = OnednnMatmul(soft.t(), unit);  // [K, D]
-            if (!sums.defined()) sums = torch::mm(soft.t(), unit).contiguous();
-            const torch::Tensor mass = soft.sum(0).contiguous();  // [K]
-            FinishVlad(sums.data_ptr<float>(), centroids.data_ptr<float>(), mass.data_ptr<float>(),
-                       clusters, dim, out[b].data_ptr<float>());
+            Aggregate(vlad, weight, centroids, unit, out[b].data_ptr<float>());
         }
         return out;
     }
     const torch::Tensor x = in.contiguous().view({batch, dim, n});
-    const torch::Tensor bias = vlad.assign->bias.view({clusters, 1});
     torch::Tensor unit = torch::empty({dim, n}), norm = torch::empty({n});
     for (int64_t b = 0; b < batch; ++b) {
         NormaliseColumns(x[b].data_ptr<float>(), dim, n, norm.data_ptr<float>(),
                          unit.data_ptr<float>());
-        torch::Tensor logits = OnednnMatmul(weight, unit);  // [K, N], the bias below
-        logits = logits.defined() ? logits.add_(bias) : torch::addmm(bias, weight, unit);
-        const torch::Tensor soft = torch::softmax(logits, 0);
-        torch::Tensor sums = OnednnMatmul(soft, unit.t());  // [K, D]
-        if (!sums.defined()) sums = torch::mm(soft, unit.t()).contiguous();
-        const torch::Tensor mass = soft.sum(1).contiguous();  // [K]
-        FinishVlad(sums.data_ptr<float>(), centroids.data_ptr<float>(), mass.data_ptr<float>(),
-                   clusters, dim, out[b].data_ptr<float>());
+        Aggregate(vlad, weight, centroids, unit.t(), out[b].data_ptr<float>());
     }
     return out;
 }

@@ -7,6 +7,7 @@
 
 #include <ATen/Parallel.h>
 
+#include "common/core/Bf16.hpp"
 #include "common/core/CpuClones.hpp"
 
 namespace coral::net {
@@ -57,9 +58,7 @@ Int8Range Bf16Int8Range(const uint16_t* bits, size_t n) {
         return range;
     }
     if (top == 0) return range;
-    const uint32_t widened = static_cast<uint32_t>(top) << 16;
-    float max_abs = 0.f;
-    std::memcpy(&max_abs, &widened, sizeof max_abs);
+    const float max_abs = Bf16ToFloat(top);
     const double levels = range.is_signed ? 127.0 : 255.0;
     range.exponent = static_cast<int>(std::ceil(std::log2(max_abs / levels)));
     range.usable = std::abs(range.exponent) <= kMaxStepExponent;
